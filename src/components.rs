@@ -1,0 +1,216 @@
+//! ECS components and resources: small plain data. Hands, joints, segments,
+//! objects and virtual fingers are entities; the logic lives in systems/.
+
+use crate::contact::ContactShape;
+use crate::knowledge::{GraspKind, KnowledgeBase, Opposition, ShapeKind, TaskAttributes, ThumbPosture};
+use crate::opposition::OpposablePair;
+use crate::pose::Pose;
+use crate::sequence::Keyframe;
+use crate::skeleton::{Digit, JointDef, SegmentKind, SkeletonModel};
+use crate::trajectory::Trajectory;
+use crate::wrap::DigitWrap;
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use std::sync::Arc;
+
+/// The root of one arm + hand.
+#[derive(Component, Clone, Debug)]
+pub struct Hand {
+    pub name: String,
+    /// Shoulder base frame, world (the skeleton's root pose).
+    pub base: Pose,
+    /// The object this hand is to grasp.
+    pub object: Entity,
+    /// Start wrist pose, world: palm down on the table (thesis section 3.3).
+    pub start: Pose,
+}
+
+/// The hand's kinematic description and its spawned entities, by model index.
+#[derive(Component, Clone, Debug)]
+pub struct Skeleton {
+    pub model: Arc<SkeletonModel>,
+    /// Joint entities, `model.joints` order.
+    pub joints: Vec<Entity>,
+    /// Segment entities, `model.segments` order.
+    pub segments: Vec<Entity>,
+}
+
+/// One joint: its definition (offset, rest rotation, DOF axes and limits) and
+/// current angles (radians, one per DOF in `def.dofs`).
+#[derive(Component, Clone, Debug)]
+pub struct Joint {
+    pub def: JointDef,
+    pub angles: [f32; 3],
+}
+
+/// A rigid segment (palm or phalanx) moving with its parent joint.
+#[derive(Component, Clone, Debug)]
+pub struct Segment {
+    pub name: String,
+    pub kind: SegmentKind,
+    /// Pose in the parent joint's frame.
+    pub local: Pose,
+    pub shape: ContactShape,
+}
+
+/// World pose of a joint, segment or object, metres.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct GlobalPose(pub Pose);
+
+/// An object to grasp; its world pose is its `GlobalPose`.
+#[derive(Component, Clone, Debug)]
+pub struct GraspObject {
+    pub name: String,
+    pub kind: ShapeKind,
+    pub shape: ContactShape,
+    pub mass_kg: f32,
+    pub material: Option<String>,
+}
+
+/// The task a hand performs.
+#[derive(Component, Clone, Debug)]
+pub struct Task {
+    pub attributes: TaskAttributes,
+    pub goal: Option<String>,
+}
+
+/// Why a hand failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FailureKind {
+    NoRule,
+    Unreachable,
+    TooWide,
+    NotClosed,
+}
+
+impl FailureKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureKind::NoRule => "no_rule",
+            FailureKind::Unreachable => "unreachable",
+            FailureKind::TooWide => "too_wide",
+            FailureKind::NotClosed => "not_closed",
+        }
+    }
+}
+
+/// Where a hand is in the pipeline.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub enum Phase {
+    Planning,
+    Reaching,
+    Enclosing,
+    Holding,
+    Failed { kind: FailureKind, reason: String },
+}
+
+/// The rule engine's choice for a hand (set by InferRules).
+#[derive(Component, Clone, Debug)]
+pub struct GraspChoice {
+    pub opposition: Opposition,
+    pub grasp: GraspKind,
+    pub thumb: ThumbPosture,
+    pub rule: String,
+    /// Why the rules ranked before `rule` did not fire.
+    pub trace: Vec<String>,
+}
+
+/// Which virtual finger.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VfRole {
+    Vf1,
+    Vf2,
+}
+
+/// A hand surface that belongs to a virtual finger.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VfMember {
+    Palm,
+    Digit(Digit),
+}
+
+/// A virtual finger (Iberall): real fingers or the palm acting as one. A child of its hand.
+#[derive(Component, Clone, Debug)]
+pub struct VirtualFinger {
+    pub hand: Entity,
+    pub role: VfRole,
+    pub members: Vec<VfMember>,
+}
+
+/// The planned grasp (set by SearchOpposition).
+#[derive(Component, Clone, Debug)]
+pub struct GraspPlan {
+    pub pair: OpposablePair,
+    /// Outward normal of the surface the palm meets, world.
+    pub face_normal: Vec3,
+    /// Wrist pose at the grasp, world.
+    pub target: Pose,
+    pub trajectory: Trajectory,
+    /// Preshape goal angles by state index (radians), reached in steps while reaching.
+    pub preshape: Vec<(usize, f32)>,
+    /// Digits that close on the object (thumb and VF2).
+    pub closing: Vec<Digit>,
+}
+
+/// Desired wrist pose this tick (set by FollowTrajectory, met by SolveIk).
+#[derive(Component, Clone, Copy, Debug)]
+pub struct WristTarget {
+    pub pose: Pose,
+    /// Seconds since the reach began.
+    pub time: f32,
+}
+
+/// IK residual of the latest solve.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct IkStatus {
+    pub position_error_m: f32,
+    pub angle_error_rad: f32,
+    /// Residual when the wrist arrived at the grasp pose.
+    pub arrival: Option<(f32, f32)>,
+}
+
+/// Per-digit progress of the wrap (WrapContact).
+#[derive(Component, Clone, Debug, Default)]
+pub struct WrapState {
+    pub digits: Vec<DigitWrap>,
+}
+
+/// The recorded animation and what was measured along it.
+#[derive(Component, Clone, Debug, Default)]
+pub struct Recording {
+    pub keyframes: Vec<Keyframe>,
+    /// Deepest penetration into the object or below the table over all keyframes, metres (>= 0).
+    pub max_penetration_m: f32,
+    /// Lowest segment height above the table over all keyframes, metres.
+    pub min_table_clearance_m: f32,
+    /// DOFs outside their limits, summed over keyframes.
+    pub joint_limit_violations: usize,
+}
+
+/// Simulation clock and timing shared by all hands.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct SimClock {
+    /// Ticks run so far.
+    pub tick: u64,
+    /// Seconds per tick.
+    pub dt: f32,
+    pub ticks_per_keyframe: u32,
+    /// Reach movement time, seconds.
+    pub reach_s: f32,
+    /// Whole animation length, seconds.
+    pub duration_s: f32,
+    /// Apex height of reach paths, metres above the table.
+    pub apex_height_m: f32,
+    /// Finger closing speed, radians per second.
+    pub close_speed: f32,
+}
+
+impl SimClock {
+    pub fn time(&self) -> f32 {
+        self.tick as f32 * self.dt
+    }
+}
+
+/// The knowledge base the rules read.
+#[derive(Resource, Clone, Debug)]
+pub struct Knowledge(pub KnowledgeBase);

@@ -1,0 +1,377 @@
+//! Builds the arm + hand skeleton of one person from hand length, hand breadth,
+//! arm lengths and side, using the tables in `anthropometry`. Hand frame
+//! (wrist joint): +x distal along metacarpal III, +y dorsal, palm normal -y,
+//! radial side -z for a right hand (+z for a left), origin at the distal wrist crease.
+
+use crate::anthropometry::{self as anth, limits_deg as lim};
+use crate::contact::ContactShape;
+use crate::pose::Pose;
+use crate::skeleton::{Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
+use glam::{Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// External hand measurements, metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HandDimensions {
+    /// Hand length HL: distal wrist crease to the tip of the middle finger, metres.
+    pub length: f32,
+    /// Hand breadth HB: across the metacarpal heads II..V, metres.
+    pub breadth: f32,
+}
+
+/// Arm segment lengths, metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArmDimensions {
+    /// Shoulder to elbow centre, metres.
+    pub upper_arm: f32,
+    /// Elbow centre to the distal wrist crease, metres.
+    pub forearm: f32,
+}
+
+/// Rest angle of the thumb in the palm plane, radial of the distal axis, in the
+/// initial posture (thumb extended and abducted; thesis section 3.3).
+pub const THUMB_REST_RADIAL_DEG: f32 = 70.0;
+
+/// Mirror a right-hand quantity into the left hand (reflection z -> -z).
+struct Mirror(f32);
+
+impl Mirror {
+    fn point(&self, p: Vec3) -> Vec3 {
+        Vec3::new(p.x, p.y, self.0 * p.z)
+    }
+    /// Rotation axes are pseudo-vectors: a reflection maps axis a to -(M a).
+    fn axis(&self, a: Vec3) -> Vec3 {
+        if self.0 > 0.0 { a } else { -Vec3::new(a.x, a.y, -a.z) }
+    }
+    fn rotation(&self, q: Quat) -> Quat {
+        if self.0 > 0.0 {
+            q
+        } else {
+            Quat::from_xyzw(-q.x, -q.y, q.z, q.w)
+        }
+    }
+}
+
+fn dof(name: String, axis: Vec3, limits_deg: [f32; 2]) -> Dof {
+    Dof {
+        name,
+        axis: axis.normalize(),
+        min: limits_deg[0].to_radians(),
+        max: limits_deg[1].to_radians(),
+    }
+}
+
+struct Builder {
+    mirror: Mirror,
+    joints: Vec<JointDef>,
+    segments: Vec<SegmentDef>,
+    dof_count: usize,
+}
+
+impl Builder {
+    /// Adds a joint; offsets, axes and rest rotations are given for the right hand.
+    fn joint(&mut self, name: &str, parent: Option<usize>, offset: Vec3, rest: Quat, dofs: Vec<Dof>) -> usize {
+        let dofs: Vec<Dof> = dofs
+            .into_iter()
+            .map(|d| Dof {
+                axis: self.mirror.axis(d.axis),
+                ..d
+            })
+            .collect();
+        let first_dof = self.dof_count;
+        self.dof_count += dofs.len();
+        self.joints.push(JointDef {
+            name: name.to_string(),
+            parent,
+            offset: self.mirror.point(offset),
+            rest: self.mirror.rotation(rest),
+            dofs,
+            first_dof,
+        });
+        self.joints.len() - 1
+    }
+
+    fn segment(&mut self, name: String, kind: SegmentKind, joint: usize, centre: Vec3, shape: ContactShape) -> usize {
+        self.segments.push(SegmentDef {
+            name,
+            kind,
+            joint,
+            local: Pose::from_translation(self.mirror.point(centre)),
+            shape,
+        });
+        self.segments.len() - 1
+    }
+}
+
+/// Ellipsoid semi-axes of one bone of length `len` (metres), digit row `row`, bone `k`.
+fn bone_shape(hand: &HandDimensions, digit: Digit, k: usize, len: f32) -> ContactShape {
+    let row = digit.row();
+    let c = anth::SEMI_DEPTH_HB[row][k] * hand.breadth;
+    let b = if k == 2 {
+        anth::DISTAL_SEMI_BREADTH_HB[row] * hand.breadth
+    } else {
+        let ratio = anth::BREADTH_OVER_DEPTH[usize::from(digit != Digit::Thumb)];
+        ratio * c
+    };
+    let a = 0.5 * len + 0.5 * anth::ELLIPSOID_OVERLAP_B * b;
+    ContactShape::Ellipsoid {
+        semi_axes: Vec3::new(a, c, b),
+    }
+}
+
+/// Half-thickness of the palm, metres: mean metacarpal semi-depth.
+pub fn palm_half_depth(hand: &HandDimensions) -> f32 {
+    let m = &anth::METACARPAL_SEMI_DEPTH_HB;
+    m.iter().sum::<f32>() / m.len() as f32 * hand.breadth
+}
+
+/// Builds the 7-DOF arm and 24-DOF hand (thesis fig. 4.3). The skeleton's root
+/// is the shoulder; its world pose is given separately when posing.
+pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) -> SkeletonModel {
+    let mut b = Builder {
+        mirror: Mirror(if side == Side::Right { 1.0 } else { -1.0 }),
+        joints: Vec::new(),
+        segments: Vec::new(),
+        dof_count: 0,
+    };
+    let hl = hand.length;
+    let hb = hand.breadth;
+    // Arm, right-hand conventions: zero = arm straight forward along +x, palm down.
+    let shoulder = b.joint(
+        "shoulder",
+        None,
+        Vec3::ZERO,
+        Quat::IDENTITY,
+        vec![
+            dof("shoulder_yaw".into(), Vec3::Y, lim::SHOULDER_YAW),
+            dof("shoulder_pitch".into(), Vec3::Z, lim::SHOULDER_PITCH),
+            dof("shoulder_roll".into(), Vec3::X, lim::SHOULDER_ROLL),
+        ],
+    );
+    let elbow = b.joint(
+        "elbow",
+        Some(shoulder),
+        Vec3::new(arm.upper_arm, 0.0, 0.0),
+        Quat::IDENTITY,
+        vec![dof("elbow_flex".into(), Vec3::Z, lim::ELBOW_FLEX)],
+    );
+    let wrist = b.joint(
+        "wrist",
+        Some(elbow),
+        Vec3::new(arm.forearm, 0.0, 0.0),
+        Quat::IDENTITY,
+        vec![
+            dof("forearm_supination".into(), Vec3::X, lim::FOREARM_SUPINATION),
+            dof("wrist_flex".into(), -Vec3::Z, lim::WRIST_FLEX),
+            dof("wrist_deviation".into(), Vec3::Y, lim::WRIST_DEVIATION),
+        ],
+    );
+
+    // Palm: a rounded box from the wrist crease to the MCP III row, spanning
+    // the finger bases radio-ulnarly (the thesis's polygonal palm).
+    let hd = palm_half_depth(hand);
+    let base_z = |d: Digit| -anth::BASE_RADIOULNAR[d.row()] * anth::RADIOULNAR_SCALE_HB * hb;
+    let index_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[1][0] * hb;
+    let little_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[4][0] * hb;
+    let z_radial = base_z(Digit::Index) - index_half_b;
+    let z_ulnar = base_z(Digit::Little) + little_half_b;
+    let palm_len = anth::BASE_AXIAL_HL[Digit::Middle.row()] * hl;
+    let radius = 0.6 * hd;
+    let half = Vec3::new(
+        0.5 * palm_len - radius,
+        hd - radius,
+        0.5 * (z_ulnar - z_radial) - radius,
+    );
+    let palm = b.segment(
+        "palm".into(),
+        SegmentKind::Palm,
+        wrist,
+        Vec3::new(0.5 * palm_len, 0.0, 0.5 * (z_ulnar + z_radial)),
+        ContactShape::RoundBox {
+            half_extents: half,
+            radius,
+        },
+    );
+
+    let mut chains = Vec::with_capacity(5);
+    for digit in Digit::ALL {
+        let row = digit.row();
+        let lens = anth::SEGMENT_LENGTH_HL[row].map(|f| f * hl);
+        let n = digit.name();
+        let (names, dofs, base_y, rest): ([&str; 3], [Vec<Dof>; 3], f32, Quat) = if digit == Digit::Thumb {
+            let rest = Quat::from_rotation_y(THUMB_REST_RADIAL_DEG.to_radians());
+            // Palmar abduction turns about the palm's distal axis (-x for a right
+            // hand moves the radial thumb volar); expressed in the rest frame.
+            let abd_axis = rest.conjugate() * -Vec3::X;
+            (
+                ["cmc", "mcp", "ip"],
+                [
+                    vec![
+                        dof(format!("{n}_cmc_abd"), abd_axis, lim::THUMB_CMC_ABD),
+                        dof(format!("{n}_cmc_flex"), -Vec3::Y, lim::THUMB_CMC_FLEX),
+                    ],
+                    vec![
+                        dof(format!("{n}_mcp_abd"), Vec3::Z, lim::THUMB_MCP_ABD),
+                        dof(format!("{n}_mcp_flex"), -Vec3::Y, lim::THUMB_MCP_FLEX),
+                    ],
+                    vec![dof(format!("{n}_ip_flex"), -Vec3::Y, lim::THUMB_IP_FLEX)],
+                ],
+                -0.5 * hd,
+                rest,
+            )
+        } else {
+            // Abduction = away from the middle finger; the middle finger's positive is radial.
+            let abd = if matches!(digit, Digit::Index | Digit::Middle) {
+                Vec3::Y
+            } else {
+                -Vec3::Y
+            };
+            (
+                ["mcp", "pip", "dip"],
+                [
+                    vec![
+                        dof(format!("{n}_mcp_abd"), abd, lim::FINGER_MCP_ABD),
+                        dof(format!("{n}_mcp_flex"), -Vec3::Z, lim::FINGER_MCP_FLEX),
+                    ],
+                    vec![dof(format!("{n}_pip_flex"), -Vec3::Z, lim::FINGER_PIP_FLEX)],
+                    vec![dof(format!("{n}_dip_flex"), -Vec3::Z, lim::FINGER_DIP_FLEX)],
+                ],
+                0.0,
+                Quat::IDENTITY,
+            )
+        };
+        let base = Vec3::new(anth::BASE_AXIAL_HL[row] * hl, base_y, base_z(digit));
+        let offsets = [base, Vec3::new(lens[0], 0.0, 0.0), Vec3::new(lens[1], 0.0, 0.0)];
+        let rests = [rest, Quat::IDENTITY, Quat::IDENTITY];
+        let bone_names = if digit == Digit::Thumb {
+            ["metacarpal", "proximal", "distal"]
+        } else {
+            ["proximal", "middle", "distal"]
+        };
+        let mut joints = [0usize; 3];
+        let mut segments = [0usize; 3];
+        let mut parent = wrist;
+        for (k, dofs) in dofs.into_iter().enumerate() {
+            let j = b.joint(&format!("{n}_{}", names[k]), Some(parent), offsets[k], rests[k], dofs);
+            let shape = bone_shape(hand, digit, k, lens[k]);
+            segments[k] = b.segment(
+                format!("{n}_{}", bone_names[k]),
+                SegmentKind::Phalanx(digit, k as u8),
+                j,
+                Vec3::new(0.5 * lens[k], 0.0, 0.0),
+                shape,
+            );
+            joints[k] = j;
+            parent = j;
+        }
+        chains.push(DigitChain {
+            digit,
+            joints,
+            segments,
+            tip: Vec3::new(lens[2], 0.0, 0.0),
+        });
+    }
+    let digits: [DigitChain; 5] = chains.try_into().expect("five digits");
+    SkeletonModel {
+        side,
+        joints: b.joints,
+        segments: b.segments,
+        digits,
+        wrist,
+        arm_joints: [shoulder, elbow, wrist],
+        palm,
+        dof_count: b.dof_count,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn typical() -> SkeletonModel {
+        build_skeleton(
+            &HandDimensions {
+                length: 0.19,
+                breadth: 0.085,
+            },
+            &ArmDimensions {
+                upper_arm: 0.30,
+                forearm: 0.25,
+            },
+            Side::Right,
+        )
+    }
+
+    #[test]
+    fn flat_hand_reproduces_hand_length() {
+        let m = typical();
+        let mut poses = Vec::new();
+        m.joint_poses(&Pose::IDENTITY, &m.neutral_state(), &mut poses);
+        let wrist = poses[m.wrist].translation;
+        let tip = m.tip_position(Digit::Middle, &poses);
+        let hl = (tip - wrist).length();
+        assert!(
+            (hl - 0.19).abs() / 0.19 < 0.02,
+            "wrist to middle tip {hl} m vs HL 0.19 m"
+        );
+    }
+
+    #[test]
+    fn counts_match_fig_4_3() {
+        let m = typical();
+        let hand_joints = m.joints.len() - m.wrist;
+        assert_eq!(hand_joints, 16, "wrist + thumb CMC/MCP/IP + 4 x MCP/PIP/DIP");
+        assert_eq!(m.hand_dof_count(), 24);
+        assert_eq!(m.dof_count, 28, "24 hand DOFs + shoulder 3 + elbow 1");
+        assert_eq!(m.segments.len(), 16, "palm + 15 bones");
+        let pip = &m.joints[m.joint_index("index_pip").unwrap()].dofs[0];
+        assert!((pip.max.to_degrees() - 100.0).abs() < 1e-3);
+        assert!(m.dofs().all(|d| d.min < d.max));
+    }
+
+    #[test]
+    fn left_hand_mirrors_right() {
+        let r = typical();
+        let l = build_skeleton(
+            &HandDimensions {
+                length: 0.19,
+                breadth: 0.085,
+            },
+            &ArmDimensions {
+                upper_arm: 0.30,
+                forearm: 0.25,
+            },
+            Side::Left,
+        );
+        let mut q = r.neutral_state();
+        for (i, a) in q.iter_mut().enumerate() {
+            *a = (0.1 + 0.01 * i as f32).min(0.3);
+        }
+        let (mut pr, mut pl) = (Vec::new(), Vec::new());
+        r.joint_poses(&Pose::IDENTITY, &q, &mut pr);
+        l.joint_poses(&Pose::IDENTITY, &q, &mut pl);
+        for d in Digit::ALL {
+            let a = r.tip_position(d, &pr);
+            let b = l.tip_position(d, &pl);
+            assert!((a - Vec3::new(b.x, b.y, -b.z)).length() < 1e-5, "{d:?}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn thumb_rests_radial_and_abducts_volar() {
+        let m = typical();
+        let mut q = m.neutral_state();
+        let mut poses = Vec::new();
+        m.joint_poses(&Pose::IDENTITY, &q, &mut poses);
+        let tip = m.tip_position(Digit::Thumb, &poses) - poses[m.wrist].translation;
+        assert!(tip.z < -0.05, "right thumb is radial (-z): {tip}");
+        q[m.dof_index("thumb_cmc_abd").unwrap()] = 80f32.to_radians();
+        m.joint_poses(&Pose::IDENTITY, &q, &mut poses);
+        let tip = m.tip_position(Digit::Thumb, &poses) - poses[m.wrist].translation;
+        assert!(tip.y < -0.08, "abducted thumb points volar (-y): {tip}");
+        q[m.dof_index("index_mcp_flex").unwrap()] = 1.0;
+        m.joint_poses(&Pose::IDENTITY, &q, &mut poses);
+        let tip = m.tip_position(Digit::Index, &poses) - poses[m.wrist].translation;
+        assert!(tip.y < -0.05, "flexion curls toward the palm: {tip}");
+    }
+}

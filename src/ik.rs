@@ -1,0 +1,314 @@
+//! Arm inverse kinematics: damped least squares over the 7 arm DOFs (shoulder 3,
+//! elbow 1, wrist 3) so the wrist frame meets a target position AND orientation
+//! (thesis section 5.3.2). A plain solver struct; it never sees the World.
+
+use crate::pose::{Pose, rotation_angle_between};
+use crate::skeleton::SkeletonModel;
+use glam::{Quat, Vec3};
+use thiserror::Error;
+
+/// Why the arm could not meet its target.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IkError {
+    #[error("target {distance_m:.3} m from the shoulder is beyond the arm's reach {reach_m:.3} m")]
+    OutOfReach { distance_m: f32, reach_m: f32 },
+    #[error(
+        "no arm posture within joint limits meets the target: residual {position_error_m:.4} m, {angle_error_deg:.2} deg"
+    )]
+    NotConverged {
+        position_error_m: f32,
+        angle_error_deg: f32,
+    },
+}
+
+/// Result of a successful solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkResidual {
+    /// Distance between the achieved and target wrist positions, metres.
+    pub position_error_m: f32,
+    /// Angle between the achieved and target wrist orientations, radians.
+    pub angle_error_rad: f32,
+    pub iterations: u32,
+}
+
+/// Damped-least-squares solver with joint limits (clamped, with limit-bound
+/// DOFs removed from the step until the error pulls them back).
+#[derive(Debug, Clone, Copy)]
+pub struct ArmIk {
+    /// Converged when the position error is below this, metres.
+    pub position_tolerance: f32,
+    /// ... and the orientation error is below this, radians.
+    pub angle_tolerance: f32,
+    pub max_iterations: u32,
+    /// Damping lambda of the DLS step, metres.
+    pub damping: f32,
+    /// Metres per radian when mixing orientation error with position error.
+    pub orientation_weight: f32,
+    /// Largest joint change per iteration, radians.
+    pub max_step: f32,
+}
+
+impl Default for ArmIk {
+    fn default() -> Self {
+        Self {
+            position_tolerance: 2e-5,
+            angle_tolerance: 2e-4,
+            max_iterations: 200,
+            damping: 0.01,
+            orientation_weight: 0.1,
+            max_step: 0.2,
+        }
+    }
+}
+
+/// Wrist pose from the arm angles in `q` (the other entries are ignored).
+pub fn wrist_pose(model: &SkeletonModel, base: &Pose, q: &[f32]) -> Pose {
+    let mut pose = *base;
+    for &j in &model.arm_joints {
+        pose = pose.mul(&model.joints[j].local_pose(model.joint_angles(j, q)));
+    }
+    pose
+}
+
+/// Rotation vector (axis * angle, world frame) taking `from` to `to`, shortest way.
+pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
+    let mut d = to * from.conjugate();
+    if d.w < 0.0 {
+        d = -d;
+    }
+    let (axis, angle) = d.to_axis_angle();
+    if angle.is_finite() { axis * angle } else { Vec3::ZERO }
+}
+
+impl ArmIk {
+    /// Moves the arm DOFs of `q` so the wrist meets `target`; `q` is the warm start.
+    pub fn solve(
+        &self,
+        model: &SkeletonModel,
+        base: &Pose,
+        q: &mut [f32],
+        target: &Pose,
+    ) -> Result<IkResidual, IkError> {
+        let [sh, el, wr] = model.arm_joints;
+        let reach = model.joints[el].offset.length() + model.joints[wr].offset.length();
+        let distance = (target.translation - base.transform_point(model.joints[sh].offset)).length();
+        if distance > reach + self.position_tolerance {
+            return Err(IkError::OutOfReach {
+                distance_m: distance,
+                reach_m: reach,
+            });
+        }
+        let dofs: Vec<usize> = model
+            .arm_joints
+            .iter()
+            .flat_map(|&j| {
+                let d = &model.joints[j];
+                d.first_dof..d.first_dof + d.dofs.len()
+            })
+            .collect();
+        let n = dofs.len();
+        let mut jac = vec![[0f32; 6]; n];
+        let mut free = vec![true; n];
+        let mut iterations = 0;
+        loop {
+            // Forward kinematics with the world axis and pivot of every DOF.
+            let mut pose = *base;
+            let mut col = 0;
+            let mut axes = [(Vec3::ZERO, Vec3::ZERO); 8];
+            for &j in &model.arm_joints {
+                let def = &model.joints[j];
+                let pivot = pose.transform_point(def.offset);
+                let mut rot = pose.rotation * def.rest;
+                for (k, dof) in def.dofs.iter().enumerate() {
+                    axes[col] = (rot * dof.axis, pivot);
+                    rot *= Quat::from_axis_angle(dof.axis, q[def.first_dof + k]);
+                    col += 1;
+                }
+                pose = Pose::new(pivot, rot.normalize());
+            }
+            let e_pos = target.translation - pose.translation;
+            let e_rot = rotation_error(pose.rotation, target.rotation);
+            let pos_err = e_pos.length();
+            let ang_err = rotation_angle_between(pose.rotation, target.rotation);
+            if pos_err < self.position_tolerance && ang_err < self.angle_tolerance {
+                return Ok(IkResidual {
+                    position_error_m: pos_err,
+                    angle_error_rad: ang_err,
+                    iterations,
+                });
+            }
+            if iterations >= self.max_iterations {
+                return Err(IkError::NotConverged {
+                    position_error_m: pos_err,
+                    angle_error_deg: ang_err.to_degrees(),
+                });
+            }
+            iterations += 1;
+            let w = self.orientation_weight;
+            let e = [e_pos.x, e_pos.y, e_pos.z, w * e_rot.x, w * e_rot.y, w * e_rot.z];
+            for (c, (axis, pivot)) in axes.iter().take(n).enumerate() {
+                let v = axis.cross(pose.translation - *pivot);
+                jac[c] = if free[c] {
+                    [v.x, v.y, v.z, w * axis.x, w * axis.y, w * axis.z]
+                } else {
+                    [0.0; 6]
+                };
+            }
+            // (J J^T + lambda^2 I) y = e ; step = J^T y
+            let mut a = [[0f64; 6]; 6];
+            for (r, row) in a.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = jac.iter().map(|j| j[r] as f64 * j[c] as f64).sum();
+                }
+                row[r] += (self.damping as f64).powi(2);
+            }
+            let y = solve_spd6(a, e.map(f64::from));
+            let mut step: Vec<f32> = jac
+                .iter()
+                .map(|j| j.iter().zip(&y).map(|(a, b)| *a as f64 * b).sum::<f64>() as f32)
+                .collect();
+            let largest = step.iter().fold(0f32, |m, s| m.max(s.abs()));
+            if largest > self.max_step {
+                let s = self.max_step / largest;
+                step.iter_mut().for_each(|v| *v *= s);
+            }
+            let mut dof_iter = model.arm_joints.iter().flat_map(|&j| model.joints[j].dofs.iter());
+            for (c, &i) in dofs.iter().enumerate() {
+                let dof = dof_iter.next().expect("arm dof");
+                let want = q[i] + step[c];
+                q[i] = dof.clamp(want);
+                // A DOF pinned at a limit leaves the step until the error would pull it back.
+                free[c] = !(want < dof.min || want > dof.max) || !free[c] && step[c] == 0.0;
+            }
+            if free.iter().all(|f| !*f) {
+                free.iter_mut().for_each(|f| *f = true);
+            }
+            // Re-admit pinned DOFs periodically so the active set can change.
+            if iterations % 10 == 0 {
+                free.iter_mut().for_each(|f| *f = true);
+            }
+        }
+    }
+}
+
+/// Solves a 6x6 symmetric positive-definite system by Cholesky factorisation.
+fn solve_spd6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
+    for i in 0..6 {
+        for k in 0..i {
+            let l = a[i][k];
+            for j in i..6 {
+                a[j][i] -= l * a[j][k];
+            }
+        }
+        let d = a[i][i].max(1e-18).sqrt();
+        for j in i..6 {
+            a[j][i] /= d;
+        }
+    }
+    for i in 0..6 {
+        for k in 0..i {
+            b[i] -= a[i][k] * b[k];
+        }
+        b[i] /= a[i][i];
+    }
+    for i in (0..6).rev() {
+        for k in i + 1..6 {
+            b[i] -= a[k][i] * b[k];
+        }
+        b[i] /= a[i][i];
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::skeleton::Side;
+
+    fn model(side: Side) -> SkeletonModel {
+        build_skeleton(
+            &HandDimensions {
+                length: 0.19,
+                breadth: 0.085,
+            },
+            &ArmDimensions {
+                upper_arm: 0.30,
+                forearm: 0.25,
+            },
+            side,
+        )
+    }
+
+    #[test]
+    fn cholesky_solves_spd_system() {
+        let mut a = [[0f64; 6]; 6];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = if i == j { 4.0 } else { 1.0 / (1 + i + j) as f64 };
+            }
+        }
+        let x = [1.0, -2.0, 0.5, 3.0, 0.0, -1.0];
+        let b: [f64; 6] = std::array::from_fn(|i| (0..6).map(|j| a[i][j] * x[j]).sum());
+        let y = solve_spd6(a, b);
+        for i in 0..6 {
+            assert!((y[i] - x[i]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn reaches_poses_generated_by_forward_kinematics() {
+        for side in [Side::Right, Side::Left] {
+            let m = model(side);
+            let base = Pose::from_translation(Vec3::new(0.0, 0.4, 0.18));
+            let solver = ArmIk::default();
+            let ik_dofs = [
+                "shoulder_yaw",
+                "shoulder_pitch",
+                "shoulder_roll",
+                "elbow_flex",
+                "forearm_supination",
+                "wrist_flex",
+                "wrist_deviation",
+            ];
+            let poses: [[f32; 7]; 4] = [
+                [10.0, -30.0, 0.0, 60.0, 0.0, 10.0, 0.0],
+                [30.0, -20.0, 20.0, 80.0, 90.0, -10.0, 5.0],
+                [-20.0, -45.0, -10.0, 40.0, 45.0, 20.0, -10.0],
+                [50.0, -10.0, 30.0, 100.0, 120.0, 0.0, 10.0],
+            ];
+            for p in poses {
+                let mut q_goal = m.neutral_state();
+                for (name, deg) in ik_dofs.iter().zip(p) {
+                    q_goal[m.dof_index(name).unwrap()] = deg.to_radians();
+                }
+                let target = wrist_pose(&m, &base, &q_goal);
+                let mut q = m.neutral_state();
+                q[m.dof_index("elbow_flex").unwrap()] = 1.0;
+                q[m.dof_index("shoulder_pitch").unwrap()] = -0.5;
+                let res = solver.solve(&m, &base, &mut q, &target).expect("reachable");
+                let got = wrist_pose(&m, &base, &q);
+                let dp = (got.translation - target.translation).length();
+                let da = rotation_angle_between(got.rotation, target.rotation).to_degrees();
+                assert!(dp < 1e-3 && da < 1.0, "{side:?} {p:?}: {dp} m, {da} deg");
+                assert!(res.position_error_m < 1e-3);
+                assert_eq!(m.limit_violations(&q, 1e-6), 0);
+            }
+        }
+    }
+
+    #[test]
+    fn unreachable_target_is_an_error_not_a_panic() {
+        let m = model(Side::Right);
+        let base = Pose::IDENTITY;
+        let mut q = m.neutral_state();
+        let far = Pose::from_translation(Vec3::new(1.5, 0.0, 0.0));
+        let err = ArmIk::default().solve(&m, &base, &mut q, &far).unwrap_err();
+        assert!(matches!(err, IkError::OutOfReach { reach_m, .. } if (reach_m - 0.55).abs() < 1e-5));
+        // Within reach but with an orientation the wrist limits forbid.
+        let twisted = Pose::new(Vec3::new(0.4, 0.0, 0.0), Quat::from_rotation_z(3.0));
+        let err = ArmIk::default().solve(&m, &base, &mut q, &twisted).unwrap_err();
+        assert!(matches!(err, IkError::NotConverged { .. }), "{err:?}");
+        assert_eq!(m.limit_violations(&q, 1e-6), 0);
+    }
+}

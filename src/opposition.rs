@@ -1,0 +1,250 @@
+//! Opposition search (thesis section 4.2.2): the three opposable surface pairs of
+//! a box or a cylinder (treated as a box), each tested for reach and hand spread,
+//! ranked by least wrist translation plus rotation; and the wrist pose that puts
+//! the palm on the chosen surface for palm opposition.
+
+use crate::contact::{ContactShape, signed_distance};
+use crate::knowledge::ShapeKind;
+use crate::pose::{Pose, rotation_angle_between};
+use crate::skeleton::{Digit, SkeletonModel};
+use glam::{Mat3, Quat, Vec3};
+
+/// Metres of wrist travel one radian of hand rotation costs in the ranking.
+pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
+/// Gap left between the palm and the object at the grasp pose, metres.
+pub const PALM_GAP_M: f32 = 0.0002;
+
+/// A pair of parallel opposable surfaces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpposablePair {
+    /// Unit axis between the two surfaces, world.
+    pub axis: Vec3,
+    /// Distance between the surfaces (the opposition vector's magnitude), metres.
+    pub width: f32,
+    /// Which pair: "x", "y", "z" of a box; "axial", "radial_facing", "radial_across" of a cylinder.
+    pub label: &'static str,
+}
+
+/// Half extent of the object along a world direction, metres.
+pub fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
+    (shape.support_point(pose, dir) - pose.translation).dot(dir)
+}
+
+/// The three pairs. For a cylinder the two radial pairs are oriented so one
+/// faces `toward` (the hand's start), since its round side has no faces of its own.
+pub fn opposable_pairs(kind: ShapeKind, shape: &ContactShape, pose: &Pose, toward: Vec3) -> [OpposablePair; 3] {
+    let axes = [
+        pose.rotation * Vec3::X,
+        pose.rotation * Vec3::Y,
+        pose.rotation * Vec3::Z,
+    ];
+    let width = |a: Vec3| 2.0 * half_extent(shape, pose, a);
+    match kind {
+        ShapeKind::Cuboid => {
+            let l = ["x", "y", "z"];
+            std::array::from_fn(|i| OpposablePair {
+                axis: axes[i],
+                width: width(axes[i]),
+                label: l[i],
+            })
+        }
+        ShapeKind::Cylinder => {
+            let axial = axes[1];
+            let to = toward - pose.translation;
+            let mut facing = to - axial * to.dot(axial);
+            if facing.length_squared() < 1e-10 {
+                facing = axes[0];
+            }
+            let facing = facing.normalize();
+            let across = axial.cross(facing).normalize();
+            [
+                OpposablePair {
+                    axis: axial,
+                    width: width(axial),
+                    label: "axial",
+                },
+                OpposablePair {
+                    axis: facing,
+                    width: width(facing),
+                    label: "radial_facing",
+                },
+                OpposablePair {
+                    axis: across,
+                    width: width(across),
+                    label: "radial_across",
+                },
+            ]
+        }
+    }
+}
+
+/// Largest distance from the thumb tip to any finger tip with the hand fully
+/// open (thesis 4.2.2: the hand's spread), metres.
+pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
+    let mut q = model.neutral_state();
+    for (a, dof) in q.iter_mut().zip(model.dofs()) {
+        if dof.name.ends_with("_mcp_abd") && !dof.name.starts_with("thumb") {
+            *a = dof.max;
+        } else if dof.name == "thumb_cmc_flex" {
+            *a = dof.min;
+        }
+    }
+    let mut poses = Vec::new();
+    model.joint_poses(&Pose::IDENTITY, &q, &mut poses);
+    let thumb = model.tip_position(Digit::Thumb, &poses);
+    Digit::FINGERS
+        .iter()
+        .map(|&d| (model.tip_position(d, &poses) - thumb).length())
+        .fold(0.0, f32::max)
+}
+
+/// Why no pair can be grasped.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SearchFailure {
+    Unreachable(String),
+    TooWide(String),
+    NoArmPosture(String),
+}
+
+/// The chosen pair and where the wrist must be.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PalmGrasp {
+    pub pair: OpposablePair,
+    /// Outward normal of the surface the palm presses on, world.
+    pub face_normal: Vec3,
+    /// Wrist pose at the grasp, world.
+    pub wrist: Pose,
+    /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians.
+    pub cost: f32,
+}
+
+/// Inputs of the search.
+pub struct SearchInput<'a> {
+    pub model: &'a SkeletonModel,
+    /// Shoulder base frame, world.
+    pub base: Pose,
+    pub start_wrist: Pose,
+    pub kind: ShapeKind,
+    pub shape: &'a ContactShape,
+    pub pose: Pose,
+}
+
+/// Wrist pose that lays the palm on the face with outward normal `n`, hand z along `z_axis`.
+fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
+    let m = input.model;
+    let y = n;
+    let x = y.cross(z_axis).normalize();
+    let z = x.cross(y);
+    let rotation = Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize();
+    let palm = &m.segments[m.palm];
+    let (palm_half_x, palm_z) = match palm.shape {
+        ContactShape::RoundBox { half_extents, radius } => (half_extents.x + radius, palm.local.translation.z),
+        _ => (0.04, 0.0),
+    };
+    let mcp_x = 2.0 * palm_half_x;
+    let depth_x = half_extent(input.shape, &input.pose, x);
+    let depth_n = half_extent(input.shape, &input.pose, n);
+    // Object centre in the hand frame: its far side just inside the MCP row,
+    // centred on the palm's breadth, one half-width below the palm surface.
+    let palm_bottom = match palm.shape {
+        ContactShape::RoundBox { half_extents, radius } => half_extents.y + radius,
+        _ => 0.015,
+    };
+    let c_hand = Vec3::new(mcp_x - 0.9 * depth_x, -(palm_bottom + depth_n), palm_z);
+    let mut wrist = Pose::new(input.pose.translation - rotation * c_hand, rotation);
+    // Touch exactly: slide along n until the palm's gap is PALM_GAP_M.
+    for _ in 0..3 {
+        let palm_pose = wrist.mul(&palm.local);
+        let d = signed_distance(&palm.shape, &palm_pose, input.shape, &input.pose);
+        wrist.translation -= n * (d - PALM_GAP_M);
+    }
+    wrist
+}
+
+/// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
+/// tests a wrist pose with the arm's IK; candidates it rejects are skipped.
+pub fn search_palm_grasp(
+    input: &SearchInput,
+    mut arm_can_reach: impl FnMut(&Pose) -> bool,
+) -> Result<PalmGrasp, SearchFailure> {
+    let m = input.model;
+    let spread = max_hand_spread(m);
+    let reach = m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length();
+    let shoulder = input.base.transform_point(m.joints[m.arm_joints[0]].offset);
+    let start = input.start_wrist;
+    let pairs = opposable_pairs(input.kind, input.shape, &input.pose, start.translation);
+    let axes = [
+        input.pose.rotation * Vec3::X,
+        input.pose.rotation * Vec3::Y,
+        input.pose.rotation * Vec3::Z,
+    ];
+    let mut candidates = Vec::new();
+    let (mut any_fit, mut any_reach) = (false, false);
+    let mut notes = Vec::new();
+    for pair in pairs {
+        let to_hand = start.translation - input.pose.translation;
+        let n = if pair.axis.dot(to_hand) >= 0.0 {
+            pair.axis
+        } else {
+            -pair.axis
+        };
+        if n.y < -0.7 {
+            notes.push(format!("{}: face rests on the table", pair.label));
+            continue;
+        }
+        // Hand z runs along the other box axes (for a cylinder's radial faces: its axis).
+        let z_options: Vec<Vec3> = match (input.kind, pair.label) {
+            (ShapeKind::Cylinder, "radial_facing" | "radial_across") => vec![axes[1], -axes[1]],
+            _ => axes
+                .iter()
+                .filter(|a| a.dot(pair.axis).abs() < 0.5)
+                .flat_map(|a| [*a, -*a])
+                .collect(),
+        };
+        for z in z_options {
+            let wrist = palm_on_face(input, n, z);
+            let x = wrist.rotation * Vec3::X;
+            let wrap = 2.0 * half_extent(input.shape, &input.pose, x);
+            if pair.width > spread || wrap > spread {
+                notes.push(format!(
+                    "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
+                    pair.label, pair.width, wrap, spread
+                ));
+                continue;
+            }
+            any_fit = true;
+            let dist = (wrist.translation - shoulder).length();
+            if dist > reach {
+                notes.push(format!(
+                    "{}: wrist target {:.3} m from the shoulder, arm reach {:.3} m",
+                    pair.label, dist, reach
+                ));
+                continue;
+            }
+            any_reach = true;
+            let translation = (wrist.translation - start.translation).length();
+            let rotation = rotation_angle_between(start.rotation, wrist.rotation);
+            candidates.push(PalmGrasp {
+                pair,
+                face_normal: n,
+                wrist,
+                cost: translation + ROTATION_COST_M_PER_RAD * rotation,
+            });
+        }
+    }
+    candidates.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    for c in &candidates {
+        if arm_can_reach(&c.wrist) {
+            return Ok(*c);
+        }
+        notes.push(format!("{}: no arm posture within joint limits", c.pair.label));
+    }
+    let why = notes.join("; ");
+    if !any_fit {
+        Err(SearchFailure::TooWide(why))
+    } else if !any_reach {
+        Err(SearchFailure::Unreachable(why))
+    } else {
+        Err(SearchFailure::NoArmPosture(why))
+    }
+}

@@ -1,0 +1,400 @@
+//! Scene files (RON, human-written: metres, seconds, kilograms, degrees) and
+//! their validation into a runtime `Scene` (radians, poses). The authored form
+//! is kept apart from the runtime form; `Scene::from_ron` is the only bridge.
+
+use crate::contact::ContactShape;
+use crate::error::{GraspError, parse_ron};
+use crate::hand_model::{ArmDimensions, HandDimensions};
+use crate::knowledge::{KnowledgeBase, ShapeKind, TaskAttributes};
+use crate::pose::Pose;
+use crate::skeleton::Side;
+use glam::{EulerRot, Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// The demo scene embedded in the binary (`grasp run` with no argument).
+pub const DEMO_SCENE: &str = include_str!("../scenes/lift_steel_cylinder.ron");
+pub const DEMO_SCENE_NAME: &str = "scenes/lift_steel_cylinder.ron";
+
+/// Object shape as written: dimensions in metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShapeSpec {
+    /// Circular cylinder; its axis is the object's local +y.
+    Cylinder { radius_m: f32, height_m: f32 },
+    /// Rectangular box: full sizes along the object's local x, y, z.
+    Cuboid { size_m: (f32, f32, f32) },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    pub name: String,
+    pub shape: ShapeSpec,
+    /// Centre of the object, world, metres.
+    pub position_m: (f32, f32, f32),
+    /// Orientation as X, Y, Z Euler angles (applied in that order), degrees.
+    #[serde(default)]
+    pub rotation_deg: (f32, f32, f32),
+    pub mass_kg: f32,
+    #[serde(default)]
+    pub material: Option<String>,
+}
+
+/// A hand's task: a named goal from the knowledge base or explicit attributes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TaskSpec {
+    Goal(String),
+    Attributes(TaskAttributes),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandSpec {
+    pub name: String,
+    pub side: Side,
+    /// Hand length HL (wrist crease to middle fingertip), metres.
+    pub hand_length_m: f32,
+    /// Hand breadth HB (across metacarpal heads II..V), metres.
+    pub hand_breadth_m: f32,
+    /// Shoulder to elbow, metres.
+    pub upper_arm_m: f32,
+    /// Elbow to wrist crease, metres.
+    pub forearm_m: f32,
+    /// Shoulder joint centre, world, metres.
+    pub shoulder_m: (f32, f32, f32),
+    /// Direction the person faces, degrees about +y from +x.
+    #[serde(default)]
+    pub facing_deg: f32,
+    /// Start of the wrist on the table (world x, z), metres: palm down, fingers
+    /// extended (thesis section 3.3).
+    pub start_m: (f32, f32),
+    /// Heading of the fingers in the start posture, degrees about +y from +x.
+    #[serde(default)]
+    pub start_yaw_deg: f32,
+    /// Name of the object to grasp.
+    pub object: String,
+    pub task: TaskSpec,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    pub name: String,
+    /// Whole animation length, seconds.
+    pub duration_s: f32,
+    /// Fraction of the duration spent reaching; the rest encloses and holds.
+    #[serde(default = "default_reach_fraction")]
+    pub reach_fraction: f32,
+    pub tick_rate_hz: f32,
+    /// Keyframes per second; must divide the tick rate.
+    pub keyframe_rate_hz: f32,
+    /// Apex of the reach parabola above the table top, metres.
+    pub apex_height_m: f32,
+    /// Finger closing speed while wrapping, degrees per second.
+    #[serde(default = "default_close_speed")]
+    pub close_speed_deg_s: f32,
+    /// Knowledge base file (relative to the scene); the embedded default if absent.
+    #[serde(default)]
+    pub knowledge: Option<String>,
+    pub objects: Vec<ObjectSpec>,
+    pub hands: Vec<HandSpec>,
+}
+
+fn default_reach_fraction() -> f32 {
+    0.6
+}
+fn default_close_speed() -> f32 {
+    360.0
+}
+
+/// A validated object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneObject {
+    pub name: String,
+    pub kind: ShapeKind,
+    pub shape: ContactShape,
+    /// World pose of the object's centre.
+    pub pose: Pose,
+    pub mass_kg: f32,
+    pub material: Option<String>,
+}
+
+/// A validated hand.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneHand {
+    pub name: String,
+    pub side: Side,
+    pub hand: HandDimensions,
+    pub arm: ArmDimensions,
+    /// Shoulder base frame, world (the skeleton root).
+    pub base: Pose,
+    /// Wrist start on the table plane (x, z), metres.
+    pub start_xz: (f32, f32),
+    /// Start heading, radians about +y.
+    pub start_yaw: f32,
+    /// Index into `Scene::objects`.
+    pub object: usize,
+    pub task: TaskAttributes,
+    /// Goal name, when the task was named.
+    pub goal: Option<String>,
+}
+
+/// A validated scene in runtime units (radians, poses).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    pub duration_s: f32,
+    pub reach_s: f32,
+    pub tick_hz: f32,
+    /// Ticks between keyframes.
+    pub ticks_per_keyframe: u32,
+    pub apex_height_m: f32,
+    /// Radians per second.
+    pub close_speed: f32,
+    pub objects: Vec<SceneObject>,
+    pub hands: Vec<SceneHand>,
+    pub knowledge: KnowledgeBase,
+}
+
+struct Check<'a> {
+    origin: &'a str,
+}
+
+impl Check<'_> {
+    fn positive(&self, field: &str, v: f32, unit: &str) -> Result<f32, GraspError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(GraspError::invalid(
+                self.origin,
+                field,
+                format!("must be a positive finite number of {unit}, got {v}"),
+            ))
+        }
+    }
+    fn finite(&self, field: &str, v: &[f32]) -> Result<(), GraspError> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(GraspError::invalid(
+                self.origin,
+                field,
+                format!("must be finite, got {v:?}"),
+            ))
+        }
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene. `origin` names the file in messages;
+    /// `load_knowledge` reads a knowledge file named by the scene.
+    pub fn from_ron(
+        text: &str,
+        origin: &str,
+        load_knowledge: impl Fn(&str) -> Result<KnowledgeBase, GraspError>,
+    ) -> Result<Scene, GraspError> {
+        let spec: SceneSpec = parse_ron(text, origin)?;
+        let knowledge = match &spec.knowledge {
+            Some(path) => load_knowledge(path)?,
+            None => KnowledgeBase::default_base(),
+        };
+        Scene::validate(&spec, origin, knowledge)
+    }
+
+    pub fn validate(spec: &SceneSpec, origin: &str, knowledge: KnowledgeBase) -> Result<Scene, GraspError> {
+        let c = Check { origin };
+        c.positive("duration_s", spec.duration_s, "seconds")?;
+        c.positive("tick_rate_hz", spec.tick_rate_hz, "hertz")?;
+        c.positive("keyframe_rate_hz", spec.keyframe_rate_hz, "hertz")?;
+        c.positive("apex_height_m", spec.apex_height_m, "metres")?;
+        c.positive("close_speed_deg_s", spec.close_speed_deg_s, "degrees per second")?;
+        if !(spec.reach_fraction > 0.0 && spec.reach_fraction < 1.0) {
+            return Err(GraspError::invalid(
+                origin,
+                "reach_fraction",
+                format!("must lie strictly between 0 and 1, got {}", spec.reach_fraction),
+            ));
+        }
+        let ratio = spec.tick_rate_hz / spec.keyframe_rate_hz;
+        if ratio < 1.0 - 1e-4 || (ratio - ratio.round()).abs() > 1e-4 {
+            return Err(GraspError::invalid(
+                origin,
+                "keyframe_rate_hz",
+                format!(
+                    "must divide tick_rate_hz {} into a whole number of ticks, got {}",
+                    spec.tick_rate_hz, spec.keyframe_rate_hz
+                ),
+            ));
+        }
+        if spec.hands.is_empty() {
+            return Err(GraspError::invalid(origin, "hands", "must list at least one hand"));
+        }
+        let mut objects = Vec::with_capacity(spec.objects.len());
+        for (i, o) in spec.objects.iter().enumerate() {
+            let f = |name: &str| format!("objects[{i}].{name}");
+            if spec.objects[..i].iter().any(|p| p.name == o.name) {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("name"),
+                    format!("duplicate object name {:?}", o.name),
+                ));
+            }
+            let (kind, shape) = match o.shape {
+                ShapeSpec::Cylinder { radius_m, height_m } => {
+                    c.positive(&f("shape.radius_m"), radius_m, "metres")?;
+                    c.positive(&f("shape.height_m"), height_m, "metres")?;
+                    (
+                        ShapeKind::Cylinder,
+                        ContactShape::Cylinder {
+                            radius: radius_m,
+                            half_height: 0.5 * height_m,
+                        },
+                    )
+                }
+                ShapeSpec::Cuboid { size_m: (x, y, z) } => {
+                    for (axis, v) in [("x", x), ("y", y), ("z", z)] {
+                        c.positive(&f(&format!("shape.size_m.{axis}")), v, "metres")?;
+                    }
+                    (
+                        ShapeKind::Cuboid,
+                        ContactShape::Cuboid {
+                            half_extents: Vec3::new(x, y, z) * 0.5,
+                        },
+                    )
+                }
+            };
+            let (px, py, pz) = o.position_m;
+            c.finite(&f("position_m"), &[px, py, pz])?;
+            let (rx, ry, rz) = o.rotation_deg;
+            c.finite(&f("rotation_deg"), &[rx, ry, rz])?;
+            c.positive(&f("mass_kg"), o.mass_kg, "kilograms")?;
+            let rotation = Quat::from_euler(EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
+            let pose = Pose::new(Vec3::new(px, py, pz), rotation);
+            let bottom = crate::contact::height_above_table(&shape, &pose);
+            if bottom < -1e-4 {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("position_m"),
+                    format!(
+                        "the object reaches {:.4} m below the table top (y = 0); objects must rest on or above it",
+                        -bottom
+                    ),
+                ));
+            }
+            objects.push(SceneObject {
+                name: o.name.clone(),
+                kind,
+                shape,
+                pose,
+                mass_kg: o.mass_kg,
+                material: o.material.clone(),
+            });
+        }
+        let mut hands = Vec::with_capacity(spec.hands.len());
+        for (i, h) in spec.hands.iter().enumerate() {
+            let f = |name: &str| format!("hands[{i}].{name}");
+            if spec.hands[..i].iter().any(|p| p.name == h.name) {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("name"),
+                    format!("duplicate hand name {:?}", h.name),
+                ));
+            }
+            if h.name.is_empty()
+                || !h
+                    .name
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+            {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("name"),
+                    format!(
+                        "must be non-empty ASCII letters, digits, '_' or '-' (it names a file), got {:?}",
+                        h.name
+                    ),
+                ));
+            }
+            let hand = HandDimensions {
+                length: c.positive(&f("hand_length_m"), h.hand_length_m, "metres")?,
+                breadth: c.positive(&f("hand_breadth_m"), h.hand_breadth_m, "metres")?,
+            };
+            if hand.breadth >= hand.length {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("hand_breadth_m"),
+                    format!(
+                        "must be smaller than hand_length_m {}, got {}",
+                        hand.length, hand.breadth
+                    ),
+                ));
+            }
+            let arm = ArmDimensions {
+                upper_arm: c.positive(&f("upper_arm_m"), h.upper_arm_m, "metres")?,
+                forearm: c.positive(&f("forearm_m"), h.forearm_m, "metres")?,
+            };
+            let (sx, sy, sz) = h.shoulder_m;
+            c.finite(&f("shoulder_m"), &[sx, sy, sz])?;
+            if sy <= 0.0 {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("shoulder_m"),
+                    format!("the shoulder must be above the table top (y > 0), got y = {sy}"),
+                ));
+            }
+            c.finite(&f("facing_deg"), &[h.facing_deg])?;
+            c.finite(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
+            c.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
+            let object = objects.iter().position(|o| o.name == h.object).ok_or_else(|| {
+                GraspError::invalid(
+                    origin,
+                    f("object"),
+                    format!("names no object in `objects`: {:?}", h.object),
+                )
+            })?;
+            let (task, goal) = match &h.task {
+                TaskSpec::Attributes(a) => (*a, None),
+                TaskSpec::Goal(g) => {
+                    let t = knowledge.task(g).ok_or_else(|| {
+                        let known: Vec<&str> = knowledge.tasks.keys().map(String::as_str).collect();
+                        GraspError::invalid(
+                            origin,
+                            f("task"),
+                            format!("unknown task goal {g:?}; known goals: {}", known.join(", ")),
+                        )
+                    })?;
+                    (
+                        TaskAttributes {
+                            force: t.force,
+                            precision: t.precision,
+                        },
+                        Some(g.clone()),
+                    )
+                }
+            };
+            hands.push(SceneHand {
+                name: h.name.clone(),
+                side: h.side,
+                hand,
+                arm,
+                base: Pose::new(Vec3::new(sx, sy, sz), Quat::from_rotation_y(h.facing_deg.to_radians())),
+                start_xz: h.start_m,
+                start_yaw: h.start_yaw_deg.to_radians(),
+                object,
+                task,
+                goal,
+            });
+        }
+        Ok(Scene {
+            name: spec.name.clone(),
+            duration_s: spec.duration_s,
+            reach_s: spec.duration_s * spec.reach_fraction,
+            tick_hz: spec.tick_rate_hz,
+            ticks_per_keyframe: ratio.round() as u32,
+            apex_height_m: spec.apex_height_m,
+            close_speed: spec.close_speed_deg_s.to_radians(),
+            objects,
+            hands,
+            knowledge,
+        })
+    }
+}

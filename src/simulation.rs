@@ -1,0 +1,322 @@
+//! Spawns a validated scene into a World (hands, joints, segments, objects as
+//! entities), steps the schedule tick by tick, and collects the report and the
+//! keyframe sequences.
+
+use crate::components::*;
+use crate::contact::{height_above_table, signed_distance};
+use crate::hand_model::build_skeleton;
+use crate::pose::Pose;
+use crate::report::{ContactReport, DigitReport, HandReport, Report};
+use crate::scene::Scene;
+use crate::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
+use crate::skeleton::SkeletonModel;
+use crate::systems::build_schedule;
+use crate::wrap::StopCause;
+use bevy_ecs::prelude::*;
+use glam::{Quat, Vec3};
+use std::sync::Arc;
+
+/// A segment this close to the object at the end counts as a contact, metres.
+pub const CONTACT_REPORT_M: f32 = 0.001;
+/// Clearance of the lowest segment above the table in the start posture, metres.
+pub const START_CLEARANCE_M: f32 = 0.0005;
+
+/// A running scene.
+pub struct Simulation {
+    pub world: World,
+    pub schedule: Schedule,
+    pub scene_name: String,
+    /// Hand root entities in scene order.
+    pub hands: Vec<Entity>,
+    /// Ticks in the whole run (inclusive of tick 0).
+    pub total_ticks: u64,
+}
+
+/// Start wrist pose: palm down, fingers along `yaw`, lowest segment just above the table.
+pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
+    let rotation = Quat::from_rotation_y(yaw);
+    let wrist = Pose::new(Vec3::new(xz.0, 0.0, xz.1), rotation);
+    let q = model.neutral_state();
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    model.hand_poses_from_wrist(&wrist, &q, &mut poses);
+    let lowest = (0..model.segments.len())
+        .map(|s| height_above_table(&model.segments[s].shape, &model.segment_pose(s, &poses)))
+        .fold(f32::INFINITY, f32::min);
+    Pose::new(Vec3::new(xz.0, START_CLEARANCE_M - lowest, xz.1), rotation)
+}
+
+impl Simulation {
+    pub fn new(scene: &Scene) -> Simulation {
+        let mut world = World::new();
+        let dt = 1.0 / scene.tick_hz;
+        world.insert_resource(SimClock {
+            tick: 0,
+            dt,
+            ticks_per_keyframe: scene.ticks_per_keyframe,
+            reach_s: scene.reach_s,
+            duration_s: scene.duration_s,
+            apex_height_m: scene.apex_height_m,
+            close_speed: scene.close_speed,
+        });
+        world.insert_resource(Knowledge(scene.knowledge.clone()));
+        let objects: Vec<Entity> = scene
+            .objects
+            .iter()
+            .map(|o| {
+                world
+                    .spawn((
+                        GraspObject {
+                            name: o.name.clone(),
+                            kind: o.kind,
+                            shape: o.shape,
+                            mass_kg: o.mass_kg,
+                            material: o.material.clone(),
+                        },
+                        GlobalPose(o.pose),
+                    ))
+                    .id()
+            })
+            .collect();
+        let hands = scene
+            .hands
+            .iter()
+            .map(|h| {
+                let model = Arc::new(build_skeleton(&h.hand, &h.arm, h.side));
+                let start = start_pose(&model, h.start_xz, h.start_yaw);
+                let root = world
+                    .spawn((
+                        Hand {
+                            name: h.name.clone(),
+                            base: h.base,
+                            object: objects[h.object],
+                            start,
+                        },
+                        Task {
+                            attributes: h.task,
+                            goal: h.goal.clone(),
+                        },
+                        Phase::Planning,
+                        IkStatus::default(),
+                        Recording::default(),
+                    ))
+                    .id();
+                let q = model.neutral_state();
+                let mut joints = Vec::with_capacity(model.joints.len());
+                for def in &model.joints {
+                    let parent = def.parent.map_or(root, |p| joints[p]);
+                    let mut angles = [0.0; 3];
+                    angles[..def.dofs.len()].copy_from_slice(&q[def.first_dof..def.first_dof + def.dofs.len()]);
+                    joints.push(
+                        world
+                            .spawn((
+                                Joint {
+                                    def: def.clone(),
+                                    angles,
+                                },
+                                GlobalPose::default(),
+                                ChildOf(parent),
+                            ))
+                            .id(),
+                    );
+                }
+                let segments = model
+                    .segments
+                    .iter()
+                    .map(|s| {
+                        world
+                            .spawn((
+                                Segment {
+                                    name: s.name.clone(),
+                                    kind: s.kind,
+                                    local: s.local,
+                                    shape: s.shape,
+                                },
+                                GlobalPose::default(),
+                                ChildOf(joints[s.joint]),
+                            ))
+                            .id()
+                    })
+                    .collect();
+                world.entity_mut(root).insert(Skeleton {
+                    model,
+                    joints,
+                    segments,
+                });
+                root
+            })
+            .collect();
+        Simulation {
+            world,
+            schedule: build_schedule(),
+            scene_name: scene.name.clone(),
+            hands,
+            total_ticks: (scene.duration_s * scene.tick_hz).round() as u64 + 1,
+        }
+    }
+
+    /// Runs one tick.
+    pub fn step(&mut self) {
+        self.schedule.run(&mut self.world);
+        self.world.resource_mut::<SimClock>().tick += 1;
+    }
+
+    /// Runs the whole scene; hands still closing at the end fail as "not_closed".
+    pub fn run(&mut self) {
+        while self.world.resource::<SimClock>().tick < self.total_ticks {
+            self.step();
+        }
+        let mut q = self.world.query::<&mut Phase>();
+        for mut phase in q.iter_mut(&mut self.world) {
+            if matches!(*phase, Phase::Reaching | Phase::Enclosing) {
+                *phase = Phase::Failed {
+                    kind: FailureKind::NotClosed,
+                    reason: "the digits had not all stopped when the scene's duration ran out".into(),
+                };
+            }
+        }
+    }
+
+    /// The report of every hand, in scene order.
+    pub fn report(&self) -> Report {
+        let w = &self.world;
+        let hands = self.hands.iter().map(|&e| self.hand_report(e)).collect();
+        Report {
+            scene: self.scene_name.clone(),
+            ticks: w.resource::<SimClock>().tick,
+            hands,
+        }
+    }
+
+    fn hand_report(&self, e: Entity) -> HandReport {
+        let w = &self.world;
+        let hand = w.get::<Hand>(e).expect("hand");
+        let skel = w.get::<Skeleton>(e).expect("skeleton");
+        let phase = w.get::<Phase>(e).expect("phase");
+        let rec = w.get::<Recording>(e).expect("recording");
+        let ik = w.get::<IkStatus>(e).expect("ik");
+        let choice = w.get::<GraspChoice>(e);
+        let plan = w.get::<GraspPlan>(e);
+        let wrap = w.get::<WrapState>(e);
+        let object = w.get::<GraspObject>(hand.object).expect("object");
+        let opose = w.get::<GlobalPose>(hand.object).expect("object pose").0;
+        let (outcome, reason) = match phase {
+            Phase::Holding => ("grasped".to_string(), String::new()),
+            Phase::Failed { kind, reason } => (kind.name().to_string(), reason.clone()),
+            other => (format!("{other:?}").to_lowercase(), String::new()),
+        };
+        let moved = !matches!(phase, Phase::Failed { .. }) || !rec.keyframes.is_empty();
+        let contacts = if moved {
+            skel.segments
+                .iter()
+                .filter_map(|&s| {
+                    let seg = w.get::<Segment>(s)?;
+                    let pose = w.get::<GlobalPose>(s)?;
+                    let d = signed_distance(&seg.shape, &pose.0, &object.shape, &opose);
+                    (d <= CONTACT_REPORT_M).then(|| ContactReport {
+                        segment: seg.name.clone(),
+                        distance_m: d,
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let (opposition, grasp, thumb, rule, trace) = match choice {
+            Some(c) => (
+                c.opposition.name().to_string(),
+                c.grasp.name().to_string(),
+                c.thumb.name().to_string(),
+                c.rule.clone(),
+                c.trace.clone(),
+            ),
+            None => Default::default(),
+        };
+        let vf2 = plan
+            .map(|p| {
+                p.closing
+                    .iter()
+                    .filter(|d| **d != crate::skeleton::Digit::Thumb)
+                    .map(|d| d.name().to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let digits = wrap
+            .map(|w| {
+                w.digits
+                    .iter()
+                    .map(|d| DigitReport {
+                        digit: d.digit.name().to_string(),
+                        stopped_by: d.stopped_by.map(|c| match c {
+                            StopCause::Object => "object".to_string(),
+                            StopCause::Table => "table".to_string(),
+                            StopCause::Limit => "limit".to_string(),
+                        }),
+                        stiffened: d.stiffened,
+                        coupling_kept: !d.coupling_broken,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let (pos_err, ang_err) = ik.arrival.unwrap_or((ik.position_error_m, ik.angle_error_rad));
+        HandReport {
+            name: hand.name.clone(),
+            object: object.name.clone(),
+            outcome,
+            reason,
+            opposition,
+            grasp,
+            thumb,
+            vf2,
+            rule,
+            rule_trace: trace,
+            opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),
+            contacts,
+            digits,
+            max_penetration_m: rec.max_penetration_m,
+            min_table_clearance_m: if rec.keyframes.is_empty() {
+                0.0
+            } else {
+                rec.min_table_clearance_m
+            },
+            joint_limit_violations: rec.joint_limit_violations,
+            wrist_position_error_m: pos_err,
+            wrist_angle_error_deg: ang_err.to_degrees(),
+            keyframes: rec.keyframes.len(),
+            duration_s: rec.keyframes.last().map_or(0.0, |k| k.time),
+        }
+    }
+
+    /// The recorded sequence of every hand that moved, by hand name.
+    pub fn sequences(&self) -> Vec<(String, Sequence)> {
+        let w = &self.world;
+        self.hands
+            .iter()
+            .filter_map(|&e| {
+                let hand = w.get::<Hand>(e)?;
+                let rec = w.get::<Recording>(e)?;
+                if rec.keyframes.is_empty() {
+                    return None;
+                }
+                let skel = w.get::<Skeleton>(e)?;
+                let object = w.get::<GraspObject>(hand.object)?;
+                let opose = w.get::<GlobalPose>(hand.object)?;
+                Some((
+                    hand.name.clone(),
+                    Sequence {
+                        version: SEQUENCE_VERSION,
+                        hand: hand.name.clone(),
+                        units: "metres, seconds, radians".into(),
+                        base: hand.base,
+                        skeleton: (*skel.model).clone(),
+                        objects: vec![SequenceObject {
+                            name: object.name.clone(),
+                            shape: object.shape,
+                            pose: opose.0,
+                        }],
+                        keyframes: rec.keyframes.clone(),
+                    },
+                ))
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,233 @@
+//! The kinematic skeleton of one arm and hand: joint definitions (offsets, rest
+//! rotations, DOF axes and limits), ellipsoid segments, and forward kinematics
+//! over a flat joint-angle state vector. Pure data and maths; no World.
+
+use crate::contact::ContactShape;
+use crate::pose::Pose;
+use glam::{Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Which hand: the left is the right mirrored through the hand's local z = 0 plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Side {
+    Right,
+    Left,
+}
+
+/// The five digits, thumb first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Digit {
+    Thumb,
+    Index,
+    Middle,
+    Ring,
+    Little,
+}
+
+impl Digit {
+    pub const ALL: [Digit; 5] = [Digit::Thumb, Digit::Index, Digit::Middle, Digit::Ring, Digit::Little];
+    pub const FINGERS: [Digit; 4] = [Digit::Index, Digit::Middle, Digit::Ring, Digit::Little];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Digit::Thumb => "thumb",
+            Digit::Index => "index",
+            Digit::Middle => "middle",
+            Digit::Ring => "ring",
+            Digit::Little => "little",
+        }
+    }
+
+    /// Row in the anthropometric tables.
+    pub fn row(self) -> usize {
+        self as usize
+    }
+}
+
+/// One rotational degree of freedom of a joint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dof {
+    /// Name in the state vector, e.g. "index_mcp_flex".
+    pub name: String,
+    /// Rotation axis, unit, in the joint's rest frame (after the parent's DOFs
+    /// that come before it in `Joint::dofs`).
+    pub axis: Vec3,
+    /// Lower limit, radians.
+    pub min: f32,
+    /// Upper limit, radians.
+    pub max: f32,
+}
+
+impl Dof {
+    pub fn clamp(&self, angle: f32) -> f32 {
+        angle.clamp(self.min, self.max)
+    }
+}
+
+/// A joint of the skeleton: a frame placed at `offset` in its parent's frame,
+/// turned by `rest`, then by each DOF in order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JointDef {
+    /// e.g. "index_pip".
+    pub name: String,
+    /// Index of the parent joint in `SkeletonModel::joints` (None for the root).
+    pub parent: Option<usize>,
+    /// Joint centre in the parent joint's frame, metres.
+    pub offset: Vec3,
+    /// Rest rotation relative to the parent frame.
+    pub rest: Quat,
+    /// Degrees of freedom, applied in this order (1..=3).
+    pub dofs: Vec<Dof>,
+    /// Index of this joint's first DOF in the state vector.
+    pub first_dof: usize,
+}
+
+impl JointDef {
+    /// Local pose for the given angles (radians, one per DOF).
+    pub fn local_pose(&self, angles: &[f32]) -> Pose {
+        let mut r = self.rest;
+        for (dof, &a) in self.dofs.iter().zip(angles) {
+            r *= Quat::from_axis_angle(dof.axis, a);
+        }
+        Pose::new(self.offset, r.normalize())
+    }
+}
+
+/// What a segment is, for reports and contact bookkeeping.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum SegmentKind {
+    Palm,
+    /// A digit's bone: 0 = proximal-most (thumb metacarpal, finger proximal
+    /// phalanx), 1 = next, 2 = distal phalanx.
+    Phalanx(Digit, u8),
+}
+
+/// A rigid solid attached to a joint: the palm or one phalanx.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentDef {
+    /// e.g. "index_middle", "thumb_distal", "palm".
+    pub name: String,
+    pub kind: SegmentKind,
+    /// Joint the segment moves with.
+    pub joint: usize,
+    /// Shape centre and axes in the joint's frame, metres.
+    pub local: Pose,
+    pub shape: ContactShape,
+}
+
+/// One digit's chain: its three joints proximal to distal, its three segments,
+/// and the fingertip in the distal joint's frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DigitChain {
+    pub digit: Digit,
+    /// [CMC, MCP, IP] for the thumb; [MCP, PIP, DIP] for a finger.
+    pub joints: [usize; 3],
+    /// Segment indices, proximal to distal.
+    pub segments: [usize; 3],
+    /// Fingertip in the distal joint's frame, metres.
+    pub tip: Vec3,
+}
+
+/// A whole arm + hand: joints in topological order (parents first).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SkeletonModel {
+    pub side: Side,
+    pub joints: Vec<JointDef>,
+    pub segments: Vec<SegmentDef>,
+    pub digits: [DigitChain; 5],
+    /// Index of the wrist joint (the hand's root).
+    pub wrist: usize,
+    /// Indices of the arm joints driven by IK (shoulder, elbow, wrist).
+    pub arm_joints: [usize; 3],
+    /// Palm segment index.
+    pub palm: usize,
+    /// Total number of DOFs (length of the state vector).
+    pub dof_count: usize,
+}
+
+impl SkeletonModel {
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.joints
+            .iter()
+            .flat_map(|j| j.dofs.iter().enumerate().map(|(k, d)| (j.first_dof + k, d)))
+            .find(|(_, d)| d.name == name)
+            .map(|(i, _)| i)
+    }
+
+    /// The DOF at state index `i`.
+    pub fn dof(&self, i: usize) -> &Dof {
+        let j = self
+            .joints
+            .iter()
+            .rfind(|j| j.first_dof <= i && !j.dofs.is_empty())
+            .expect("dof index in range");
+        &j.dofs[i - j.first_dof]
+    }
+
+    /// All DOFs in state-vector order.
+    pub fn dofs(&self) -> impl Iterator<Item = &Dof> {
+        self.joints.iter().flat_map(|j| j.dofs.iter())
+    }
+
+    /// A state vector of zeros (arm straight forward, hand flat), clamped into limits.
+    pub fn neutral_state(&self) -> Vec<f32> {
+        self.dofs().map(|d| d.clamp(0.0)).collect()
+    }
+
+    /// Angles of joint `j` within the state vector.
+    pub fn joint_angles<'a>(&self, j: usize, q: &'a [f32]) -> &'a [f32] {
+        let def = &self.joints[j];
+        &q[def.first_dof..def.first_dof + def.dofs.len()]
+    }
+
+    /// World poses of all joints, given the skeleton root's world pose `base`.
+    pub fn joint_poses(&self, base: &Pose, q: &[f32], out: &mut Vec<Pose>) {
+        out.clear();
+        for (j, def) in self.joints.iter().enumerate() {
+            let parent = def.parent.map_or(*base, |p| out[p]);
+            out.push(parent.mul(&def.local_pose(self.joint_angles(j, q))));
+        }
+    }
+
+    /// World pose of a segment given its joint's world pose.
+    pub fn segment_pose(&self, s: usize, joint_poses: &[Pose]) -> Pose {
+        let seg = &self.segments[s];
+        joint_poses[seg.joint].mul(&seg.local)
+    }
+
+    /// World position of a digit's tip.
+    pub fn tip_position(&self, digit: Digit, joint_poses: &[Pose]) -> Vec3 {
+        let chain = &self.digits[digit.row()];
+        joint_poses[chain.joints[2]].transform_point(chain.tip)
+    }
+
+    /// Poses of the joints of the wrist's subtree for a given wrist world pose,
+    /// written into `out` at their joint indices (other entries untouched).
+    /// Lets the grasp algorithms move fingers without re-running the arm.
+    pub fn hand_poses_from_wrist(&self, wrist_pose: &Pose, q: &[f32], out: &mut [Pose]) {
+        out[self.wrist] = *wrist_pose;
+        for (j, def) in self.joints.iter().enumerate().skip(self.wrist + 1) {
+            if let Some(p) = def.parent {
+                out[j] = out[p].mul(&def.local_pose(self.joint_angles(j, q)));
+            }
+        }
+    }
+
+    /// Number of DOFs of the hand proper (wrist and below).
+    pub fn hand_dof_count(&self) -> usize {
+        self.joints[self.wrist..].iter().map(|j| j.dofs.len()).sum()
+    }
+
+    /// Count of state entries outside their limits by more than `tol` radians.
+    pub fn limit_violations(&self, q: &[f32], tol: f32) -> usize {
+        self.dofs()
+            .zip(q)
+            .filter(|(d, a)| **a < d.min - tol || **a > d.max + tol)
+            .count()
+    }
+}

@@ -1,0 +1,274 @@
+//! The reach path (thesis section 4.2.2): a parabola in the vertical plane through
+//! start, apex height and end, straight in plan view, then a short approach along
+//! the palm normal; held as a cubic Hermite spline, timed with a minimum-jerk
+//! profile, with the hand's orientation turned by quaternion slerp.
+
+use crate::pose::Pose;
+use glam::{Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// One spline knot: position and tangent with respect to the path parameter s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Knot {
+    /// Path parameter in [0, 1].
+    pub s: f32,
+    /// Wrist position, world, metres.
+    pub position: Vec3,
+    /// dp/ds, world, metres per unit s.
+    pub tangent: Vec3,
+}
+
+/// A C1 cubic Hermite spline through knots at increasing s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Spline {
+    pub knots: Vec<Knot>,
+}
+
+impl Spline {
+    /// Position at parameter s (clamped to [0, 1]).
+    pub fn position(&self, s: f32) -> Vec3 {
+        let s = s.clamp(0.0, 1.0);
+        let k = &self.knots;
+        let i = k.partition_point(|n| n.s <= s).clamp(1, k.len() - 1) - 1;
+        let (a, b) = (&k[i], &k[i + 1]);
+        let h = b.s - a.s;
+        let u = ((s - a.s) / h).clamp(0.0, 1.0);
+        let (u2, u3) = (u * u, u * u * u);
+        let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+        let h10 = u3 - 2.0 * u2 + u;
+        let h01 = -2.0 * u3 + 3.0 * u2;
+        let h11 = u3 - u2;
+        a.position * h00 + a.tangent * (h10 * h) + b.position * h01 + b.tangent * (h11 * h)
+    }
+
+    /// Catmull-Rom spline through the given points (tangents from neighbours),
+    /// with s proportional to chord length. Used for user-edited control points.
+    pub fn through_points(points: &[Vec3]) -> Spline {
+        let mut acc = vec![0.0f32];
+        for w in points.windows(2) {
+            acc.push(acc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length().max(1e-9));
+        }
+        let total = *acc.last().unwrap_or(&1.0);
+        let s: Vec<f32> = acc.iter().map(|a| a / total).collect();
+        let n = points.len();
+        let knots = (0..n)
+            .map(|i| {
+                let (lo, hi) = (i.saturating_sub(1), (i + 1).min(n - 1));
+                let tangent = (points[hi] - points[lo]) / (s[hi] - s[lo]).max(1e-9);
+                Knot {
+                    s: s[i],
+                    position: points[i],
+                    tangent,
+                }
+            })
+            .collect();
+        Spline { knots }
+    }
+}
+
+/// Inputs of the default reach path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReachSpec {
+    pub start: Pose,
+    pub end: Pose,
+    /// Apex height of the parabola above the table top (world y), metres.
+    pub apex_height: f32,
+    /// Length of the final straight approach along `approach_dir`, metres.
+    pub approach_distance: f32,
+    /// Unit direction the wrist moves in during the final approach (world).
+    pub approach_dir: Vec3,
+    /// Movement time, seconds.
+    pub duration: f32,
+}
+
+/// A timed wrist path: position spline plus orientation keyed on s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    pub spline: Spline,
+    pub start_rotation: Quat,
+    pub end_rotation: Quat,
+    /// Orientation reaches `end_rotation` at this s (the approach keeps it).
+    pub rotation_done_s: f32,
+    /// Movement time, seconds.
+    pub duration: f32,
+    /// Apex height above the table, metres (as requested).
+    pub apex_height: f32,
+}
+
+/// Minimum-jerk time scaling (Flash & Hogan 1985): s(tau) = 10t^3 - 15t^4 + 6t^5.
+pub fn minimum_jerk(tau: f32) -> f32 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+/// Why the default path cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrajectoryError {
+    #[error("apex height {apex_m:.3} m must be above both ends of the path ({highest_m:.3} m)")]
+    ApexTooLow { apex_m: f32, highest_m: f32 },
+}
+
+impl Trajectory {
+    /// The thesis's parabola from `start` to the pre-grasp point
+    /// (`end` backed off along the approach), then the straight approach.
+    pub fn reach(spec: &ReachSpec) -> Result<Trajectory, TrajectoryError> {
+        let p0 = spec.start.translation;
+        let p_end = spec.end.translation;
+        let p1 = p_end - spec.approach_dir * spec.approach_distance;
+        let h = spec.apex_height;
+        let highest = p0.y.max(p1.y);
+        if h <= highest + 1e-4 {
+            return Err(TrajectoryError::ApexTooLow {
+                apex_m: h,
+                highest_m: highest,
+            });
+        }
+        // y(u) = h - k (u - u*)^2 with y(0) = y0, y(1) = y1, max h at u*.
+        let (a0, a1) = ((h - p0.y).sqrt(), (h - p1.y).sqrt());
+        let u_star = a0 / (a0 + a1);
+        let k = (h - p0.y) / (u_star * u_star);
+        let horiz = Vec3::new(p1.x - p0.x, 0.0, p1.z - p0.z);
+        // The parabola covers s in [0, s_p]; the approach covers [s_p, 1],
+        // split in proportion to path length so the speed stays continuous-ish.
+        let para_len = horiz.length() + 2.0 * (h - p0.y) + (h - p1.y).max(0.0);
+        let s_p = para_len / (para_len + spec.approach_distance);
+        let at = |u: f32| -> Knot {
+            let pos = Vec3::new(p0.x, 0.0, p0.z) + horiz * u + Vec3::Y * (h - k * (u - u_star).powi(2));
+            let d_du = horiz + Vec3::Y * (-2.0 * k * (u - u_star));
+            Knot {
+                s: u * s_p,
+                position: pos,
+                tangent: d_du / s_p,
+            }
+        };
+        let mut knots: Vec<Knot> = [0.0, 0.5 * u_star, u_star, 0.5 * (u_star + 1.0), 1.0]
+            .into_iter()
+            .map(at)
+            .collect();
+        if spec.approach_distance > 1e-6 {
+            let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
+            knots.push(Knot {
+                s: 1.0,
+                position: p_end,
+                tangent: dir,
+            });
+        }
+        Ok(Trajectory {
+            spline: Spline { knots },
+            start_rotation: spec.start.rotation,
+            end_rotation: spec.end.rotation,
+            rotation_done_s: s_p * 0.85,
+            duration: spec.duration,
+            apex_height: h,
+        })
+    }
+
+    /// A path through user-edited control points (the thesis's spline editor).
+    pub fn through(points: &[Vec3], start_rotation: Quat, end_rotation: Quat, duration: f32) -> Trajectory {
+        Trajectory {
+            spline: Spline::through_points(points),
+            start_rotation,
+            end_rotation,
+            rotation_done_s: 0.85,
+            duration,
+            apex_height: points.iter().fold(f32::MIN, |m, p| m.max(p.y)),
+        }
+    }
+
+    /// Path parameter at time t seconds after the start.
+    pub fn s_at(&self, t: f32) -> f32 {
+        minimum_jerk(t / self.duration)
+    }
+
+    /// Desired wrist pose at time t seconds.
+    pub fn pose_at(&self, t: f32) -> Pose {
+        let s = self.s_at(t);
+        let r = (s / self.rotation_done_s).clamp(0.0, 1.0);
+        // Smoothstep so the turn starts and ends gently.
+        let r = r * r * (3.0 - 2.0 * r);
+        let mut end = self.end_rotation;
+        if self.start_rotation.dot(end) < 0.0 {
+            end = -end;
+        }
+        Pose::new(self.spline.position(s), self.start_rotation.slerp(end, r).normalize())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> ReachSpec {
+        ReachSpec {
+            start: Pose::from_translation(Vec3::new(0.3, 0.02, 0.25)),
+            end: Pose::new(Vec3::new(0.4, 0.15, 0.1), Quat::from_rotation_x(1.57)),
+            apex_height: 0.25,
+            approach_distance: 0.04,
+            approach_dir: -Vec3::Z,
+            duration: 1.2,
+        }
+    }
+
+    #[test]
+    fn parabola_reaches_apex_and_endpoints() {
+        let tr = Trajectory::reach(&spec()).unwrap();
+        let n = 2000;
+        let top = (0..=n)
+            .map(|i| tr.spline.position(i as f32 / n as f32).y)
+            .fold(f32::MIN, f32::max);
+        assert!((top - 0.25).abs() < 1e-4, "apex {top}");
+        assert!((tr.pose_at(0.0).translation - spec().start.translation).length() < 1e-6);
+        assert!((tr.pose_at(1.2).translation - spec().end.translation).length() < 1e-6);
+        let r = tr.pose_at(1.2).rotation;
+        assert!(crate::pose::rotation_angle_between(r, spec().end.rotation) < 1e-3);
+    }
+
+    #[test]
+    fn straight_in_plan_view_during_the_parabola() {
+        let s = spec();
+        let tr = Trajectory::reach(&s).unwrap();
+        let p0 = s.start.translation;
+        let p1 = s.end.translation - s.approach_dir * s.approach_distance;
+        let d = Vec3::new(p1.x - p0.x, 0.0, p1.z - p0.z).normalize();
+        let s_p = tr.spline.knots[4].s;
+        for i in 0..=100 {
+            let p = tr.spline.position(s_p * i as f32 / 100.0) - p0;
+            let off = Vec3::new(p.x, 0.0, p.z).cross(d).length();
+            assert!(off < 1e-5, "plan-view deviation {off} m");
+        }
+    }
+
+    #[test]
+    fn apex_below_the_ends_is_rejected() {
+        let mut s = spec();
+        s.apex_height = 0.1;
+        assert!(matches!(Trajectory::reach(&s), Err(TrajectoryError::ApexTooLow { .. })));
+    }
+
+    #[test]
+    fn control_point_spline_interpolates_its_points() {
+        let pts = [
+            Vec3::ZERO,
+            Vec3::new(0.1, 0.2, 0.0),
+            Vec3::new(0.3, 0.25, 0.1),
+            Vec3::new(0.4, 0.1, 0.1),
+        ];
+        let sp = Spline::through_points(&pts);
+        for k in &sp.knots {
+            let p = sp.position(k.s);
+            assert!((p - k.position).length() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn minimum_jerk_is_monotone_and_bell_shaped() {
+        let mut last = 0.0;
+        for i in 0..=100 {
+            let s = minimum_jerk(i as f32 / 100.0);
+            assert!(s >= last - 1e-7);
+            last = s;
+        }
+        let v = |t: f32| (minimum_jerk(t + 1e-3) - minimum_jerk(t - 1e-3)) / 2e-3;
+        assert!(v(0.5) > v(0.2) && v(0.5) > v(0.8) && (v(0.5) - 1.875).abs() < 1e-2);
+    }
+}

@@ -1,0 +1,189 @@
+//! Closing a digit until it touches (thesis section 4.2.3, power grasp after
+//! Buchholz): joints flex proximal to distal, contact is tested on every segment
+//! the moving joint carries, and a segment that touches stops the joints
+//! proximal to it ("proximal stiffening"). Pure functions over a state vector.
+
+use crate::anthropometry::DIP_PER_PIP;
+use crate::contact::{ContactShape, height_above_table, signed_distance};
+use crate::pose::Pose;
+use crate::skeleton::{Digit, SkeletonModel};
+use serde::Serialize;
+
+/// A contact is declared when a moving segment comes this close, metres.
+pub const CONTACT_GAP_M: f32 = 0.0005;
+/// Bisection aims the final gap of a touching segment at this, metres.
+pub const TARGET_GAP_M: f32 = 0.00025;
+
+/// How a digit closes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WrapMode {
+    /// Fingers: MCP, then PIP with DIP = 2/3 PIP, then DIP alone after stiffening.
+    Finger,
+    /// Thumb abducted, wrapped like a finger: CMC, MCP, IP in turn.
+    ThumbWrapped,
+    /// Thumb adducted: MCP and IP extended, CMC flexes until the thumb touches.
+    ThumbCmcOnly,
+}
+
+/// What stopped a digit's last moving joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopCause {
+    Object,
+    Table,
+    Limit,
+}
+
+/// Progress of one digit.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DigitWrap {
+    pub digit: Digit,
+    #[serde(skip)]
+    pub mode: WrapMode,
+    /// Joint of the chain now flexing (0, 1, 2); 3 when done.
+    pub stage: u8,
+    /// What stopped the digit, once done.
+    pub stopped_by: Option<StopCause>,
+    /// Whether a segment touched before the one the moving joint drives (stiffening).
+    pub stiffened: bool,
+    /// Whether the DIP moved alone, breaking DIP = 2/3 PIP.
+    pub coupling_broken: bool,
+}
+
+impl DigitWrap {
+    pub fn new(digit: Digit, mode: WrapMode) -> Self {
+        DigitWrap {
+            digit,
+            mode,
+            stage: 0,
+            stopped_by: None,
+            stiffened: false,
+            coupling_broken: false,
+        }
+    }
+    pub fn done(&self) -> bool {
+        self.stage >= 3
+    }
+}
+
+/// The surroundings a digit closes against.
+pub struct WrapScene<'a> {
+    pub model: &'a SkeletonModel,
+    /// World pose of the wrist joint.
+    pub wrist: Pose,
+    pub object: &'a ContactShape,
+    pub object_pose: Pose,
+}
+
+/// State index of the flexion DOF of chain joint `k` (its last DOF).
+pub fn flex_dof(model: &SkeletonModel, digit: Digit, k: usize) -> usize {
+    let j = &model.joints[model.digits[digit.row()].joints[k]];
+    j.first_dof + j.dofs.len() - 1
+}
+
+/// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2, cause).
+pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
+    let m = scene.model;
+    let chain = &m.digits[digit.row()];
+    let mut pose = scene.wrist;
+    let mut best = (f32::INFINITY, from, StopCause::Object);
+    for k in 0..3 {
+        let j = chain.joints[k];
+        pose = pose.mul(&m.joints[j].local_pose(m.joint_angles(j, q)));
+        if k < from {
+            continue;
+        }
+        let seg = &m.segments[chain.segments[k]];
+        let sp = pose.mul(&seg.local);
+        let d_obj = signed_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
+        let d_tab = height_above_table(&seg.shape, &sp);
+        if d_obj < best.0 {
+            best = (d_obj, k, StopCause::Object);
+        }
+        if d_tab < best.0 {
+            best = (d_tab, k, StopCause::Table);
+        }
+    }
+    best
+}
+
+/// Sets the flexion of stage `k` to `angle`, moving a coupled DIP along.
+fn set_stage_angle(model: &SkeletonModel, w: &DigitWrap, q: &mut [f32], k: usize, angle: f32) {
+    let i = flex_dof(model, w.digit, k);
+    let delta = angle - q[i];
+    q[i] = angle;
+    if w.mode == WrapMode::Finger && k == 1 && !w.coupling_broken {
+        let d = flex_dof(model, w.digit, 2);
+        q[d] = model.dof(d).clamp(q[d] + DIP_PER_PIP * delta);
+    }
+}
+
+fn on_contact(w: &mut DigitWrap, touched: usize, cause: StopCause) {
+    let k = w.stage as usize;
+    if touched > k {
+        w.stiffened = true;
+    }
+    if w.mode == WrapMode::ThumbCmcOnly || touched == 2 {
+        w.stage = 3;
+        w.stopped_by = Some(cause);
+        return;
+    }
+    w.stage = touched as u8 + 1;
+    if w.mode == WrapMode::Finger && w.stage == 2 {
+        // The middle phalanx touched: the PIP stiffens and the DIP goes on alone.
+        w.coupling_broken = true;
+    }
+}
+
+/// Advances one digit by at most `step` radians of its moving joint.
+pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
+    if w.done() {
+        return;
+    }
+    let m = scene.model;
+    let k = w.stage as usize;
+    let (gap, touched, cause) = digit_clearance(scene, w.digit, q, k);
+    if gap <= CONTACT_GAP_M {
+        on_contact(w, touched, cause);
+        return;
+    }
+    let i = flex_dof(m, w.digit, k);
+    let dof = m.dof(i);
+    let lo = q[i];
+    if lo >= dof.max - 1e-6 {
+        w.stage = if w.mode == WrapMode::ThumbCmcOnly {
+            3
+        } else {
+            w.stage + 1
+        };
+        if w.done() {
+            w.stopped_by = Some(StopCause::Limit);
+        }
+        return;
+    }
+    let hi = (lo + step).min(dof.max);
+    let mut trial = q.to_vec();
+    set_stage_angle(m, w, &mut trial, k, hi);
+    let (g_hi, _, _) = digit_clearance(scene, w.digit, &trial, k);
+    if g_hi > CONTACT_GAP_M {
+        q.copy_from_slice(&trial);
+        return;
+    }
+    // Bisect for the angle where the nearest moving segment is TARGET_GAP_M away.
+    let (mut a, mut b) = (lo, hi);
+    for _ in 0..24 {
+        let mid = 0.5 * (a + b);
+        trial.copy_from_slice(q);
+        set_stage_angle(m, w, &mut trial, k, mid);
+        if digit_clearance(scene, w.digit, &trial, k).0 > TARGET_GAP_M {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    trial.copy_from_slice(q);
+    set_stage_angle(m, w, &mut trial, k, a);
+    q.copy_from_slice(&trial);
+    let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
+    on_contact(w, touched, cause);
+}

@@ -1,0 +1,55 @@
+//! Stage 8, CaptureKeyframe: at constant intervals record each moving hand's
+//! state vector and root translation, and measure what the keyframe shows:
+//! penetration into the object and the table, and joint-limit violations.
+
+use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SimClock, Skeleton};
+use crate::contact::{height_above_table, signed_distance};
+use crate::sequence::Keyframe;
+use crate::systems::gather_state;
+use bevy_ecs::prelude::*;
+
+/// Tolerance on joint limits when counting violations, radians.
+pub const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
+
+pub fn capture_keyframe(
+    clock: Res<SimClock>,
+    mut hands: Query<(&Hand, &Skeleton, &Phase, &mut Recording)>,
+    joints: Query<&mut Joint>,
+    segments: Query<(&Segment, &GlobalPose)>,
+    objects: Query<(&GraspObject, &GlobalPose)>,
+) {
+    if clock.tick % u64::from(clock.ticks_per_keyframe) != 0 || clock.time() > clock.duration_s + 1e-4 {
+        return;
+    }
+    let mut q = Vec::new();
+    for (hand, skel, phase, mut rec) in &mut hands {
+        if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
+            continue;
+        }
+        let Ok((object, opose)) = objects.get(hand.object) else {
+            continue;
+        };
+        gather_state(skel, &joints, &mut q);
+        let mut deepest = 0f32;
+        let mut lowest = f32::INFINITY;
+        for &e in &skel.segments {
+            if let Ok((seg, pose)) = segments.get(e) {
+                let d = signed_distance(&seg.shape, &pose.0, &object.shape, &opose.0);
+                let h = height_above_table(&seg.shape, &pose.0);
+                deepest = deepest.max(-d).max(-h);
+                lowest = lowest.min(h);
+            }
+        }
+        if rec.keyframes.is_empty() {
+            rec.min_table_clearance_m = f32::INFINITY;
+        }
+        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
+        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
+        rec.joint_limit_violations += skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
+        rec.keyframes.push(Keyframe {
+            time: clock.time(),
+            angles: q.clone(),
+            root_translation: hand.base.translation,
+        });
+    }
+}

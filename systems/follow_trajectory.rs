@@ -1,0 +1,24 @@
+//! Stage 3, FollowTrajectory: move each reaching hand's desired wrist pose along
+//! its timed spline; on arrival the hand starts enclosing.
+
+use crate::components::{GraspPlan, Phase, SimClock, WristTarget};
+use bevy_ecs::prelude::*;
+
+pub fn follow_trajectory(clock: Res<SimClock>, mut hands: Query<(&GraspPlan, &mut WristTarget, &mut Phase)>) {
+    let t = clock.time();
+    for (plan, mut target, mut phase) in &mut hands {
+        if *phase != Phase::Reaching {
+            continue;
+        }
+        let duration = plan.trajectory.duration;
+        target.time = t.min(duration);
+        target.pose = if t >= duration {
+            plan.target
+        } else {
+            plan.trajectory.pose_at(t)
+        };
+        if t >= duration {
+            *phase = Phase::Enclosing;
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! The per-tick pipeline: one system per file, in run order. `GraspSystems` is
+//! the single set enum; `build_schedule` chains its variants once, with
+//! ambiguity detection as an error and the single-threaded executor.
+
+use crate::components::{Joint, Skeleton};
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
+
+pub mod capture_keyframe;
+pub mod follow_trajectory;
+pub mod infer_rules;
+pub mod preshape;
+pub mod propagate_poses;
+pub mod search_opposition;
+pub mod solve_ik;
+pub mod wrap_contact;
+
+/// The stages of one tick, in order:
+/// 1. InferRules: task + object attributes -> opposition, grasp kind, VFs, fired rule
+/// 2. SearchOpposition: choice -> opposable pair, target wrist pose, trajectory
+/// 3. FollowTrajectory: advance along the spline -> desired wrist pose
+/// 4. SolveIk: arm angles that meet that pose (position and orientation)
+/// 5. Preshape: fingers toward the grasp's shape while travelling
+/// 6. WrapContact: on arrival, close digits proximal -> distal until contact
+/// 7. PropagatePoses: global poses of joints and segments down the tree
+/// 8. CaptureKeyframe: record the state vector at constant intervals
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GraspSystems {
+    InferRules,
+    SearchOpposition,
+    FollowTrajectory,
+    SolveIk,
+    Preshape,
+    WrapContact,
+    PropagatePoses,
+    CaptureKeyframe,
+}
+
+/// The whole pipeline as one schedule.
+pub fn build_schedule() -> Schedule {
+    let mut schedule = Schedule::default();
+    schedule.set_build_settings(ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    });
+    schedule.set_executor(SingleThreadedExecutor::new());
+    schedule.configure_sets(
+        (
+            GraspSystems::InferRules,
+            GraspSystems::SearchOpposition,
+            GraspSystems::FollowTrajectory,
+            GraspSystems::SolveIk,
+            GraspSystems::Preshape,
+            GraspSystems::WrapContact,
+            GraspSystems::PropagatePoses,
+            GraspSystems::CaptureKeyframe,
+        )
+            .chain(),
+    );
+    schedule.add_systems((
+        infer_rules::infer_rules.in_set(GraspSystems::InferRules),
+        search_opposition::search_opposition.in_set(GraspSystems::SearchOpposition),
+        follow_trajectory::follow_trajectory.in_set(GraspSystems::FollowTrajectory),
+        solve_ik::solve_ik.in_set(GraspSystems::SolveIk),
+        preshape::preshape.in_set(GraspSystems::Preshape),
+        wrap_contact::wrap_contact.in_set(GraspSystems::WrapContact),
+        propagate_poses::propagate_poses.in_set(GraspSystems::PropagatePoses),
+        capture_keyframe::capture_keyframe.in_set(GraspSystems::CaptureKeyframe),
+    ));
+    schedule
+}
+
+/// Reads a hand's state vector (all DOFs, radians) from its joint entities.
+pub fn gather_state(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &mut Vec<f32>) {
+    q.clear();
+    for &e in &skeleton.joints {
+        if let Ok(j) = joints.get(e) {
+            q.extend_from_slice(&j.angles[..j.def.dofs.len()]);
+        }
+    }
+}
+
+/// Writes a state vector back to the joint entities.
+pub fn scatter_state(skeleton: &Skeleton, joints: &mut Query<&mut Joint>, q: &[f32]) {
+    for &e in &skeleton.joints {
+        if let Ok(mut j) = joints.get_mut(e) {
+            let n = j.def.dofs.len();
+            let first = j.def.first_dof;
+            let new = &q[first..first + n];
+            if j.angles[..n] != *new {
+                j.angles[..n].copy_from_slice(new);
+            }
+        }
+    }
+}

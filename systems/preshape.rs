@@ -1,0 +1,71 @@
+//! Stage 5, Preshape: while a hand travels, flex its fingers and swing its thumb
+//! toward the planned shape in 0.1 rad steps (thesis 4.2.4), spread over the
+//! reach, within joint limits, never stepping a digit into the object or table.
+
+use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
+use crate::ik::wrist_pose;
+use crate::skeleton::Digit;
+use crate::systems::{gather_state, scatter_state};
+use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
+use bevy_ecs::prelude::*;
+
+/// Size of one shaping step, radians (thesis: 0.1 rad).
+pub const PRESHAPE_STEP_RAD: f32 = 0.1;
+
+pub fn preshape(
+    clock: Res<SimClock>,
+    hands: Query<(&Hand, &Skeleton, &GraspPlan, &Phase)>,
+    objects: Query<(&GraspObject, &GlobalPose)>,
+    mut joints: Query<&mut Joint>,
+) {
+    let mut q = Vec::new();
+    for (hand, skel, plan, phase) in &hands {
+        if *phase != Phase::Reaching {
+            continue;
+        }
+        let Ok((object, opose)) = objects.get(hand.object) else {
+            continue;
+        };
+        let progress = (clock.time() / plan.trajectory.duration).clamp(0.0, 1.0);
+        gather_state(skel, &joints, &mut q);
+        let model = &skel.model;
+        let scene = WrapScene {
+            model,
+            wrist: wrist_pose(model, &hand.base, &q),
+            object: &object.shape,
+            object_pose: opose.0,
+        };
+        for &(i, goal) in &plan.preshape {
+            let due = goal * progress;
+            let behind = due - q[i];
+            let step = if progress >= 1.0 {
+                behind
+            } else if behind.abs() >= PRESHAPE_STEP_RAD - 1e-6 {
+                PRESHAPE_STEP_RAD.copysign(behind)
+            } else {
+                continue;
+            };
+            let old = q[i];
+            q[i] = model.dof(i).clamp(old + step);
+            if let Some(d) = digit_of(model, i)
+                && digit_clearance(&scene, d, &q, 0).0 <= CONTACT_GAP_M
+            {
+                q[i] = old;
+            }
+        }
+        scatter_state(skel, &mut joints, &q);
+    }
+}
+
+/// The digit whose chain holds state index `i`.
+fn digit_of(model: &crate::skeleton::SkeletonModel, i: usize) -> Option<Digit> {
+    model.digits.iter().find_map(|c| {
+        c.joints
+            .iter()
+            .any(|&j| {
+                let d = &model.joints[j];
+                (d.first_dof..d.first_dof + d.dofs.len()).contains(&i)
+            })
+            .then_some(c.digit)
+    })
+}

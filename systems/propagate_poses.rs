@@ -1,0 +1,35 @@
+//! Stage 7, PropagatePoses: global poses of joints and segments, walked down the
+//! ChildOf/Children hierarchy from each hand's root (the shoulder's base frame).
+
+use crate::components::{GlobalPose, Hand, Joint, Segment};
+use bevy_ecs::prelude::*;
+
+type Node<'a> = (
+    Option<&'a Joint>,
+    Option<&'a Segment>,
+    &'a mut GlobalPose,
+    Option<&'a Children>,
+);
+
+pub fn propagate_poses(hands: Query<(&Hand, &Children)>, mut nodes: Query<Node, Without<Hand>>) {
+    let mut stack = Vec::new();
+    for (hand, children) in &hands {
+        stack.extend(children.iter().map(|c| (c, hand.base)));
+        while let Some((e, parent)) = stack.pop() {
+            let Ok((joint, segment, mut global, kids)) = nodes.get_mut(e) else {
+                continue;
+            };
+            let pose = match (joint, segment) {
+                (Some(j), _) => parent.mul(&j.def.local_pose(&j.angles[..j.def.dofs.len()])),
+                (None, Some(s)) => parent.mul(&s.local),
+                (None, None) => continue,
+            };
+            if global.0 != pose {
+                global.0 = pose;
+            }
+            if let Some(kids) = kids {
+                stack.extend(kids.iter().map(|c| (c, pose)));
+            }
+        }
+    }
+}
