@@ -151,7 +151,7 @@ pub fn proximity(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pos
     let pos12 = ParryPose::from_parts(rel.translation * scale, rel.rotation);
     let ga = ScaledShape::new(a, scale);
     let gb = ScaledShape::new(b, scale);
-    let local = closest_points_scaled(&pos12, &ga, &gb);
+    let local = closest_points_scaled(&pos12, &ga, &gb, scale);
 
     Proximity {
         distance: local.distance / scale,
@@ -176,30 +176,123 @@ struct ScaledResult {
     point_b: Vec3,
 }
 
-/// Runs GJK (and EPA when the shapes overlap) on shapes already scaled to parry units;
-/// `pos12` is the pose of shape B in shape A's frame, in the same units.
-fn closest_points_scaled<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A, gb: &B) -> ScaledResult {
+/// Margin (metres) by which the polishing passes keep the shapes apart: GJK is run on a
+/// configuration whose gap is about this size, where its relative 1.1e-3 stopping tolerance
+/// amounts to ~1e-6 m.
+const POLISH_MARGIN_M: f32 = 1.0e-3;
+/// Improvement (metres) below which polishing stops.
+const POLISH_TOL_M: f32 = 1.0e-8;
+/// Maximum number of polishing passes (each is one GJK run).
+const POLISH_ITERS: usize = 4;
+
+/// Signed-distance query on shapes already scaled to parry units; `pos12` is the pose of shape
+/// B in shape A's frame (same units), `scale` the parry units per metre.
+///
+/// 1. Parry's GJK gives the gap and an axis, or reports an intersection, in which case parry's
+///    EPA gives the penetration axis.
+/// 2. That result is polished. For any unit axis `u` (A towards B),
+///    `sep(u) = min_B(u.x) - max_A(u.x)` is a lower bound on the signed distance, with
+///    equality at the optimal axis, and needs only two support points. Each polishing pass
+///    builds a configuration whose gap along `u` is exactly `POLISH_MARGIN`: A inflated by a ball
+///    of radius `rho = sep(u) - margin` when far apart (dist(A + ball(rho), B) = dist(A, B) - rho
+///    exactly), or B pushed out along `u` by `margin - sep(u)` when close or overlapping. GJK on
+///    that well-conditioned configuration gives a better axis `m`; `sep(m)` is evaluated on the
+///    original shapes. This is needed because parry's GJK stops at a *relative* tolerance of
+///    1.1e-3 (0.03 mm at 30 mm, whatever the units), misclassifies gaps below ~0.05 mm as
+///    touching or overlapping, and its EPA (absolute tolerance ~1e-5 here) stalls early on curved
+///    shapes.
+/// 3. When some axis proves separation the result is the tightest GJK witness pair (an upper
+///    bound, consistent with the lower bound to ~1e-6 m); otherwise it is `-min overlap`.
+fn closest_points_scaled<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A, gb: &B, scale: f32) -> ScaledResult {
+    let margin = POLISH_MARGIN_M * scale;
+    let tol = POLISH_TOL_M * scale;
     let init_dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
     let mut simplex = VoronoiSimplex::new();
+
+    // Best upper bound (witness pair: distance, on A, on B) and initial axis.
+    let mut upper: Option<(f32, Vec3, Vec3)> = None;
+    let mut axis = init_dir;
     match gjk_witnesses(pos12, ga, gb, init_dir, &mut simplex) {
-        Some((pa, pb)) => refine_gap(pos12, ga, gb, pa, pb),
-        None => match EPA::new().closest_points(pos12, ga, gb, &simplex) {
-            Some((pa, pb, normal)) => {
-                let depth = (pb - pa).dot(normal);
-                if depth.is_finite() && pa.is_finite() && pb.is_finite() {
-                    ScaledResult {
-                        distance: depth.min(0.0),
-                        point_a: pa,
-                        point_b: pb,
-                    }
-                } else {
-                    touching(pos12, &simplex)
+        Some((pa, pb)) => {
+            let d = (pb - pa).length();
+            upper = Some((d, pa, pb));
+            if d > 0.0 {
+                axis = (pb - pa) / d;
+            }
+        }
+        None => {
+            if let Some((_, _, normal)) = EPA::new().closest_points(pos12, ga, gb, &simplex) {
+                // EPA's normal points out of A, towards B. If EPA gave up (degenerate,
+                // touching), the polishing starts from the centre-to-centre axis instead.
+                if let Some(n) = normal.try_normalize() {
+                    axis = n;
                 }
             }
-            // Degenerate overlap (typically exact touching): report contact.
-            None => touching(pos12, &simplex),
+        }
+    }
+
+    let (mut best_sep, mut best_pa, mut best_pb) = separation(pos12, ga, gb, axis);
+    for _ in 0..POLISH_ITERS {
+        if let Some((d, _, _)) = upper
+            && d - best_sep <= tol
+        {
+            break;
+        }
+        let rho = (best_sep - margin).max(0.0);
+        let push = (margin - best_sep).max(0.0);
+        let shifted = ParryPose::from_parts(pos12.translation + axis * push, pos12.rotation);
+        let inflated = Inflated { inner: ga, margin: rho };
+        let Some((pa, pb)) = gjk_witnesses(&shifted, &inflated, gb, axis, &mut simplex) else {
+            break;
+        };
+        let gap = (pb - pa).length();
+        if !(gap > 0.0 && gap.is_finite()) {
+            break;
+        }
+        let m = (pb - pa) / gap;
+        // Back to the original configuration: B moves back by `push`; the inflated witness
+        // lies within `rho` of A, so `|pb - pa| + rho` still bounds the distance from above.
+        let pb = pb - axis * push;
+        let up = (pb - pa).length() + rho;
+        if upper.is_none_or(|(d, _, _)| up < d) {
+            upper = Some((up, pa - m * rho, pb));
+        }
+        let (sep, spa, spb) = separation(pos12, ga, gb, m);
+        if !(sep > best_sep + tol) {
+            if sep > best_sep {
+                (best_sep, best_pa, best_pb) = (sep, spa, spb);
+            }
+            break;
+        }
+        (best_sep, best_pa, best_pb, axis) = (sep, spa, spb, m);
+    }
+
+    if let Some((d, _, _)) = upper {
+        if d - best_sep > 1e-3 && best_sep > 0.0 {
+            eprintln!("DBG interval d {d} sep {best_sep}");
+        }
+    }
+    match upper {
+        Some((d, pa, pb)) if best_sep > 0.0 && d.is_finite() => ScaledResult {
+            distance: d.max(best_sep),
+            point_a: pa,
+            point_b: pb,
+        },
+        _ => ScaledResult {
+            distance: best_sep.min(0.0),
+            point_a: best_pa,
+            point_b: best_pb,
         },
     }
+}
+
+/// Separation of the shapes along the unit axis `u` (A's frame, pointing from A towards B):
+/// `min over B of u.x - max over A of u.x`, with the two support points (on A, on B). It is a
+/// lower bound on the signed distance for every `u`, and equals it at the optimal axis.
+fn separation<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A, gb: &B, u: Vec3) -> (f32, Vec3, Vec3) {
+    let pa = ga.local_support_point(u);
+    let pb = gb.support_point(pos12, -u);
+    ((pb - pa).dot(u), pa, pb)
 }
 
 /// One parry GJK run. Returns witness points (on A, on B; A's frame) when the shapes are apart,
@@ -228,6 +321,7 @@ fn gjk_witnesses<A: SupportMap, B: SupportMap>(
         // iteration cap: the current simplex still gives an upper bound and its witnesses.
         GJKResult::Proximity(_) | GJKResult::NoIntersection(_) => None,
     };
+    // Parry stores barycentric coordinates only for simplices of dimension < 3.
     let simplex_pair = (simplex.dimension() < 3).then(|| simplex_witnesses(simplex));
     let gap = |p: &(Vec3, Vec3)| {
         let d = (p.1 - p.0).length();
@@ -240,45 +334,18 @@ fn gjk_witnesses<A: SupportMap, B: SupportMap>(
     }
 }
 
-/// Fraction of the first GJK distance by which shape A is inflated for the refinement pass.
-static DEBUG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-static REFINE_FRACTION: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-
-/// Sharpens a GJK gap. Parry's GJK stops once its upper and lower bounds agree to a
-/// *relative* 1.1e-3 (sqrt(10 f32::EPSILON)), i.e. 0.03 mm at 30 mm, whatever the units. Since
-/// dist(A + ball(rho), B) = dist(A, B) - rho exactly for convex shapes, a second GJK run with A
-/// inflated by rho = 0.99 d0 measures a gap ~100x smaller, so the same relative tolerance gives
-/// ~100x smaller absolute error. Both passes give upper bounds; the smaller one is kept.
-fn refine_gap<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A, gb: &B, pa0: Vec3, pb0: Vec3) -> ScaledResult {
-    let first = ScaledResult {
-        distance: (pb0 - pa0).length(),
-        point_a: pa0,
-        point_b: pb0,
-    };
-    let d0 = first.distance;
-    if !(d0 > 0.0 && d0.is_finite()) {
-        return first;
+/// Witness points on A and B from the barycentric coordinates of the simplex's last projection
+/// of the origin (frame of A, scaled units). Only for simplices of dimension < 3.
+fn simplex_witnesses(simplex: &VoronoiSimplex) -> (Vec3, Vec3) {
+    let mut pa = Vec3::ZERO;
+    let mut pb = Vec3::ZERO;
+    for i in 0..simplex.dimension().min(2) + 1 {
+        let coord = simplex.proj_coord(i);
+        let point = simplex.point(i);
+        pa += point.orig1 * coord;
+        pb += point.orig2 * coord;
     }
-    let rho = d0 * f32::from_bits(REFINE_FRACTION.load(std::sync::atomic::Ordering::Relaxed));
-    let inflated = Inflated { inner: ga, margin: rho };
-    let n0 = (pb0 - pa0) / d0;
-    let mut simplex = VoronoiSimplex::new();
-    let Some((pa, pb)) = gjk_witnesses(pos12, &inflated, gb, n0, &mut simplex) else {
-        return first;
-    };
-    let d1 = (pb - pa).length();
-    let n = if d1 > 0.0 { (pb - pa) / d1 } else { n0 };
-    let d = d1 + rho;
-    let pa = pa - n * rho;
-    if d < d0 && pa.is_finite() {
-        ScaledResult {
-            distance: d,
-            point_a: pa,
-            point_b: pb,
-        }
-    } else {
-        first
-    }
+    (pa, pb)
 }
 
 /// Shape A grown by a ball of radius `margin` (Minkowski sum), same units as `inner`.
@@ -291,58 +358,6 @@ impl<S: SupportMap> SupportMap for Inflated<'_, S> {
     fn local_support_point(&self, dir: Vec3) -> Vec3 {
         self.inner.local_support_point(dir) + unit_dir(dir) * self.margin
     }
-}
-
-/// Zero-distance result with a common point taken from the simplex (or the midpoint of the
-/// shape origins if the simplex coordinates are unusable).
-fn touching(pos12: &ParryPose, simplex: &VoronoiSimplex) -> ScaledResult {
-    let (pa, pb) = simplex_witnesses(simplex);
-    let (pa, pb) = if pa.is_finite() && pb.is_finite() {
-        (pa, pb)
-    } else {
-        let mid = pos12.translation * 0.5;
-        (mid, mid)
-    };
-    ScaledResult {
-        distance: 0.0,
-        point_a: pa,
-        point_b: pb,
-    }
-}
-
-/// Witness points on A and B from the barycentric coordinates of the origin's projection on
-/// the simplex (frame of A, scaled units). For a tetrahedron (which parry's simplex keeps only
-/// when it encloses the origin, and for which it stores no coordinates) the origin's own
-/// barycentric coordinates are solved for, giving a common point of A and B.
-fn simplex_witnesses(simplex: &VoronoiSimplex) -> (Vec3, Vec3) {
-    let dim = simplex.dimension();
-    let mut pa = Vec3::ZERO;
-    let mut pb = Vec3::ZERO;
-    if dim >= 3 {
-        let v = |i: usize| *simplex.point(i);
-        let (v0, v1, v2, v3) = (v(0), v(1), v(2), v(3));
-        let m = glam::Mat3::from_cols(v1.point - v0.point, v2.point - v0.point, v3.point - v0.point);
-        let det = m.determinant();
-        if det != 0.0 && det.is_finite() {
-            let mu = m.inverse() * -v0.point;
-            let w = [1.0 - mu.x - mu.y - mu.z, mu.x, mu.y, mu.z];
-            for (wi, vi) in w.iter().zip([v0, v1, v2, v3]) {
-                pa += vi.orig1 * *wi;
-                pb += vi.orig2 * *wi;
-            }
-        } else {
-            pa = v0.orig1;
-            pb = v0.orig2;
-        }
-        return (pa, pb);
-    }
-    for i in 0..dim + 1 {
-        let coord = simplex.proj_coord(i);
-        let point = simplex.point(i);
-        pa += point.orig1 * coord;
-        pb += point.orig2 * coord;
-    }
-    (pa, pb)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -528,34 +543,6 @@ mod tests {
     }
 
     #[test]
-    fn dbg_one() {
-        let c = Vec3::new(0.028029997, -0.009392566, 0.01115229);
-        let base = world_pose();
-        let sp = Pose::from_translation(base.transform_point(c));
-        let rel = sp.inverse().mul(&base);
-        let t = rel.translation * 1000.0;
-        println!("rel {rel:?}");
-        let pos12 = ParryPose::from_parts(t, rel.rotation);
-        let ga = ScaledShape::new(&ContactShape::Sphere { radius: 0.008 }, 1000.0);
-        let gb = ScaledShape::new(
-            &ContactShape::Cuboid {
-                half_extents: Vec3::new(0.02, 0.015, 0.03),
-            },
-            1000.0,
-        );
-        let mut s = VoronoiSimplex::new();
-        s.reset(CsoPoint::from_shapes(&pos12, &ga, &gb, t.normalize()));
-        let r = gjk::closest_points(&pos12, &ga, &gb, f32::MAX, true, &mut s);
-        println!("{r:?}");
-        let pb = parry3d::shape::Cuboid::new(Vec3::new(20.0, 15.0, 30.0));
-        let pa = parry3d::shape::Ball::new(8.0);
-        let mut s = VoronoiSimplex::new();
-        s.reset(CsoPoint::from_shapes(&pos12, &pa, &pb, t.normalize()));
-        let r = gjk::closest_points(&pos12, &pa, &pb, f32::MAX, true, &mut s);
-        println!("parry shapes {r:?}");
-    }
-
-    #[test]
     fn sweep_probe() {
         let r = 0.008;
         let h = Vec3::new(0.02, 0.015, 0.03);
@@ -569,8 +556,7 @@ mod tests {
             half_height: 0.05,
         };
         let base = world_pose();
-        for frac in [0.0f32, 0.5, 0.8, 0.9, 0.95, 0.99] {
-            REFINE_FRACTION.store(frac.to_bits(), std::sync::atomic::Ordering::Relaxed);
+        for frac in [0.9f32] {
             let mut worst: f32 = 0.0;
             let mut worst_small: f32 = 0.0;
             for i in 0..4000 {
@@ -603,16 +589,8 @@ mod tests {
                 if exact.abs() < 0.001 {
                     worst_small = worst_small.max(e);
                 }
-                if e > 5e-6 && frac == 0.9 {
+                if e > 1.5e-6 && frac == 0.9 {
                     println!("BIG exact {exact} got {got} c {c}");
-                    DEBUG.store(true, std::sync::atomic::Ordering::Relaxed);
-                    signed_distance(
-                        &sphere,
-                        &Pose::from_translation(base.transform_point(c)),
-                        &cuboid,
-                        &base,
-                    );
-                    DEBUG.store(false, std::sync::atomic::Ordering::Relaxed);
                 }
                 worst = worst.max(e);
             }

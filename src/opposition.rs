@@ -127,6 +127,61 @@ pub struct SearchInput<'a> {
     pub kind: ShapeKind,
     pub shape: &'a ContactShape,
     pub pose: Pose,
+    /// State vector of the hand's preshape; the object is placed so the
+    /// preshaped thumb clears it while the palm approaches.
+    pub preshape: &'a [f32],
+    /// State vector at the start (the preshape runs linearly from it).
+    pub start_state: &'a [f32],
+}
+
+/// Clearance kept between the preshaped thumb and the object's proximal side, metres.
+pub const THUMB_CLEARANCE_M: f32 = 0.003;
+
+/// Shortest straight final approach along the palm normal, metres.
+pub const MIN_APPROACH_M: f32 = 0.05;
+
+/// Length of the final straight approach: far enough that no segment of the
+/// preshaped hand reaches past the palm's surface plane when it starts, metres.
+pub fn approach_distance(model: &SkeletonModel, preshape: &[f32]) -> f32 {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    model.hand_poses_from_wrist(&Pose::IDENTITY, preshape, &mut poses);
+    let palm_bottom = -model.segments[model.palm]
+        .shape
+        .support_point(&model.segment_pose(model.palm, &poses), -Vec3::Y)
+        .y;
+    let deepest = (0..model.segments.len())
+        .map(|s| {
+            -model.segments[s]
+                .shape
+                .support_point(&model.segment_pose(s, &poses), -Vec3::Y)
+                .y
+        })
+        .fold(0.0, f32::max);
+    (deepest - palm_bottom + 0.01).max(MIN_APPROACH_M)
+}
+
+/// Most distal point (hand-frame x, metres) the thumb reaches while the hand
+/// shapes linearly from `from` to `to`.
+fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let mut q = to.to_vec();
+    let mut reach = f32::MIN;
+    for k in 0..=10 {
+        let u = k as f32 / 10.0;
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = from[i] + (to[i] - from[i]) * u;
+        }
+        model.hand_poses_from_wrist(&Pose::IDENTITY, &q, &mut poses);
+        for &s in &model.digits[Digit::Thumb.row()].segments {
+            reach = reach.max(
+                model.segments[s]
+                    .shape
+                    .support_point(&model.segment_pose(s, &poses), Vec3::X)
+                    .x,
+            );
+        }
+    }
+    reach
 }
 
 /// Wrist pose that lays the palm on the face with outward normal `n`, hand z along `z_axis`.
@@ -150,7 +205,9 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
         ContactShape::RoundBox { half_extents, radius } => half_extents.y + radius,
         _ => 0.015,
     };
-    let c_hand = Vec3::new(mcp_x - 0.9 * depth_x, -(palm_bottom + depth_n), palm_z);
+    let behind_x = half_extent(input.shape, &input.pose, -x);
+    let clear_x = thumb_reach_x(m, input.start_state, input.preshape) + THUMB_CLEARANCE_M + behind_x;
+    let c_hand = Vec3::new((mcp_x - 0.9 * depth_x).max(clear_x), -(palm_bottom + depth_n), palm_z);
     let mut wrist = Pose::new(input.pose.translation - rotation * c_hand, rotation);
     // Touch exactly: slide along n until the palm's gap is PALM_GAP_M.
     for _ in 0..3 {

@@ -8,15 +8,12 @@ use crate::components::{
 };
 use crate::ik::ArmIk;
 use crate::knowledge::{GraspKind, ThumbPosture};
-use crate::opposition::{SearchFailure, SearchInput, search_palm_grasp};
+use crate::opposition::{SearchFailure, SearchInput, approach_distance, search_palm_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::systems::{gather_state, scatter_state};
 use crate::trajectory::{ReachSpec, Trajectory};
 use crate::wrap::{DigitWrap, WrapMode};
 use bevy_ecs::prelude::*;
-
-/// Straight final approach along the palm normal, metres.
-pub const APPROACH_DISTANCE_M: f32 = 0.06;
 
 /// Arm posture the start pose is solved from (radians by DOF name).
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
@@ -55,6 +52,11 @@ pub fn search_opposition(
         };
         ik_status.position_error_m = start_res.position_error_m;
         ik_status.angle_error_rad = start_res.angle_error_rad;
+        let preshape = power_preshape(model, choice.grasp, &vf2_of(entity, &vfs));
+        let mut preshaped = q.clone();
+        for &(i, v) in &preshape {
+            preshaped[i] = v;
+        }
         let input = SearchInput {
             model,
             base: hand.base,
@@ -62,6 +64,8 @@ pub fn search_opposition(
             kind: object.kind,
             shape: &object.shape,
             pose: opose.0,
+            preshape: &preshaped,
+            start_state: &q,
         };
         let start_q = q.clone();
         let found = search_palm_grasp(&input, |target| {
@@ -83,7 +87,7 @@ pub fn search_opposition(
             start: hand.start,
             end: grasp.wrist,
             apex_height: clock.apex_height_m,
-            approach_distance: APPROACH_DISTANCE_M,
+            approach_distance: approach_distance(model, &preshaped),
             approach_dir: -grasp.face_normal,
             duration: clock.reach_s,
         };
@@ -94,15 +98,7 @@ pub fn search_opposition(
                 continue;
             }
         };
-        let vf2: Vec<Digit> = vfs
-            .iter()
-            .filter(|v| v.hand == entity && v.role == VfRole::Vf2)
-            .flat_map(|v| v.members.iter())
-            .filter_map(|m| match m {
-                VfMember::Digit(d) => Some(*d),
-                VfMember::Palm => None,
-            })
-            .collect();
+        let vf2 = vf2_of(entity, &vfs);
         let mut closing = vec![Digit::Thumb];
         closing.extend(vf2.iter().copied());
         let thumb_mode = match choice.thumb {
@@ -129,7 +125,7 @@ pub fn search_opposition(
                 face_normal: grasp.face_normal,
                 target: grasp.wrist,
                 trajectory,
-                preshape: power_preshape(model, choice.grasp, &vf2),
+                preshape,
                 closing,
             },
             WristTarget {
@@ -140,6 +136,18 @@ pub fn search_opposition(
         ));
         *phase = Phase::Reaching;
     }
+}
+
+/// Real fingers of a hand's VF2 entity.
+fn vf2_of(hand: Entity, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
+    vfs.iter()
+        .filter(|v| v.hand == hand && v.role == VfRole::Vf2)
+        .flat_map(|v| v.members.iter())
+        .filter_map(|m| match m {
+            VfMember::Digit(d) => Some(*d),
+            VfMember::Palm => None,
+        })
+        .collect()
 }
 
 /// Power-grasp hand shape while reaching (thesis 4.2.4): VF2 fingers slightly
