@@ -231,7 +231,12 @@ fn closest_points_scaled<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A
         }
     }
 
-    let (mut best_sep, mut best_pa, mut best_pb) = separation(pos12, ga, gb, axis);
+    // Best lower bound (sep along `axis`) with the witness pair of the run that found it.
+    let (mut best_sep, spa, spb) = separation(pos12, ga, gb, axis);
+    let (mut best_pa, mut best_pb) = match upper {
+        Some((_, pa, pb)) => (pa, pb),
+        None => (spa, spb),
+    };
     for _ in 0..POLISH_ITERS {
         if let Some((d, _, _)) = upper
             && d - best_sep <= tol
@@ -250,28 +255,24 @@ fn closest_points_scaled<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A
             break;
         }
         let m = (pb - pa) / gap;
-        // Back to the original configuration: B moves back by `push`; the inflated witness
+        // Back to the original configuration: B moves back by `push`, and the inflated witness
         // lies within `rho` of A, so `|pb - pa| + rho` still bounds the distance from above.
         let pb = pb - axis * push;
         let up = (pb - pa).length() + rho;
+        let pa = pa - m * rho;
         if upper.is_none_or(|(d, _, _)| up < d) {
-            upper = Some((up, pa - m * rho, pb));
+            upper = Some((up, pa, pb));
         }
-        let (sep, spa, spb) = separation(pos12, ga, gb, m);
-        if !(sep > best_sep + tol) {
-            if sep > best_sep {
-                (best_sep, best_pa, best_pb) = (sep, spa, spb);
-            }
+        let (sep, _, _) = separation(pos12, ga, gb, m);
+        let improved = sep > best_sep + tol;
+        if sep > best_sep {
+            (best_sep, best_pa, best_pb, axis) = (sep, pa, pb, m);
+        }
+        if !improved {
             break;
         }
-        (best_sep, best_pa, best_pb, axis) = (sep, spa, spb, m);
     }
 
-    if let Some((d, _, _)) = upper {
-        if d - best_sep > 1e-3 && best_sep > 0.0 {
-            eprintln!("DBG interval d {d} sep {best_sep}");
-        }
-    }
     match upper {
         Some((d, pa, pb)) if best_sep > 0.0 && d.is_finite() => ScaledResult {
             distance: d.max(best_sep),
@@ -556,7 +557,7 @@ mod tests {
             half_height: 0.05,
         };
         let base = world_pose();
-        for frac in [0.9f32] {
+        for frac in [0u32] {
             let mut worst: f32 = 0.0;
             let mut worst_small: f32 = 0.0;
             for i in 0..4000 {
@@ -589,7 +590,7 @@ mod tests {
                 if exact.abs() < 0.001 {
                     worst_small = worst_small.max(e);
                 }
-                if e > 1.5e-6 && frac == 0.9 {
+                if e > 2.5e-6 && frac == 0 {
                     println!("BIG exact {exact} got {got} c {c}");
                 }
                 worst = worst.max(e);
@@ -606,7 +607,7 @@ mod tests {
                 let d1 = signed_distance(&ell, &pa, &cyl, &base);
                 let d2 = signed_distance(&cyl, &base, &ell, &pa);
                 asym = asym.max((d1 - d2).abs());
-                if (d1 - d2).abs() > 1e-5 && frac == 0.9 {
+                if (d1 - d2).abs() > 1e-5 && frac == 0 {
                     println!("ASYM d1 {d1} d2 {d2}");
                 }
             }

@@ -1,0 +1,46 @@
+//! Shared helpers for the system-level tests: load a scene, step the schedule.
+#![allow(dead_code)]
+
+use grasp::report::{HandReport, Report};
+use grasp::scene::Scene;
+use grasp::sequence::Sequence;
+use grasp::simulation::Simulation;
+use std::path::Path;
+
+pub fn scene_path(name: &str) -> String {
+    format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn load(name: &str) -> Scene {
+    grasp::cli::load_scene(Path::new(&scene_path(name))).expect("scene loads")
+}
+
+pub fn load_text(text: &str) -> Scene {
+    Scene::from_ron(text, "inline.ron", |_| panic!("no knowledge file")).expect("scene validates")
+}
+
+/// Runs a scene to the end and returns the simulation for inspection.
+pub fn run(scene: &Scene) -> (Simulation, Report) {
+    let mut sim = Simulation::new(scene);
+    sim.run();
+    let report = sim.report();
+    (sim, report)
+}
+
+pub fn hand<'a>(report: &'a Report, name: &str) -> &'a HandReport {
+    report.hands.iter().find(|h| h.name == name).expect("hand in report")
+}
+
+pub fn sequence(sim: &Simulation, name: &str) -> Sequence {
+    sim.sequences()
+        .into_iter()
+        .find(|(n, _)| n == name)
+        .expect("sequence")
+        .1
+}
+
+/// The steel-cylinder scene with its task replaced.
+pub fn steel_cylinder_with_task(task: &str) -> Scene {
+    let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron")).unwrap();
+    load_text(&text.replace("task: Goal(\"lift_steel_cylinder\")", task))
+}
