@@ -192,30 +192,21 @@ impl ArmIk {
 }
 
 /// Solves a 6x6 symmetric positive-definite system by Cholesky factorisation.
-fn solve_spd6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
+#[allow(clippy::needless_range_loop)]
+fn solve_spd6(a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
+    // Lower factor L with A = L L^T.
+    let mut l = [[0f64; 6]; 6];
     for i in 0..6 {
-        for k in 0..i {
-            let l = a[i][k];
-            for j in i..6 {
-                a[j][i] -= l * a[j][k];
-            }
-        }
-        let d = a[i][i].max(1e-18).sqrt();
-        for j in i..6 {
-            a[j][i] /= d;
+        for j in 0..=i {
+            let s: f64 = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            l[i][j] = if i == j { s.max(1e-18).sqrt() } else { s / l[j][j] };
         }
     }
     for i in 0..6 {
-        for k in 0..i {
-            b[i] -= a[i][k] * b[k];
-        }
-        b[i] /= a[i][i];
+        b[i] = (b[i] - (0..i).map(|k| l[i][k] * b[k]).sum::<f64>()) / l[i][i];
     }
     for i in (0..6).rev() {
-        for k in i + 1..6 {
-            b[i] -= a[k][i] * b[k];
-        }
-        b[i] /= a[i][i];
+        b[i] = (b[i] - (i + 1..6).map(|k| l[k][i] * b[k]).sum::<f64>()) / l[i][i];
     }
     b
 }

@@ -18,7 +18,7 @@ pub fn capture_keyframe(
     segments: Query<(&Segment, &GlobalPose)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
 ) {
-    if clock.tick % u64::from(clock.ticks_per_keyframe) != 0 || clock.time() > clock.duration_s + 1e-4 {
+    if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
         return;
     }
     let mut q = Vec::new();

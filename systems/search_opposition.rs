@@ -18,10 +18,13 @@ use bevy_ecs::prelude::*;
 /// Arm posture the start pose is solved from (radians by DOF name).
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
 
+/// Hands waiting for a plan.
+type Unplanned<'a> = (Entity, &'a Hand, &'a Skeleton, &'a GraspChoice, &'a mut Phase, &'a mut IkStatus);
+
 pub fn search_opposition(
     mut commands: Commands,
     clock: Res<SimClock>,
-    mut hands: Query<(Entity, &Hand, &Skeleton, &GraspChoice, &mut Phase, &mut IkStatus), Without<GraspPlan>>,
+    mut hands: Query<Unplanned, Without<GraspPlan>>,
     vfs: Query<&VirtualFinger>,
     objects: Query<(&GraspObject, &GlobalPose)>,
     mut joints: Query<&mut Joint>,
