@@ -19,7 +19,14 @@ use bevy_ecs::prelude::*;
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
 
 /// Hands waiting for a plan.
-type Unplanned<'a> = (Entity, &'a Hand, &'a Skeleton, &'a GraspChoice, &'a mut Phase, &'a mut IkStatus);
+type Unplanned<'a> = (
+    Entity,
+    &'a Hand,
+    &'a Skeleton,
+    &'a GraspChoice,
+    &'a mut Phase,
+    &'a mut IkStatus,
+);
 
 pub fn search_opposition(
     mut commands: Commands,
