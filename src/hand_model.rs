@@ -19,6 +19,14 @@ pub struct HandDimensions {
     pub breadth: f32,
 }
 
+impl HandDimensions {
+    /// A typical adult hand: HL 0.19 m, HB 0.085 m (reference tables).
+    pub const TYPICAL_ADULT: HandDimensions = HandDimensions {
+        length: 0.19,
+        breadth: 0.085,
+    };
+}
+
 /// Arm segment lengths, metres.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmDimensions {
@@ -26,6 +34,14 @@ pub struct ArmDimensions {
     pub upper_arm: f32,
     /// Elbow centre to the distal wrist crease, metres.
     pub forearm: f32,
+}
+
+impl ArmDimensions {
+    /// A typical adult arm: upper arm 0.30 m, forearm 0.25 m.
+    pub const TYPICAL_ADULT: ArmDimensions = ArmDimensions {
+        upper_arm: 0.30,
+        forearm: 0.25,
+    };
 }
 
 /// Rest angle of the thumb in the palm plane, radial of the distal axis, in the
@@ -290,14 +306,8 @@ mod tests {
 
     fn typical() -> SkeletonModel {
         build_skeleton(
-            &HandDimensions {
-                length: 0.19,
-                breadth: 0.085,
-            },
-            &ArmDimensions {
-                upper_arm: 0.30,
-                forearm: 0.25,
-            },
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
             Side::Right,
         )
     }
@@ -333,14 +343,8 @@ mod tests {
     fn left_hand_mirrors_right() {
         let r = typical();
         let l = build_skeleton(
-            &HandDimensions {
-                length: 0.19,
-                breadth: 0.085,
-            },
-            &ArmDimensions {
-                upper_arm: 0.30,
-                forearm: 0.25,
-            },
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
             Side::Left,
         );
         let mut q = r.neutral_state();

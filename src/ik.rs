@@ -218,17 +218,7 @@ mod tests {
     use crate::skeleton::Side;
 
     fn model(side: Side) -> SkeletonModel {
-        build_skeleton(
-            &HandDimensions {
-                length: 0.19,
-                breadth: 0.085,
-            },
-            &ArmDimensions {
-                upper_arm: 0.30,
-                forearm: 0.25,
-            },
-            side,
-        )
+        build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side)
     }
 
     #[test]

@@ -75,6 +75,18 @@ pub struct WrapScene<'a> {
     pub object_pose: Pose,
 }
 
+impl<'a> WrapScene<'a> {
+    /// The scene of a hand in state `q` (arm DOFs give the wrist) against an object.
+    pub fn new(model: &'a SkeletonModel, base: &Pose, q: &[f32], object: &'a ContactShape, object_pose: Pose) -> Self {
+        WrapScene {
+            model,
+            wrist: crate::ik::wrist_pose(model, base, q),
+            object,
+            object_pose,
+        }
+    }
+}
+
 /// State index of the flexion DOF of chain joint `k` (its last DOF).
 pub fn flex_dof(model: &SkeletonModel, digit: Digit, k: usize) -> usize {
     let j = &model.joints[model.digits[digit.row()].joints[k]];

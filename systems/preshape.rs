@@ -3,7 +3,6 @@
 //! reach, within joint limits, never stepping a digit into the object or table.
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
-use crate::ik::wrist_pose;
 use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
@@ -29,12 +28,7 @@ pub fn preshape(
         let progress = (clock.time() / plan.trajectory.duration).clamp(0.0, 1.0);
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
-        let scene = WrapScene {
-            model,
-            wrist: wrist_pose(model, &hand.base, &q),
-            object: &object.shape,
-            object_pose: opose.0,
-        };
+        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
         for &(i, goal) in &plan.preshape {
             let due = goal * progress;
             let behind = due - q[i];

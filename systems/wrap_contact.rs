@@ -3,7 +3,6 @@
 //! limit); the hand holds when every closing digit has stopped.
 
 use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, SimClock, Skeleton, WrapState};
-use crate::ik::wrist_pose;
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
@@ -25,12 +24,7 @@ pub fn wrap_contact(
         };
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
-        let scene = WrapScene {
-            model,
-            wrist: wrist_pose(model, &hand.base, &q),
-            object: &object.shape,
-            object_pose: opose.0,
-        };
+        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
         for digit in wrap.digits.iter_mut() {
             wrap_tick(&scene, &mut q, digit, step);
         }
