@@ -6,7 +6,7 @@ use crate::knowledge::{GraspKind, KnowledgeBase, Opposition, ShapeKind, TaskAttr
 use crate::opposition::OpposablePair;
 use crate::pose::Pose;
 use crate::sequence::Keyframe;
-use crate::skeleton::{Digit, JointDef, SegmentKind, SkeletonModel};
+use crate::skeleton::{Digit, JointDef, SegmentDef, SkeletonModel};
 use crate::trajectory::Trajectory;
 use crate::wrap::DigitWrap;
 use bevy_ecs::prelude::*;
@@ -43,14 +43,11 @@ pub struct Joint {
     pub angles: [f32; 3],
 }
 
-/// A rigid segment (palm or phalanx) moving with its parent joint.
+/// A rigid segment (palm or phalanx) moving with its parent joint: its
+/// definition (name, kind, pose in the joint's frame, shape).
 #[derive(Component, Clone, Debug)]
 pub struct Segment {
-    pub name: String,
-    pub kind: SegmentKind,
-    /// Pose in the parent joint's frame.
-    pub local: Pose,
-    pub shape: ContactShape,
+    pub def: SegmentDef,
 }
 
 /// World pose of a joint, segment or object, metres.
@@ -176,7 +173,7 @@ pub struct WrapState {
 }
 
 /// The recorded animation and what was measured along it.
-#[derive(Component, Clone, Debug, Default)]
+#[derive(Component, Clone, Debug)]
 pub struct Recording {
     pub keyframes: Vec<Keyframe>,
     /// Deepest penetration into the object or below the table over all keyframes, metres (>= 0).
@@ -185,6 +182,17 @@ pub struct Recording {
     pub min_table_clearance_m: f32,
     /// DOFs outside their limits, summed over keyframes.
     pub joint_limit_violations: usize,
+}
+
+impl Default for Recording {
+    fn default() -> Self {
+        Recording {
+            keyframes: Vec::new(),
+            max_penetration_m: 0.0,
+            min_table_clearance_m: f32::INFINITY,
+            joint_limit_violations: 0,
+        }
+    }
 }
 
 /// Simulation clock and timing shared by all hands.

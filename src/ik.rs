@@ -80,6 +80,9 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
     if angle.is_finite() { axis * angle } else { Vec3::ZERO }
 }
 
+/// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
+const MAX_ARM_DOFS: usize = 8;
+
 impl ArmIk {
     /// Moves the arm DOFs of `q` so the wrist meets `target`; `q` is the warm start.
     pub fn solve(
@@ -98,23 +101,24 @@ impl ArmIk {
                 reach_m: reach,
             });
         }
-        let dofs: Vec<usize> = model
-            .arm_joints
-            .iter()
-            .flat_map(|&j| {
-                let d = &model.joints[j];
-                d.first_dof..d.first_dof + d.dofs.len()
-            })
-            .collect();
-        let n = dofs.len();
-        let mut jac = vec![[0f32; 6]; n];
-        let mut free = vec![true; n];
+        // State indices of the arm DOFs (fixed-size: the solve runs every tick per hand).
+        let mut dofs = [0usize; MAX_ARM_DOFS];
+        let mut n = 0;
+        for &j in &model.arm_joints {
+            let d = &model.joints[j];
+            for i in d.first_dof..d.first_dof + d.dofs.len() {
+                dofs[n] = i;
+                n += 1;
+            }
+        }
+        let mut jac = [[0f32; 6]; MAX_ARM_DOFS];
+        let mut free = [true; MAX_ARM_DOFS];
         let mut iterations = 0;
         loop {
             // Forward kinematics with the world axis and pivot of every DOF.
             let mut pose = *base;
             let mut col = 0;
-            let mut axes = [(Vec3::ZERO, Vec3::ZERO); 8];
+            let mut axes = [(Vec3::ZERO, Vec3::ZERO); MAX_ARM_DOFS];
             for &j in &model.arm_joints {
                 let def = &model.joints[j];
                 let pivot = pose.transform_point(def.offset);
@@ -158,34 +162,31 @@ impl ArmIk {
             let mut a = [[0f64; 6]; 6];
             for (r, row) in a.iter_mut().enumerate() {
                 for (c, v) in row.iter_mut().enumerate() {
-                    *v = jac.iter().map(|j| j[r] as f64 * j[c] as f64).sum();
+                    *v = jac[..n].iter().map(|j| j[r] as f64 * j[c] as f64).sum();
                 }
                 row[r] += (self.damping as f64).powi(2);
             }
             let y = solve_spd6(a, e.map(f64::from));
-            let mut step: Vec<f32> = jac
-                .iter()
-                .map(|j| j.iter().zip(&y).map(|(a, b)| *a as f64 * b).sum::<f64>() as f32)
-                .collect();
+            let mut step = [0f32; MAX_ARM_DOFS];
+            for (s, j) in step.iter_mut().zip(&jac[..n]) {
+                *s = j.iter().zip(&y).map(|(a, b)| *a as f64 * b).sum::<f64>() as f32;
+            }
             let largest = step.iter().fold(0f32, |m, s| m.max(s.abs()));
-            if largest > self.max_step {
-                let s = self.max_step / largest;
-                step.iter_mut().for_each(|v| *v *= s);
+            let scale = if largest > self.max_step {
+                self.max_step / largest
+            } else {
+                1.0
+            };
+            for c in 0..n {
+                let dof = model.dof(dofs[c]);
+                let want = q[dofs[c]] + step[c] * scale;
+                q[dofs[c]] = dof.clamp(want);
+                // A DOF the step pushes past its limit leaves the next steps.
+                free[c] = (dof.min..=dof.max).contains(&want);
             }
-            let mut dof_iter = model.arm_joints.iter().flat_map(|&j| model.joints[j].dofs.iter());
-            for (c, &i) in dofs.iter().enumerate() {
-                let dof = dof_iter.next().expect("arm dof");
-                let want = q[i] + step[c];
-                q[i] = dof.clamp(want);
-                // A DOF pinned at a limit leaves the step until the error would pull it back.
-                free[c] = !(want < dof.min || want > dof.max) || !free[c] && step[c] == 0.0;
-            }
-            if free.iter().all(|f| !*f) {
-                free.iter_mut().for_each(|f| *f = true);
-            }
-            // Re-admit pinned DOFs periodically so the active set can change.
-            if iterations % 10 == 0 {
-                free.iter_mut().for_each(|f| *f = true);
+            // Re-admit pinned DOFs when none is left, and periodically, so the active set can change.
+            if free[..n].iter().all(|f| !*f) || iterations % 10 == 0 {
+                free = [true; MAX_ARM_DOFS];
             }
         }
     }

@@ -145,19 +145,8 @@ pub const MIN_APPROACH_M: f32 = 0.05;
 pub fn approach_distance(model: &SkeletonModel, preshape: &[f32]) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     model.hand_poses_from_wrist(&Pose::IDENTITY, preshape, &mut poses);
-    let palm_bottom = -model.segments[model.palm]
-        .shape
-        .support_point(&model.segment_pose(model.palm, &poses), -Vec3::Y)
-        .y;
-    let deepest = (0..model.segments.len())
-        .map(|s| {
-            -model.segments[s]
-                .shape
-                .support_point(&model.segment_pose(s, &poses), -Vec3::Y)
-                .y
-        })
-        .fold(0.0, f32::max);
-    (deepest - palm_bottom + 0.01).max(MIN_APPROACH_M)
+    let deepest = model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
+    (deepest - model.palm_extent(-Vec3::Y) + 0.01).max(MIN_APPROACH_M)
 }
 
 /// Most distal point (hand-frame x, metres) the thumb reaches while the hand
@@ -172,14 +161,7 @@ fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
             *v = from[i] + (to[i] - from[i]) * u;
         }
         model.hand_poses_from_wrist(&Pose::IDENTITY, &q, &mut poses);
-        for &s in &model.digits[Digit::Thumb.row()].segments {
-            reach = reach.max(
-                model.segments[s]
-                    .shape
-                    .support_point(&model.segment_pose(s, &poses), Vec3::X)
-                    .x,
-            );
-        }
+        reach = reach.max(model.reach_along(&poses, model.digits[Digit::Thumb.row()].segments, Vec3::X));
     }
     reach
 }
@@ -192,19 +174,13 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
     let z = x.cross(y);
     let rotation = Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize();
     let palm = &m.segments[m.palm];
-    let (palm_half_x, palm_z) = match palm.shape {
-        ContactShape::RoundBox { half_extents, radius } => (half_extents.x + radius, palm.local.translation.z),
-        _ => (0.04, 0.0),
-    };
-    let mcp_x = 2.0 * palm_half_x;
+    let mcp_x = m.palm_extent(Vec3::X);
+    let palm_z = palm.local.translation.z;
     let depth_x = half_extent(input.shape, &input.pose, x);
     let depth_n = half_extent(input.shape, &input.pose, n);
     // Object centre in the hand frame: its far side just inside the MCP row,
     // centred on the palm's breadth, one half-width below the palm surface.
-    let palm_bottom = match palm.shape {
-        ContactShape::RoundBox { half_extents, radius } => half_extents.y + radius,
-        _ => 0.015,
-    };
+    let palm_bottom = m.palm_extent(-Vec3::Y);
     let behind_x = half_extent(input.shape, &input.pose, -x);
     let clear_x = thumb_reach_x(m, input.start_state, input.preshape) + THUMB_CLEARANCE_M + behind_x;
     let c_hand = Vec3::new((mcp_x - 0.9 * depth_x).max(clear_x), -(palm_bottom + depth_n), palm_z);

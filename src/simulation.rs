@@ -3,7 +3,7 @@
 //! keyframe sequences.
 
 use crate::components::*;
-use crate::contact::{height_above_table, signed_distance};
+use crate::contact::signed_distance;
 use crate::hand_model::build_skeleton;
 use crate::pose::Pose;
 use crate::report::{ContactReport, DigitReport, HandReport, Report};
@@ -39,9 +39,7 @@ pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
     let q = model.neutral_state();
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     model.hand_poses_from_wrist(&wrist, &q, &mut poses);
-    let lowest = (0..model.segments.len())
-        .map(|s| height_above_table(&model.segments[s].shape, &model.segment_pose(s, &poses)))
-        .fold(f32::INFINITY, f32::min);
+    let lowest = -model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
     Pose::new(Vec3::new(xz.0, START_CLEARANCE_M - lowest, xz.1), rotation)
 }
 
@@ -125,12 +123,7 @@ impl Simulation {
                     .map(|s| {
                         world
                             .spawn((
-                                Segment {
-                                    name: s.name.clone(),
-                                    kind: s.kind,
-                                    local: s.local,
-                                    shape: s.shape,
-                                },
+                                Segment { def: s.clone() },
                                 GlobalPose::default(),
                                 ChildOf(joints[s.joint]),
                             ))
@@ -211,9 +204,9 @@ impl Simulation {
                 .filter_map(|&s| {
                     let seg = w.get::<Segment>(s)?;
                     let pose = w.get::<GlobalPose>(s)?;
-                    let d = signed_distance(&seg.shape, &pose.0, &object.shape, &opose);
+                    let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose);
                     (d <= CONTACT_REPORT_M).then(|| ContactReport {
-                        segment: seg.name.clone(),
+                        segment: seg.def.name.clone(),
                         distance_m: d,
                     })
                 })

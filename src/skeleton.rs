@@ -218,6 +218,30 @@ impl SkeletonModel {
         }
     }
 
+    /// Farthest extent along `dir` (unit, same frame as `joint_poses`) of the given segments, metres.
+    pub fn reach_along(&self, joint_poses: &[Pose], segments: impl IntoIterator<Item = usize>, dir: Vec3) -> f32 {
+        segments
+            .into_iter()
+            .map(|s| {
+                self.segments[s]
+                    .shape
+                    .support_point(&self.segment_pose(s, joint_poses), dir)
+                    .dot(dir)
+            })
+            .fold(f32::MIN, f32::max)
+    }
+
+    /// How far the palm reaches from the wrist origin along `dir` (hand frame, unit), metres.
+    pub fn palm_extent(&self, dir: Vec3) -> f32 {
+        let palm = &self.segments[self.palm];
+        palm.shape.support_point(&palm.local, dir).dot(dir)
+    }
+
+    /// Palm breadth (radio-ulnar), metres: the W of the thesis's VF2 quarters.
+    pub fn palm_width(&self) -> f32 {
+        self.palm_extent(Vec3::Z) + self.palm_extent(-Vec3::Z)
+    }
+
     /// Number of DOFs of the hand proper (wrist and below).
     pub fn hand_dof_count(&self) -> usize {
         self.joints[self.wrist..].iter().map(|j| j.dofs.len()).sum()

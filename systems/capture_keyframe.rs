@@ -34,14 +34,11 @@ pub fn capture_keyframe(
         let mut lowest = f32::INFINITY;
         for &e in &skel.segments {
             if let Ok((seg, pose)) = segments.get(e) {
-                let d = signed_distance(&seg.shape, &pose.0, &object.shape, &opose.0);
-                let h = height_above_table(&seg.shape, &pose.0);
+                let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose.0);
+                let h = height_above_table(&seg.def.shape, &pose.0);
                 deepest = deepest.max(-d).max(-h);
                 lowest = lowest.min(h);
             }
-        }
-        if rec.keyframes.is_empty() {
-            rec.min_table_clearance_m = f32::INFINITY;
         }
         rec.max_penetration_m = rec.max_penetration_m.max(deepest);
         rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);

@@ -32,7 +32,7 @@ pub fn infer_rules(
             width_m: extents.iter().copied().fold(f32::INFINITY, f32::min),
             mass_kg: object.mass_kg,
         };
-        let palm_width = palm_width(skeleton);
+        let palm_width = skeleton.model.palm_width();
         match kb.0.infer(&facts, &task.attributes, palm_width) {
             Ok(inf) => {
                 let (vf1, vf2) = match inf.decision.opposition {
@@ -70,14 +70,5 @@ pub fn infer_rules(
                 };
             }
         }
-    }
-}
-
-/// Palm width W of the thesis's VF2 quarters: the palm segment's breadth, metres.
-fn palm_width(skeleton: &Skeleton) -> f32 {
-    let palm = &skeleton.model.segments[skeleton.model.palm];
-    match palm.shape {
-        crate::contact::ContactShape::RoundBox { half_extents, radius } => 2.0 * (half_extents.z + radius),
-        _ => 0.08,
     }
 }

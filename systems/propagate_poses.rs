@@ -21,7 +21,7 @@ pub fn propagate_poses(hands: Query<(&Hand, &Children)>, mut nodes: Query<Node, 
             };
             let pose = match (joint, segment) {
                 (Some(j), _) => parent.mul(&j.def.local_pose(&j.angles[..j.def.dofs.len()])),
-                (None, Some(s)) => parent.mul(&s.local),
+                (None, Some(s)) => parent.mul(&s.def.local),
                 (None, None) => continue,
             };
             if global.0 != pose {

@@ -6,27 +6,34 @@ use common::*;
 use grasp::anthropometry::DIP_PER_PIP;
 use grasp::report::HandReport;
 
+/// Whether a segment whose name starts with `prefix` is within 1 mm of the object.
+fn touching(h: &HandReport, prefix: &str) -> bool {
+    h.contacts
+        .iter()
+        .any(|c| c.segment.starts_with(prefix) && c.distance_m.abs() <= 0.001)
+}
+
+/// Fingers with a segment within 1 mm of the object.
+fn touching_fingers(h: &HandReport) -> usize {
+    ["index", "middle", "ring", "little"]
+        .iter()
+        .filter(|f| touching(h, f))
+        .count()
+}
+
 fn assert_power_grasp(h: &HandReport, thumb: &str, grasp: &str) {
     assert_eq!(h.outcome, "grasped", "{}", h.reason);
     assert_eq!(h.opposition, "palm");
     assert_eq!(h.thumb, thumb);
     assert_eq!(h.grasp, grasp);
     assert_eq!(h.vf2, ["index", "middle", "ring", "little"]);
-    let touching = |prefix: &str| {
-        h.contacts
-            .iter()
-            .any(|c| c.segment.starts_with(prefix) && c.distance_m.abs() <= 0.001)
-    };
     assert!(
-        touching("thumb_distal") || thumb == "abducted" && touching("thumb_"),
+        touching(h, "thumb_distal") || thumb == "abducted" && touching(h, "thumb_"),
         "thumb touches: {:?}",
         h.contacts
     );
-    assert!(touching("palm"), "palm touches: {:?}", h.contacts);
-    let fingers = ["index", "middle", "ring", "little"]
-        .iter()
-        .filter(|f| touching(f))
-        .count();
+    assert!(touching(h, "palm"), "palm touches: {:?}", h.contacts);
+    let fingers = touching_fingers(h);
     assert!(fingers >= 3, "{fingers} fingers touch: {:?}", h.contacts);
     for c in &h.contacts {
         assert!(c.distance_m >= -0.0005 && c.distance_m <= 0.001, "{c:?}");
@@ -123,9 +130,5 @@ fn heavy_box_power_grasp() {
     assert!(h.min_table_clearance_m >= -0.0005);
     assert_eq!(h.joint_limit_violations, 0);
     assert!(h.contacts.iter().any(|c| c.segment == "palm"));
-    let fingers = ["index", "middle", "ring", "little"]
-        .iter()
-        .filter(|f| h.contacts.iter().any(|c| c.segment.starts_with(**f)))
-        .count();
-    assert!(fingers >= 3, "{:?}", h.contacts);
+    assert!(touching_fingers(h) >= 3, "{:?}", h.contacts);
 }
