@@ -2,7 +2,7 @@
 //! objects and virtual fingers are entities; the logic lives in systems/.
 
 use crate::contact::ContactShape;
-use crate::knowledge::{GraspKind, KnowledgeBase, Opposition, ShapeKind, TaskAttributes, ThumbPosture};
+use crate::knowledge::{FacePreference, GraspKind, KnowledgeBase, Opposition, ShapeKind, TaskAttributes};
 use crate::opposition::OpposablePair;
 use crate::pose::Pose;
 use crate::sequence::Keyframe;
@@ -106,7 +106,8 @@ pub enum Phase {
 pub struct GraspChoice {
     pub opposition: Opposition,
     pub grasp: GraspKind,
-    pub thumb: ThumbPosture,
+    /// Faces the opposition search should prefer.
+    pub prefer_faces: FacePreference,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub trace: Vec<String>,
@@ -140,6 +141,8 @@ pub struct GraspPlan {
     pub pair: OpposablePair,
     /// Outward normal of the surface the palm meets, world.
     pub face_normal: Vec3,
+    /// Whether that face is of the kind the task prefers.
+    pub preferred_face: bool,
     /// Wrist pose at the grasp, world.
     pub target: Pose,
     pub trajectory: Trajectory,

@@ -5,6 +5,7 @@
 
 use crate::error::{GraspError, parse_ron};
 use crate::skeleton::Digit;
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -97,6 +98,39 @@ pub enum VfMapping {
     PalmWidthQuarters,
 }
 
+/// Which opposable faces a task favours for the palm (thesis 4.2.2: "some of
+/// the opposition surfaces may be preferred due to the nature of the task").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FacePreference {
+    /// No preference: least translation + rotation decides.
+    #[default]
+    Any,
+    /// A side face (normal within 30 degrees of horizontal): the hand wraps a
+    /// roughly vertical axis, as when lifting.
+    Side,
+    /// The top face (normal within 45 degrees of up): the hand comes from above.
+    Top,
+}
+
+impl FacePreference {
+    /// Whether a face with outward unit normal `n` (world) is of the preferred kind.
+    pub fn admits(self, n: Vec3) -> bool {
+        match self {
+            FacePreference::Any => true,
+            FacePreference::Side => n.y.abs() < 0.5,
+            FacePreference::Top => n.y > std::f32::consts::FRAC_1_SQRT_2,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FacePreference::Any => "any",
+            FacePreference::Side => "side",
+            FacePreference::Top => "top",
+        }
+    }
+}
+
 /// Task requirements: force and precision (thesis table 2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -136,6 +170,9 @@ pub struct Decision {
     pub opposition: Opposition,
     pub grasp: GraspKind,
     pub vf2: VfMapping,
+    /// Faces the palm should prefer in the opposition search.
+    #[serde(default)]
+    pub prefer_faces: FacePreference,
 }
 
 /// A production rule.

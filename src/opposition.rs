@@ -4,7 +4,7 @@
 //! the palm on the chosen surface for palm opposition.
 
 use crate::contact::{ContactShape, signed_distance};
-use crate::knowledge::ShapeKind;
+use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
 use glam::{Mat3, Quat, Vec3};
@@ -112,6 +112,8 @@ pub struct PalmGrasp {
     pub pair: OpposablePair,
     /// Outward normal of the surface the palm presses on, world.
     pub face_normal: Vec3,
+    /// Whether the face is of the kind the task prefers.
+    pub preferred: bool,
     /// Wrist pose at the grasp, world.
     pub wrist: Pose,
     /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians.
@@ -132,6 +134,8 @@ pub struct SearchInput<'a> {
     pub preshape: &'a [f32],
     /// State vector at the start (the preshape runs linearly from it).
     pub start_state: &'a [f32],
+    /// Which faces the task favours.
+    pub prefer: FacePreference,
 }
 
 /// Clearance kept between the preshaped thumb and the object's proximal side, metres.
@@ -214,17 +218,19 @@ pub fn search_palm_grasp(
     let mut candidates = Vec::new();
     let (mut any_fit, mut any_reach) = (false, false);
     let mut notes = Vec::new();
-    for pair in pairs {
-        let to_hand = start.translation - input.pose.translation;
-        let n = if pair.axis.dot(to_hand) >= 0.0 {
-            pair.axis
-        } else {
-            -pair.axis
-        };
-        if n.y < -0.7 {
+    let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+    let to_hand = horizontal(start.translation - input.pose.translation);
+    let resting = crate::contact::height_above_table(input.shape, &input.pose) < 0.001;
+    for (pair, n) in pairs.iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
+        if resting && n.y < -0.7 {
             notes.push(format!("{}: face rests on the table", pair.label));
             continue;
         }
+        // The palm comes from the hand's side or from above, never round the far side.
+        if horizontal(n).length() > 0.5 && horizontal(n).dot(to_hand) < -1e-3 * to_hand.length() {
+            continue;
+        }
+        let preferred = input.prefer.admits(n);
         // Hand z runs along the other box axes (for a cylinder's radial faces: its axis).
         let z_options: Vec<Vec3> = match (input.kind, pair.label) {
             (ShapeKind::Cylinder, "radial_facing" | "radial_across") => vec![axes[1], -axes[1]],
@@ -260,12 +266,14 @@ pub fn search_palm_grasp(
             candidates.push(PalmGrasp {
                 pair,
                 face_normal: n,
+                preferred,
                 wrist,
                 cost: translation + ROTATION_COST_M_PER_RAD * rotation,
             });
         }
     }
-    candidates.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
+    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     for c in &candidates {
         if arm_can_reach(&c.wrist) {
             return Ok(*c);
@@ -279,5 +287,85 @@ pub fn search_palm_grasp(
         Err(SearchFailure::Unreachable(why))
     } else {
         Err(SearchFailure::NoArmPosture(why))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::ik::ArmIk;
+    use crate::skeleton::Side;
+
+    /// A 5 x 16 x 5 cm box standing on the table in front of a right hand resting beside it.
+    fn search(prefer: FacePreference) -> (PalmGrasp, Vec3) {
+        let model = build_skeleton(
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
+            Side::Right,
+        );
+        let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
+        let start = crate::simulation::start_pose(&model, (0.28, 0.22), 0.0);
+        let shape = ContactShape::Cuboid {
+            half_extents: Vec3::new(0.025, 0.08, 0.025),
+        };
+        let pose = Pose::new(Vec3::new(0.42, 0.08, 0.02), Quat::from_rotation_y(0.2));
+        let ik = ArmIk::default();
+        let mut q = model.neutral_state();
+        q[model.dof_index("elbow_flex").unwrap()] = 1.2;
+        q[model.dof_index("shoulder_pitch").unwrap()] = -0.6;
+        ik.solve(&model, &base, &mut q, &start).expect("start reachable");
+        let input = SearchInput {
+            model: &model,
+            base,
+            start_wrist: start,
+            kind: ShapeKind::Cuboid,
+            shape: &shape,
+            pose,
+            preshape: &q,
+            start_state: &q,
+            prefer,
+        };
+        let g = search_palm_grasp(&input, |t| ik.solve(&model, &base, &mut q.clone(), t).is_ok()).expect("graspable");
+        (g, start.translation - pose.translation)
+    }
+
+    #[test]
+    fn task_preference_picks_the_face_kind() {
+        let (top, _) = search(FacePreference::Top);
+        assert!(
+            top.preferred && top.face_normal.y > 0.99,
+            "top face: {}",
+            top.face_normal
+        );
+        let (side, to_hand) = search(FacePreference::Side);
+        assert!(
+            side.preferred && side.face_normal.y.abs() < 1e-3,
+            "side face: {}",
+            side.face_normal
+        );
+        let horizontal = Vec3::new(to_hand.x, 0.0, to_hand.z);
+        assert!(
+            side.face_normal.dot(horizontal) > -1e-3,
+            "never the far side: {}",
+            side.face_normal
+        );
+        // Without a preference the cheaper of the two wins.
+        let (any, _) = search(FacePreference::Any);
+        assert!(
+            any.cost <= top.cost.min(side.cost) + 1e-6,
+            "{} vs {} / {}",
+            any.cost,
+            top.cost,
+            side.cost
+        );
+    }
+
+    #[test]
+    fn bottom_face_on_the_table_is_never_chosen() {
+        for prefer in [FacePreference::Any, FacePreference::Side, FacePreference::Top] {
+            let (g, _) = search(prefer);
+            assert!(g.face_normal.y > -0.7, "{prefer:?}: {}", g.face_normal);
+        }
     }
 }

@@ -42,6 +42,10 @@ pub struct HandReport {
     pub rule_trace: Vec<String>,
     /// The opposable pair used, e.g. "radial_facing".
     pub opposition_pair: String,
+    /// Faces the fired rule prefers: "any", "side" or "top".
+    pub face_preference: String,
+    /// Whether the palm's face is of the preferred kind.
+    pub preferred_face: bool,
     /// Segments within 1 mm of the object at the end.
     pub contacts: Vec<ContactReport>,
     pub digits: Vec<DigitReport>,

@@ -218,7 +218,7 @@ impl Simulation {
             Some(c) => (
                 c.opposition.name().to_string(),
                 c.grasp.name().to_string(),
-                c.thumb.name().to_string(),
+                c.grasp.thumb().name().to_string(),
                 c.rule.clone(),
                 c.trace.clone(),
             ),
@@ -263,6 +263,8 @@ impl Simulation {
             rule,
             rule_trace: trace,
             opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),
+            face_preference: choice.map(|c| c.prefer_faces.name().to_string()).unwrap_or_default(),
+            preferred_face: plan.is_some_and(|p| p.preferred_face),
             contacts,
             digits,
             max_penetration_m: rec.max_penetration_m,

@@ -58,7 +58,7 @@ pub fn infer_rules(
                 commands.entity(entity).insert(GraspChoice {
                     opposition: inf.decision.opposition,
                     grasp: inf.decision.grasp,
-                    thumb: inf.decision.grasp.thumb(),
+                    prefer_faces: inf.decision.prefer_faces,
                     rule: inf.rule,
                     trace: inf.trace,
                 });

@@ -76,6 +76,7 @@ pub fn search_opposition(
             pose: opose.0,
             preshape: &preshaped,
             start_state: &q,
+            prefer: choice.prefer_faces,
         };
         let start_q = q.clone();
         let found = search_palm_grasp(&input, |target| {
@@ -111,7 +112,7 @@ pub fn search_opposition(
         let vf2 = vf2_of(entity, &vfs);
         let mut closing = vec![Digit::Thumb];
         closing.extend(vf2.iter().copied());
-        let thumb_mode = match choice.thumb {
+        let thumb_mode = match choice.grasp.thumb() {
             ThumbPosture::Abducted => WrapMode::ThumbWrapped,
             ThumbPosture::Adducted => WrapMode::ThumbCmcOnly,
         };
@@ -133,6 +134,7 @@ pub fn search_opposition(
             GraspPlan {
                 pair: grasp.pair,
                 face_normal: grasp.face_normal,
+                preferred_face: grasp.preferred,
                 target: grasp.wrist,
                 trajectory,
                 preshape,

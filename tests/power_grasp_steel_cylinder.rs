@@ -67,6 +67,13 @@ fn lift_steel_cylinder_coal_hammer_grip() {
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
     assert_eq!(h.rule, "heavy_long_object_coal_hammer");
+    // The lifting rule prefers a side face: the palm meets the bar's round side.
+    assert_eq!(h.face_preference, "side");
+    assert!(
+        h.preferred_face && h.opposition_pair.starts_with("radial"),
+        "{}",
+        h.opposition_pair
+    );
     assert_power_grasp(h, "abducted", "power_thumb_abducted");
     // The abducted thumb wraps: its distal segment touches the bar.
     assert!(
