@@ -199,3 +199,41 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
     on_contact(w, touched, cause);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::skeleton::Side;
+    use glam::Vec3;
+
+    /// A flat hand resting palm down on the table closes its index with nothing
+    /// to hold: the finger stops on the table, within a millimetre of its top.
+    #[test]
+    fn a_finger_that_meets_the_table_stops_there() {
+        let model = build_skeleton(
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
+            Side::Right,
+        );
+        let wrist = crate::simulation::start_pose(&model, (0.3, 0.2), 0.0);
+        let far_object = ContactShape::Sphere { radius: 0.01 };
+        let scene = WrapScene {
+            model: &model,
+            wrist,
+            object: &far_object,
+            object_pose: Pose::from_translation(Vec3::new(5.0, 1.0, 5.0)),
+        };
+        let mut q = model.neutral_state();
+        let mut w = DigitWrap::new(Digit::Index, WrapMode::Finger);
+        for _ in 0..200 {
+            wrap_tick(&scene, &mut q, &mut w, 0.05);
+        }
+        assert!(w.done());
+        assert_eq!(w.stopped_by, Some(StopCause::Table));
+        let (gap, _, cause) = digit_clearance(&scene, Digit::Index, &q, 0);
+        assert_eq!(cause, StopCause::Table);
+        assert!((0.0..=0.001).contains(&gap), "clearance to the table {gap} m");
+        assert!(model.limit_violations(&q, 1e-6) == 0);
+    }
+}
