@@ -1,8 +1,9 @@
 //! The `grasp` command line: run a scene, or check it without running.
 
 use crate::error::{GraspError, write_atomic};
-use crate::knowledge::KnowledgeBase;
-use crate::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Scene};
+use crate::knowledge::{KnowledgeBase, ObjectFacts};
+use crate::posture::PostureLibrary;
+use crate::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
 use crate::simulation::Simulation;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -18,6 +19,17 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// Knowledge base and posture library files that replace the scene's (or the embedded) ones.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct LibraryArgs {
+    /// Knowledge base file (RON) to use instead of the scene's or the embedded one.
+    #[arg(long)]
+    pub knowledge: Option<PathBuf>,
+    /// Posture library file (RON) to use instead of the scene's or the embedded one.
+    #[arg(long)]
+    pub postures: Option<PathBuf>,
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Run a scene (the embedded demo when none is given) and write report + sequences.
@@ -30,21 +42,125 @@ pub enum Command {
         /// Also write report.json.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        libs: LibraryArgs,
     },
     /// Validate a scene without running it.
-    Check { scene: PathBuf },
+    Check {
+        scene: PathBuf,
+        #[command(flatten)]
+        libs: LibraryArgs,
+    },
+    /// Print, for each hand, what the rules know, assume and decide, and why
+    /// each rule before the one that fired did not.
+    Explain {
+        scene: PathBuf,
+        #[command(flatten)]
+        libs: LibraryArgs,
+    },
 }
 
-/// Loads and validates a scene file; knowledge files it names are read relative to it.
+fn read(path: &Path) -> Result<String, GraspError> {
+    std::fs::read_to_string(path).map_err(|e| GraspError::io(path, e))
+}
+
+/// Reads a knowledge base file.
+pub fn load_knowledge(path: &Path) -> Result<KnowledgeBase, GraspError> {
+    KnowledgeBase::from_ron(&read(path)?, &path.display().to_string())
+}
+
+/// Reads a posture library file.
+pub fn load_postures(path: &Path) -> Result<PostureLibrary, GraspError> {
+    PostureLibrary::from_ron(&read(path)?, &path.display().to_string())
+}
+
+/// Loads and validates a scene file with the embedded or scene-named libraries.
 pub fn load_scene(path: &Path) -> Result<Scene, GraspError> {
-    let text = std::fs::read_to_string(path).map_err(|e| GraspError::io(path, e))?;
+    load_scene_with(path, &LibraryArgs::default())
+}
+
+/// Loads and validates a scene file; files it names are read relative to it,
+/// and `libs` overrides them.
+pub fn load_scene_with(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspError> {
+    let text = read(path)?;
     let origin = path.display().to_string();
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    Scene::from_ron(&text, &origin, |name| {
-        let p = dir.join(name);
-        let t = std::fs::read_to_string(&p).map_err(|e| GraspError::io(&p, e))?;
-        KnowledgeBase::from_ron(&t, &p.display().to_string())
-    })
+    let knowledge = libs.knowledge.as_deref().map(load_knowledge).transpose()?;
+    let postures = libs.postures.as_deref().map(load_postures).transpose()?;
+    Scene::from_ron(
+        &text,
+        &origin,
+        Libraries {
+            load_knowledge: &|name| load_knowledge(&dir.join(name)),
+            load_postures: &|name| load_postures(&dir.join(name)),
+            knowledge,
+            postures,
+        },
+    )
+}
+
+/// The rule engine's account of every hand of a scene, as text.
+pub fn explain(scene: &Scene) -> String {
+    let mut out = String::new();
+    for h in &scene.hands {
+        let o = &scene.objects[h.object];
+        let model = crate::hand_model::build_skeleton(&h.hand, &h.arm, h.side);
+        let facts: &ObjectFacts = &o.facts;
+        out += &format!(
+            "hand {} -> object {} ({:?} {:.4} x {:.4} x {:.4} m, mass {}, material {})\n",
+            h.name,
+            o.name,
+            facts.shape,
+            facts.thickness_m,
+            facts.width_m,
+            facts.length_m,
+            facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
+            facts.material.as_deref().unwrap_or("not given"),
+        );
+        out += &format!(
+            "  task: {} (force {}, precision {}); palm width {:.4} m\n",
+            h.goal.as_deref().unwrap_or("attributes"),
+            h.task.force.map_or("?".into(), |l| format!("{l:?}")),
+            h.task.precision.map_or("?".into(), |l| format!("{l:?}")),
+            model.palm_width()
+        );
+        match scene.knowledge.infer(facts, &h.task, model.palm_width()) {
+            Ok(inf) => {
+                for a in &inf.assumptions {
+                    out += &format!("  assumed: {a}\n");
+                }
+                for t in &inf.trace {
+                    out += &format!("  did not fire: {t}\n");
+                }
+                let vf2: Vec<&str> = inf.vf2.iter().map(|d| d.name()).collect();
+                out += &format!(
+                    "  fired: {} -> {} opposition, {}, thumb {}, VF2 [{}], posture {}\n",
+                    inf.rule,
+                    inf.decision.opposition.name(),
+                    inf.decision.grasp.name(),
+                    inf.decision.grasp.thumb().name(),
+                    vf2.join(", "),
+                    inf.posture
+                );
+                if let Some(r) = scene.knowledge.rules.iter().find(|r| r.name == inf.rule) {
+                    out += &format!("  source: {}\n", r.source);
+                }
+                if let Some(g) = h.goal.as_deref().and_then(|g| scene.knowledge.task(g)) {
+                    out += &format!("  expected: {:?} ({})\n", g.expected, g.source);
+                }
+            }
+            Err(e) => {
+                for a in &e.assumptions {
+                    out += &format!("  assumed: {a}\n");
+                }
+                for t in &e.trace {
+                    out += &format!("  did not fire: {t}\n");
+                }
+                out += "  no rule fired\n";
+            }
+        }
+    }
+    out
 }
 
 /// Runs a scene and writes DIR/report.ron (+ .json) and DIR/<hand>.seq.ron.
@@ -65,20 +181,27 @@ pub fn run_scene(scene: &Scene, out: &Path, json: bool) -> Result<crate::report:
 /// Entry point; returns the process exit code.
 pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
     match cli.command {
-        Command::Run { scene, out, json } => {
+        Command::Run { scene, out, json, libs } => {
             let scene = match scene {
-                Some(p) => load_scene(&p)?,
-                None => Scene::from_ron(DEMO_SCENE, DEMO_SCENE_NAME, |_| {
-                    Err(GraspError::Output("the demo scene names no knowledge file".into()))
-                })?,
+                Some(p) => load_scene_with(&p, &libs)?,
+                None => {
+                    let mut l = Libraries::embedded();
+                    l.knowledge = libs.knowledge.as_deref().map(load_knowledge).transpose()?;
+                    l.postures = libs.postures.as_deref().map(load_postures).transpose()?;
+                    Scene::from_ron(DEMO_SCENE, DEMO_SCENE_NAME, l)?
+                }
             };
             let report = run_scene(&scene, &out, json)?;
             print!("{}", report.table());
             println!("wrote {}", out.join("report.ron").display());
             Ok(0)
         }
-        Command::Check { scene } => {
-            let s = load_scene(&scene)?;
+        Command::Explain { scene, libs } => {
+            print!("{}", explain(&load_scene_with(&scene, &libs)?));
+            Ok(0)
+        }
+        Command::Check { scene, libs } => {
+            let s = load_scene_with(&scene, &libs)?;
             println!(
                 "{}: ok ({} hands, {} objects)",
                 scene.display(),

@@ -2,9 +2,13 @@
 //! objects and virtual fingers are entities; the logic lives in systems/.
 
 use crate::contact::ContactShape;
-use crate::knowledge::{FacePreference, GraspKind, KnowledgeBase, Opposition, ShapeKind, TaskAttributes};
+use crate::knowledge::{
+    FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, ShapeKind, TaskAttributes, TaskQuery,
+};
 use crate::opposition::OpposablePair;
 use crate::pose::Pose;
+use crate::posture::PostureLibrary;
+use crate::precision::PinchGeometry;
 use crate::sequence::Keyframe;
 use crate::skeleton::{Digit, JointDef, SegmentDef, SkeletonModel};
 use crate::trajectory::Trajectory;
@@ -60,14 +64,15 @@ pub struct GraspObject {
     pub name: String,
     pub kind: ShapeKind,
     pub shape: ContactShape,
-    pub mass_kg: f32,
-    pub material: Option<String>,
+    /// What the rules know of it.
+    pub facts: ObjectFacts,
 }
 
 /// The task a hand performs.
 #[derive(Component, Clone, Debug)]
 pub struct Task {
-    pub attributes: TaskAttributes,
+    /// As given; missing attributes are inferred by InferRules.
+    pub attributes: TaskQuery,
     pub goal: Option<String>,
 }
 
@@ -77,6 +82,8 @@ pub enum FailureKind {
     NoRule,
     Unreachable,
     TooWide,
+    TooNarrow,
+    Blocked,
     NotClosed,
 }
 
@@ -86,6 +93,8 @@ impl FailureKind {
             FailureKind::NoRule => "no_rule",
             FailureKind::Unreachable => "unreachable",
             FailureKind::TooWide => "too_wide",
+            FailureKind::TooNarrow => "too_narrow",
+            FailureKind::Blocked => "blocked",
             FailureKind::NotClosed => "not_closed",
         }
     }
@@ -108,9 +117,17 @@ pub struct GraspChoice {
     pub grasp: GraspKind,
     /// Faces the opposition search should prefer.
     pub prefer_faces: FacePreference,
+    /// Library posture the grasp shapes toward.
+    pub posture: String,
+    /// Task attributes after inference.
+    pub task: TaskAttributes,
+    /// Object mass used (given or inferred), kg.
+    pub mass_kg: f32,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub trace: Vec<String>,
+    /// What was assumed for missing attributes.
+    pub assumptions: Vec<String>,
 }
 
 /// Which virtual finger.
@@ -124,7 +141,26 @@ pub enum VfRole {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VfMember {
     Palm,
+    /// A digit's pad (or, for palm opposition, its palmar surface).
     Digit(Digit),
+    /// The radial side of a finger (side opposition).
+    DigitSide(Digit),
+}
+
+impl VfMember {
+    pub fn digit(self) -> Option<Digit> {
+        match self {
+            VfMember::Palm => None,
+            VfMember::Digit(d) | VfMember::DigitSide(d) => Some(d),
+        }
+    }
+    pub fn name(self) -> String {
+        match self {
+            VfMember::Palm => "palm".into(),
+            VfMember::Digit(d) => d.name().into(),
+            VfMember::DigitSide(d) => format!("{}_side", d.name()),
+        }
+    }
 }
 
 /// A virtual finger (Iberall): real fingers or the palm acting as one. A child of its hand.
@@ -150,6 +186,24 @@ pub struct GraspPlan {
     pub preshape: Vec<(usize, f32)>,
     /// Digits that close on the object (thumb and VF2).
     pub closing: Vec<Digit>,
+    /// Pad and side grasps: the pinch (None for palm opposition).
+    pub pinch: Option<PinchPlan>,
+}
+
+/// The precision algorithm's plan (thesis 4.2.3).
+#[derive(Clone, Debug)]
+pub struct PinchPlan {
+    pub geometry: PinchGeometry,
+    /// Opposition vector's unit direction, VF1 toward VF2, world.
+    pub axis: Vec3,
+    /// Fraction of the posture path whose pinch length is the object's width.
+    pub s_contact: f32,
+    /// Fraction shaped to while reaching (the hand opens wider than the object).
+    pub s_open: f32,
+    /// Pinch line midpoint's depth below the palm at contact, metres.
+    pub depth_m: f32,
+    /// Full state of the library posture: the closing digits move toward it.
+    pub posture_state: Vec<f32>,
 }
 
 /// Desired wrist pose this tick (set by FollowTrajectory, met by SolveIk).
@@ -225,3 +279,7 @@ impl SimClock {
 /// The knowledge base the rules read.
 #[derive(Resource, Clone, Debug)]
 pub struct Knowledge(pub KnowledgeBase);
+
+/// The posture library the grasps shape toward.
+#[derive(Resource, Clone, Debug)]
+pub struct Postures(pub PostureLibrary);

@@ -1,9 +1,12 @@
 //! The knowledge base (thesis section 4.1, appendix A): object and task
-//! attributes, named task goals, and production rules that choose the
-//! opposition, grasp kind and virtual-finger mapping. Loaded from RON
-//! (`postures/knowledge.ron` is embedded as the default); evaluated without a World.
+//! attributes, a library of named task goals, and production rules that choose
+//! the opposition, grasp kind, thumb posture, virtual-finger mapping and library
+//! posture. Loaded from RON (`postures/knowledge.ron` is embedded as the
+//! default); evaluated without a World. Missing attributes are inferred from
+//! what is known (thesis 6.2.3) and every assumption is reported.
 
 use crate::error::{GraspError, parse_ron};
+use crate::posture::PostureLibrary;
 use crate::skeleton::Digit;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -11,6 +14,9 @@ use std::collections::BTreeMap;
 
 /// The default knowledge base, embedded from `postures/knowledge.ron`.
 pub const DEFAULT_KNOWLEDGE: &str = include_str!("../postures/knowledge.ron");
+pub const DEFAULT_KNOWLEDGE_NAME: &str = "postures/knowledge.ron";
+/// The knowledge-base format version this build reads.
+pub const KNOWLEDGE_VERSION: u32 = 2;
 
 /// A three-step vocabulary for task requirements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -25,6 +31,39 @@ pub enum Level {
 pub enum ShapeKind {
     Cylinder,
     Cuboid,
+}
+
+/// Object shape as written: dimensions in metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShapeSpec {
+    /// Circular cylinder; its axis is the object's local +y.
+    Cylinder { radius_m: f32, height_m: f32 },
+    /// Rectangular box: full sizes along the object's local x, y, z.
+    Cuboid { size_m: (f32, f32, f32) },
+}
+
+impl ShapeSpec {
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            ShapeSpec::Cylinder { .. } => ShapeKind::Cylinder,
+            ShapeSpec::Cuboid { .. } => ShapeKind::Cuboid,
+        }
+    }
+    /// Full extents, smallest first, metres.
+    pub fn sorted_dimensions(&self) -> [f32; 3] {
+        let mut d = match *self {
+            ShapeSpec::Cylinder { radius_m, height_m } => [2.0 * radius_m, 2.0 * radius_m, height_m],
+            ShapeSpec::Cuboid { size_m: (x, y, z) } => [x, y, z],
+        };
+        d.sort_by(f32::total_cmp);
+        d
+    }
+    pub fn volume_m3(&self) -> f32 {
+        match *self {
+            ShapeSpec::Cylinder { radius_m, height_m } => std::f32::consts::PI * radius_m * radius_m * height_m,
+            ShapeSpec::Cuboid { size_m: (x, y, z) } => x * y * z,
+        }
+    }
 }
 
 /// Iberall's opposition types.
@@ -42,6 +81,10 @@ pub enum GraspKind {
     PowerThumbAbducted,
     /// Napier's power grip: thumb MCP and IP extended, CMC flexed to contact.
     PowerThumbAdducted,
+    /// Pad opposition: the precision algorithm (pinch line, posture library).
+    Precision,
+    /// Side opposition: thumb pad against the radial side of the index.
+    LateralPinch,
 }
 
 /// Thumb posture of a grasp.
@@ -78,28 +121,43 @@ impl GraspKind {
         match self {
             GraspKind::PowerThumbAbducted => "power_thumb_abducted",
             GraspKind::PowerThumbAdducted => "power_thumb_adducted",
+            GraspKind::Precision => "precision",
+            GraspKind::LateralPinch => "lateral_pinch",
         }
     }
+    /// Thumb posture (Feix et al. 2016's classification of each type).
     pub fn thumb(self) -> ThumbPosture {
         match self {
-            GraspKind::PowerThumbAbducted => ThumbPosture::Abducted,
-            GraspKind::PowerThumbAdducted => ThumbPosture::Adducted,
+            GraspKind::PowerThumbAbducted | GraspKind::Precision => ThumbPosture::Abducted,
+            GraspKind::PowerThumbAdducted | GraspKind::LateralPinch => ThumbPosture::Adducted,
+        }
+    }
+    /// The opposition this algorithm implements.
+    pub fn opposition(self) -> Opposition {
+        match self {
+            GraspKind::PowerThumbAbducted | GraspKind::PowerThumbAdducted => Opposition::Palm,
+            GraspKind::Precision => Opposition::Pad,
+            GraspKind::LateralPinch => Opposition::Side,
         }
     }
 }
 
-/// How many real fingers form VF2.
+/// Which real fingers form VF2.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum VfMapping {
     /// All four fingers (palm opposition).
     AllFingers,
-    /// By object size d against palm width W: d < W/4 -> 1 finger, < W/2 -> 2,
-    /// < 3W/4 -> 3, else 4; fingers nearest the thumb first (appendix A).
+    /// By the object's size d against palm width W: d < W/4 -> 1 finger,
+    /// < W/2 -> 2, < 3W/4 -> 3, else 4; fingers nearest the thumb first (appendix A).
     PalmWidthQuarters,
+    /// The radial side of the index (side opposition).
+    IndexSide,
 }
 
-/// Which opposable faces a task favours for the palm (thesis 4.2.2: "some of
-/// the opposition surfaces may be preferred due to the nature of the task").
+/// Which opposable faces a task favours (thesis 4.2.2: "some of the opposition
+/// surfaces may be preferred due to the nature of the task"). For palm
+/// opposition it is the face under the palm; for pad and side opposition the
+/// side the back of the hand faces.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FacePreference {
     /// No preference: least translation + rotation decides.
@@ -139,15 +197,69 @@ pub struct TaskAttributes {
     pub precision: Level,
 }
 
+/// Task requirements as given; either may be missing and is then inferred.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskQuery {
+    pub force: Option<Level>,
+    pub precision: Option<Level>,
+}
+
+/// A catalogue object: the typical object of a task goal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CatalogueObject {
+    pub shape: ShapeSpec,
+    #[serde(default)]
+    pub mass_kg: Option<f32>,
+    #[serde(default)]
+    pub material: Option<String>,
+}
+
+/// The grasp a person uses for a goal, as the sources describe it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectedGrasp {
+    pub opposition: Opposition,
+    pub thumb: ThumbPosture,
+    pub vf2: Vec<Digit>,
+    pub posture: String,
+}
+
 /// A named task goal, e.g. "lift_steel_cylinder".
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskGoal {
+    pub description: String,
     pub force: Level,
     pub precision: Level,
-    pub description: String,
-    /// The grasp a person uses, with its source.
-    pub expected: String,
+    /// The object the goal is about, at the sizes the task implies.
+    pub object: CatalogueObject,
+    pub expected: ExpectedGrasp,
+    /// Where the expected grasp comes from (thesis, MacKenzie & Iberall, Feix, Cutkosky).
+    pub source: String,
+}
+
+/// An interval; either end may be open. Metres or kilograms.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Range {
+    pub min: Option<f32>,
+    pub max: Option<f32>,
+}
+
+impl Range {
+    fn admits(&self, v: f32) -> bool {
+        self.min.is_none_or(|m| v >= m) && self.max.is_none_or(|m| v <= m)
+    }
+    fn words(&self) -> String {
+        match (self.min, self.max) {
+            (Some(a), Some(b)) => format!("[{a}, {b}]"),
+            (Some(a), None) => format!(">= {a}"),
+            (None, Some(b)) => format!("<= {b}"),
+            (None, None) => "any".into(),
+        }
+    }
 }
 
 /// Conditions of a rule; each present field must hold.
@@ -157,20 +269,25 @@ pub struct Conditions {
     pub shapes: Option<Vec<ShapeKind>>,
     pub force: Option<Vec<Level>>,
     pub precision: Option<Vec<Level>>,
-    /// Object's longest dimension at least this, metres ("dimensions large").
-    pub min_length_m: Option<f32>,
-    /// Object's smallest dimension at most this, metres.
-    pub max_width_m: Option<f32>,
+    /// Smallest dimension of the object, metres.
+    pub thickness_m: Option<Range>,
+    /// Middle dimension, metres.
+    pub width_m: Option<Range>,
+    /// Largest dimension ("dimensions large"), metres.
+    pub length_m: Option<Range>,
+    pub mass_kg: Option<Range>,
 }
 
 /// What a rule decides.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Decision {
     pub opposition: Opposition,
     pub grasp: GraspKind,
     pub vf2: VfMapping,
-    /// Faces the palm should prefer in the opposition search.
+    /// Library postures: one, or four (for a VF2 of 1, 2, 3, 4 fingers).
+    pub postures: Vec<String>,
+    /// Faces the opposition search should prefer.
     #[serde(default)]
     pub prefer_faces: FacePreference,
 }
@@ -189,34 +306,83 @@ pub struct Rule {
     pub source: String,
 }
 
+/// Thresholds for inferring missing attributes (thesis 6.2.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InferenceSettings {
+    /// Force Medium from this mass, High from `force_high_from_kg`.
+    pub force_medium_from_kg: f32,
+    pub force_high_from_kg: f32,
+    /// Precision High when the smallest dimension is at most this, or the
+    /// largest at most `precision_high_below_length_m`.
+    pub precision_high_below_thickness_m: f32,
+    pub precision_high_below_length_m: f32,
+    /// Precision Low when the object is at least this heavy.
+    pub precision_low_from_kg: f32,
+    /// Density assumed for a material the table does not list, kg/m^3.
+    pub default_density_kg_m3: f32,
+    /// Densities by material, kg/m^3.
+    pub densities_kg_m3: BTreeMap<String, f32>,
+}
+
 /// The knowledge base as written in RON.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KnowledgeBase {
     pub version: u32,
+    pub inference: InferenceSettings,
     pub tasks: BTreeMap<String, TaskGoal>,
     pub rules: Vec<Rule>,
 }
 
 /// What is known of the object when the rules run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ObjectFacts {
     pub shape: ShapeKind,
-    /// Longest dimension, metres.
-    pub length_m: f32,
-    /// Smallest dimension, metres.
+    /// Smallest, middle and largest dimension, metres.
+    pub thickness_m: f32,
     pub width_m: f32,
-    pub mass_kg: f32,
+    pub length_m: f32,
+    pub volume_m3: f32,
+    pub mass_kg: Option<f32>,
+    pub material: Option<String>,
 }
 
-/// The outcome of inference: the decision, the rule that fired, and why each
-/// rule ranked before it did not.
+impl ObjectFacts {
+    pub fn of(shape: &ShapeSpec, mass_kg: Option<f32>, material: Option<String>) -> ObjectFacts {
+        let [thickness_m, width_m, length_m] = shape.sorted_dimensions();
+        ObjectFacts {
+            shape: shape.kind(),
+            thickness_m,
+            width_m,
+            length_m,
+            volume_m3: shape.volume_m3(),
+            mass_kg,
+            material,
+        }
+    }
+}
+
+/// The outcome of inference: the decision, the rule that fired, why each rule
+/// ranked before it did not, and the assumptions made for missing attributes.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Inference {
     pub rule: String,
     pub decision: Decision,
     pub vf2: Vec<Digit>,
+    /// The library posture chosen.
+    pub posture: String,
+    pub task: TaskAttributes,
+    pub mass_kg: f32,
     pub trace: Vec<String>,
+    pub assumptions: Vec<String>,
+}
+
+/// No rule fired.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NoRule {
+    pub trace: Vec<String>,
+    pub assumptions: Vec<String>,
 }
 
 impl Conditions {
@@ -225,8 +391,10 @@ impl Conditions {
             self.shapes.is_some(),
             self.force.is_some(),
             self.precision.is_some(),
-            self.min_length_m.is_some(),
-            self.max_width_m.is_some(),
+            self.thickness_m.is_some(),
+            self.width_m.is_some(),
+            self.length_m.is_some(),
+            self.mass_kg.is_some(),
         ]
         .iter()
         .filter(|b| **b)
@@ -234,7 +402,7 @@ impl Conditions {
     }
 
     /// None when all conditions hold, else the first that fails, in words.
-    fn first_failure(&self, obj: &ObjectFacts, task: &TaskAttributes) -> Option<String> {
+    fn first_failure(&self, obj: &ObjectFacts, mass: f32, task: &TaskAttributes) -> Option<String> {
         if let Some(s) = &self.shapes
             && !s.contains(&obj.shape)
         {
@@ -250,24 +418,27 @@ impl Conditions {
         {
             return Some(format!("precision {:?} not in {:?}", task.precision, p));
         }
-        if let Some(l) = self.min_length_m
-            && obj.length_m < l
-        {
-            return Some(format!("length {:.3} m < {l:.3} m", obj.length_m));
-        }
-        if let Some(w) = self.max_width_m
-            && obj.width_m > w
-        {
-            return Some(format!("width {:.3} m > {w:.3} m", obj.width_m));
+        for (name, range, v, unit) in [
+            ("thickness", self.thickness_m, obj.thickness_m, "m"),
+            ("width", self.width_m, obj.width_m, "m"),
+            ("length", self.length_m, obj.length_m, "m"),
+            ("mass", self.mass_kg, mass, "kg"),
+        ] {
+            if let Some(r) = range
+                && !r.admits(v)
+            {
+                return Some(format!("{name} {v:.4} {unit} not {} {unit}", r.words()));
+            }
         }
         None
     }
 }
 
-/// VF2 fingers for an object of size `d` against palm width `w`.
-pub fn vf2_fingers(mapping: VfMapping, d: f32, palm_width: f32) -> Vec<Digit> {
-    let n = match mapping {
+/// Number of VF2 fingers for an object of size `d` against palm width `w`.
+pub fn vf2_count(mapping: VfMapping, d: f32, palm_width: f32) -> usize {
+    match mapping {
         VfMapping::AllFingers => 4,
+        VfMapping::IndexSide => 1,
         VfMapping::PalmWidthQuarters => {
             let q = d / palm_width;
             if q < 0.25 {
@@ -280,35 +451,149 @@ pub fn vf2_fingers(mapping: VfMapping, d: f32, palm_width: f32) -> Vec<Digit> {
                 4
             }
         }
-    };
-    Digit::FINGERS[..n].to_vec()
+    }
+}
+
+/// VF2 fingers, nearest the thumb first (thesis 4.1: favour the fingers near the thumb).
+pub fn vf2_fingers(mapping: VfMapping, d: f32, palm_width: f32) -> Vec<Digit> {
+    Digit::FINGERS[..vf2_count(mapping, d, palm_width)].to_vec()
 }
 
 impl KnowledgeBase {
     /// Parses and validates a knowledge base; `origin` names the file in errors.
     pub fn from_ron(text: &str, origin: &str) -> Result<KnowledgeBase, GraspError> {
         let kb: KnowledgeBase = parse_ron(text, origin)?;
-        if kb.version != 1 {
-            return Err(GraspError::invalid(
-                origin,
-                "version",
-                format!("must be 1, got {}", kb.version),
-            ));
+        let bad = |field: String, rule: String| Err(GraspError::invalid(origin, field, rule));
+        if kb.version != KNOWLEDGE_VERSION {
+            return bad(
+                "version".into(),
+                format!("must be {KNOWLEDGE_VERSION}, got {}", kb.version),
+            );
+        }
+        let inf = &kb.inference;
+        for (field, v) in [
+            ("force_medium_from_kg", inf.force_medium_from_kg),
+            ("force_high_from_kg", inf.force_high_from_kg),
+            ("precision_high_below_thickness_m", inf.precision_high_below_thickness_m),
+            ("precision_high_below_length_m", inf.precision_high_below_length_m),
+            ("precision_low_from_kg", inf.precision_low_from_kg),
+            ("default_density_kg_m3", inf.default_density_kg_m3),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("inference.{field}"), format!("must be positive, got {v}"));
+            }
+        }
+        if inf.force_high_from_kg < inf.force_medium_from_kg {
+            return bad(
+                "inference.force_high_from_kg".into(),
+                "must be at least force_medium_from_kg".into(),
+            );
+        }
+        for (m, d) in &inf.densities_kg_m3 {
+            if !(d.is_finite() && *d > 0.0) {
+                return bad(
+                    format!("inference.densities_kg_m3.{m}"),
+                    format!("must be positive, got {d}"),
+                );
+            }
         }
         for (i, r) in kb.rules.iter().enumerate() {
+            let f = |name: &str| format!("rules[{i}].{name}");
             if kb.rules[..i].iter().any(|o| o.name == r.name) {
-                return Err(GraspError::invalid(
-                    origin,
-                    format!("rules[{i}].name"),
-                    format!("duplicate rule name {:?}", r.name),
-                ));
+                return bad(f("name"), format!("duplicate rule name {:?}", r.name));
+            }
+            if r.then.grasp.opposition() != r.then.opposition {
+                return bad(
+                    f("then.grasp"),
+                    format!(
+                        "{:?} implements {:?} opposition, but the rule selects {:?}",
+                        r.then.grasp,
+                        r.then.grasp.opposition(),
+                        r.then.opposition
+                    ),
+                );
+            }
+            let n = r.then.postures.len();
+            if !(n == 1 || (n == 4 && r.then.vf2 == VfMapping::PalmWidthQuarters)) {
+                return bad(
+                    f("then.postures"),
+                    format!("must name one posture, or four (one per VF2 size) with PalmWidthQuarters; got {n}"),
+                );
+            }
+            let side = r.then.opposition == Opposition::Side;
+            if side != (r.then.vf2 == VfMapping::IndexSide) {
+                return bad(
+                    f("then.vf2"),
+                    "IndexSide goes with Side opposition, and only with it".into(),
+                );
+            }
+        }
+        for (name, t) in &kb.tasks {
+            let shape_ok = match t.object.shape {
+                ShapeSpec::Cylinder { radius_m, height_m } => radius_m > 0.0 && height_m > 0.0,
+                ShapeSpec::Cuboid { size_m: (x, y, z) } => x > 0.0 && y > 0.0 && z > 0.0,
+            };
+            if !shape_ok {
+                return bad(
+                    format!("tasks.{name}.object.shape"),
+                    "dimensions must be positive".into(),
+                );
             }
         }
         Ok(kb)
     }
 
     pub fn default_base() -> KnowledgeBase {
-        KnowledgeBase::from_ron(DEFAULT_KNOWLEDGE, "postures/knowledge.ron").expect("embedded knowledge base is valid")
+        KnowledgeBase::from_ron(DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME).expect("embedded knowledge base is valid")
+    }
+
+    /// Checks that every posture a rule or goal names is in `lib`, with the
+    /// rule's opposition and, per VF2 size, that many VF2 fingers.
+    pub fn check_postures(&self, lib: &PostureLibrary, origin: &str) -> Result<(), GraspError> {
+        for (i, r) in self.rules.iter().enumerate() {
+            for (k, name) in r.then.postures.iter().enumerate() {
+                let field = format!("rules[{i}].then.postures[{k}]");
+                let Some(p) = lib.get(name) else {
+                    let known: Vec<&str> = lib.postures.keys().map(String::as_str).collect();
+                    return Err(GraspError::invalid(
+                        origin,
+                        field,
+                        format!("names no posture in the library: {name:?}; known: {}", known.join(", ")),
+                    ));
+                };
+                if p.opposition != r.then.opposition {
+                    return Err(GraspError::invalid(
+                        origin,
+                        field,
+                        format!(
+                            "posture {name:?} is for {:?} opposition, the rule selects {:?}",
+                            p.opposition, r.then.opposition
+                        ),
+                    ));
+                }
+                if r.then.postures.len() == 4 && p.vf2.len() != k + 1 {
+                    return Err(GraspError::invalid(
+                        origin,
+                        field,
+                        format!(
+                            "entry {k} is for a VF2 of {} finger(s), but posture {name:?} has {}",
+                            k + 1,
+                            p.vf2.len()
+                        ),
+                    ));
+                }
+            }
+        }
+        for (name, t) in &self.tasks {
+            if lib.get(&t.expected.posture).is_none() {
+                return Err(GraspError::invalid(
+                    origin,
+                    format!("tasks.{name}.expected.posture"),
+                    format!("names no posture in the library: {:?}", t.expected.posture),
+                ));
+            }
+        }
+        Ok(())
     }
 
     pub fn task(&self, name: &str) -> Option<&TaskGoal> {
@@ -322,23 +607,116 @@ impl KnowledgeBase {
         rules
     }
 
+    /// Fills in missing mass, force and precision from what is known (thesis
+    /// 6.2.3: mass and size imply force), saying what was assumed.
+    pub fn complete(&self, obj: &ObjectFacts, task: &TaskQuery) -> (f32, TaskAttributes, Vec<String>) {
+        let inf = &self.inference;
+        let mut assumptions = Vec::new();
+        let mass = match obj.mass_kg {
+            Some(m) => m,
+            None => {
+                let (density, whence) = match obj
+                    .material
+                    .as_ref()
+                    .and_then(|m| inf.densities_kg_m3.get(m).map(|d| (m, d)))
+                {
+                    Some((m, d)) => (*d, format!("{m} {d} kg/m^3")),
+                    None => (
+                        inf.default_density_kg_m3,
+                        format!(
+                            "{} kg/m^3 (material {})",
+                            inf.default_density_kg_m3,
+                            obj.material
+                                .as_deref()
+                                .map_or("not given".into(), |m| format!("{m:?} not in the table"))
+                        ),
+                    ),
+                };
+                let m = density * obj.volume_m3;
+                assumptions.push(format!(
+                    "mass {m:.3} kg assumed from the volume {:.6} m^3 and density {whence}",
+                    obj.volume_m3
+                ));
+                m
+            }
+        };
+        let force = match task.force {
+            Some(f) => f,
+            None => {
+                let f = if mass >= inf.force_high_from_kg {
+                    Level::High
+                } else if mass >= inf.force_medium_from_kg {
+                    Level::Medium
+                } else {
+                    Level::Low
+                };
+                assumptions.push(format!(
+                    "force {f:?} inferred from mass {mass:.3} kg (Medium from {} kg, High from {} kg)",
+                    inf.force_medium_from_kg, inf.force_high_from_kg
+                ));
+                f
+            }
+        };
+        let precision = match task.precision {
+            Some(p) => p,
+            None => {
+                let small = obj.thickness_m <= inf.precision_high_below_thickness_m
+                    || obj.length_m <= inf.precision_high_below_length_m;
+                let p = if small {
+                    Level::High
+                } else if mass >= inf.precision_low_from_kg {
+                    Level::Low
+                } else {
+                    Level::Medium
+                };
+                let why = if small {
+                    format!(
+                        "a small object (thickness {:.4} m <= {} m or length {:.4} m <= {} m)",
+                        obj.thickness_m,
+                        inf.precision_high_below_thickness_m,
+                        obj.length_m,
+                        inf.precision_high_below_length_m
+                    )
+                } else if p == Level::Low {
+                    format!("a heavy object ({mass:.3} kg >= {} kg)", inf.precision_low_from_kg)
+                } else {
+                    "neither small nor heavy".to_string()
+                };
+                assumptions.push(format!("precision {p:?} inferred: {why}"));
+                p
+            }
+        };
+        (mass, TaskAttributes { force, precision }, assumptions)
+    }
+
     /// Runs the rules; `palm_width` (metres) sizes VF2 for quarter mappings.
-    pub fn infer(&self, obj: &ObjectFacts, task: &TaskAttributes, palm_width: f32) -> Result<Inference, Vec<String>> {
+    pub fn infer(&self, obj: &ObjectFacts, task: &TaskQuery, palm_width: f32) -> Result<Inference, NoRule> {
+        let (mass, attributes, assumptions) = self.complete(obj, task);
         let mut trace = Vec::new();
         for rule in self.ordered_rules() {
-            match rule.when.first_failure(obj, task) {
+            match rule.when.first_failure(obj, mass, &attributes) {
                 Some(why) => trace.push(format!("{}: {why}", rule.name)),
                 None => {
+                    let vf2 = vf2_fingers(rule.then.vf2, obj.thickness_m, palm_width);
+                    let posture = if rule.then.postures.len() == 4 {
+                        rule.then.postures[vf2.len() - 1].clone()
+                    } else {
+                        rule.then.postures[0].clone()
+                    };
                     return Ok(Inference {
                         rule: rule.name.clone(),
-                        decision: rule.then,
-                        vf2: vf2_fingers(rule.then.vf2, obj.width_m, palm_width),
+                        decision: rule.then.clone(),
+                        vf2,
+                        posture,
+                        task: attributes,
+                        mass_kg: mass,
                         trace,
+                        assumptions,
                     });
                 }
             }
         }
-        Err(trace)
+        Err(NoRule { trace, assumptions })
     }
 }
 
@@ -347,70 +725,127 @@ mod tests {
     use super::*;
 
     fn cylinder() -> ObjectFacts {
-        ObjectFacts {
-            shape: ShapeKind::Cylinder,
-            length_m: 0.30,
-            width_m: 0.04,
-            mass_kg: 2.9,
-        }
+        ObjectFacts::of(
+            &ShapeSpec::Cylinder {
+                radius_m: 0.02,
+                height_m: 0.30,
+            },
+            Some(2.9),
+            Some("steel".into()),
+        )
     }
 
-    #[test]
-    fn steel_cylinder_lift_fires_the_coal_hammer_rule() {
-        let kb = KnowledgeBase::default_base();
-        let g = kb.task("lift_steel_cylinder").unwrap();
-        let inf = kb
-            .infer(
-                &cylinder(),
-                &TaskAttributes {
-                    force: g.force,
-                    precision: g.precision,
-                },
-                0.085,
-            )
-            .unwrap();
-        assert_eq!(inf.decision.opposition, Opposition::Palm);
-        assert_eq!(inf.decision.grasp, GraspKind::PowerThumbAbducted);
-        assert_eq!(inf.vf2.len(), 4);
+    fn query(force: Level, precision: Level) -> TaskQuery {
+        TaskQuery {
+            force: Some(force),
+            precision: Some(precision),
+        }
     }
 
     #[test]
     fn medium_precision_power_task_adducts_the_thumb() {
         let kb = KnowledgeBase::default_base();
-        let task = TaskAttributes {
-            force: Level::Medium,
-            precision: Level::Medium,
-        };
-        let inf = kb.infer(&cylinder(), &task, 0.085).unwrap();
+        let inf = kb
+            .infer(&cylinder(), &query(Level::Medium, Level::Medium), 0.085)
+            .unwrap();
         assert_eq!(inf.decision.grasp, GraspKind::PowerThumbAdducted);
-        assert!(!inf.trace.is_empty(), "the higher-priority rule's failure is traced");
+        assert!(!inf.trace.is_empty(), "the higher-priority rules' failures are traced");
+        assert!(inf.assumptions.is_empty());
     }
 
     #[test]
-    fn unmatched_task_reports_every_rule_tried() {
+    fn rules_run_by_priority_then_specificity() {
         let kb = KnowledgeBase::default_base();
-        let task = TaskAttributes {
-            force: Level::Low,
-            precision: Level::High,
-        };
-        let trace = kb.infer(&cylinder(), &task, 0.085).unwrap_err();
-        assert_eq!(trace.len(), kb.rules.len());
-    }
-
-    #[test]
-    fn palm_width_quarters_pick_fingers_nearest_the_thumb() {
-        let w = 0.08;
-        for (d, n) in [(0.01, 1), (0.03, 2), (0.05, 3), (0.07, 4)] {
-            let f = vf2_fingers(VfMapping::PalmWidthQuarters, d, w);
-            assert_eq!(f.len(), n);
-            assert_eq!(f[0], Digit::Index);
+        let order = kb.ordered_rules();
+        for w in order.windows(2) {
+            assert!(
+                w[0].priority > w[1].priority
+                    || (w[0].priority == w[1].priority && w[0].when.specificity() >= w[1].when.specificity()),
+                "{} before {}",
+                w[0].name,
+                w[1].name
+            );
         }
     }
 
     #[test]
-    fn bad_rule_file_names_line_and_column() {
-        let text = "(version: 1, tasks: {}, rules: [(name: \"x\", priority: 1, then: (opposition: Fist, grasp: PowerThumbAbducted, vf2: AllFingers), source: \"\")])";
-        let err = KnowledgeBase::from_ron(text, "rules.ron").unwrap_err().to_string();
-        assert!(err.starts_with("rules.ron:1:"), "{err}");
+    fn a_task_no_rule_covers_reports_every_rule_tried() {
+        let kb = KnowledgeBase::default_base();
+        let huge = ObjectFacts::of(
+            &ShapeSpec::Cuboid {
+                size_m: (0.5, 0.5, 0.5),
+            },
+            Some(1.0),
+            None,
+        );
+        let err = kb.infer(&huge, &query(Level::Low, Level::High), 0.085).unwrap_err();
+        assert_eq!(err.trace.len(), kb.rules.len());
+    }
+
+    #[test]
+    fn missing_attributes_are_inferred_and_reported() {
+        let kb = KnowledgeBase::default_base();
+        // A steel bar with no mass given: 7850 kg/m^3 x volume; heavy -> force High, precision Low.
+        let mut bar = cylinder();
+        bar.mass_kg = None;
+        let inf = kb.infer(&bar, &TaskQuery::default(), 0.085).unwrap();
+        let expected_mass = 7850.0 * std::f32::consts::PI * 0.02 * 0.02 * 0.30;
+        assert!((inf.mass_kg - expected_mass).abs() < 1e-3, "{}", inf.mass_kg);
+        assert_eq!(inf.task.force, Level::High);
+        assert_eq!(inf.task.precision, Level::Low);
+        assert_eq!(inf.decision.opposition, Opposition::Palm);
+        assert_eq!(inf.assumptions.len(), 3, "{:?}", inf.assumptions);
+        assert!(inf.assumptions[0].contains("steel 7850"), "{:?}", inf.assumptions);
+        // A 20 mm cube of unknown material: water density, light, small -> precision High.
+        let cube = ObjectFacts::of(
+            &ShapeSpec::Cuboid {
+                size_m: (0.02, 0.02, 0.02),
+            },
+            None,
+            None,
+        );
+        let inf = kb.infer(&cube, &TaskQuery::default(), 0.085).unwrap();
+        assert!((inf.mass_kg - 0.008).abs() < 1e-5);
+        assert_eq!(
+            inf.task,
+            TaskAttributes {
+                force: Level::Low,
+                precision: Level::High
+            }
+        );
+        assert_eq!(inf.decision.opposition, Opposition::Pad);
+        assert!(inf.assumptions[0].contains("not given"), "{:?}", inf.assumptions);
+        // What is given is kept.
+        let inf = kb
+            .infer(
+                &cube,
+                &TaskQuery {
+                    force: Some(Level::High),
+                    precision: None,
+                },
+                0.085,
+            )
+            .unwrap();
+        assert_eq!(inf.task.force, Level::High);
+        assert_eq!(inf.assumptions.len(), 2);
+    }
+
+    #[test]
+    fn a_bad_rule_file_names_line_and_column() {
+        let kb = DEFAULT_KNOWLEDGE.replacen("opposition: Palm,", "opposition: Fist,", 1);
+        let err = KnowledgeBase::from_ron(&kb, "rules.ron").unwrap_err().to_string();
+        let line = kb.lines().position(|l| l.contains("Fist")).unwrap() + 1;
+        assert!(err.starts_with(&format!("rules.ron:{line}:")), "{err}");
+        assert!(err.contains("Fist"), "{err}");
+        let kb = DEFAULT_KNOWLEDGE.replacen("force: [High]", "force: [Huge]", 1);
+        let err = KnowledgeBase::from_ron(&kb, "rules.ron").unwrap_err().to_string();
+        assert!(err.starts_with("rules.ron:") && err.contains("Huge"), "{err}");
+    }
+
+    #[test]
+    fn inconsistent_rules_are_rejected_with_the_field() {
+        let kb = DEFAULT_KNOWLEDGE.replacen("grasp: LateralPinch", "grasp: Precision", 1);
+        let err = KnowledgeBase::from_ron(&kb, "k.ron").unwrap_err().to_string();
+        assert!(err.contains("then.grasp") && err.contains("Pad"), "{err}");
     }
 }

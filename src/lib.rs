@@ -10,6 +10,8 @@ pub mod ik;
 pub mod knowledge;
 pub mod opposition;
 pub mod pose;
+pub mod posture;
+pub mod precision;
 pub mod report;
 pub mod scene;
 pub mod sequence;

@@ -103,6 +103,10 @@ pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
 pub enum SearchFailure {
     Unreachable(String),
     TooWide(String),
+    /// Narrower than the posture can pinch.
+    TooNarrow(String),
+    /// Every pose would touch the object with a part that must not, or the table.
+    Blocked(String),
     NoArmPosture(String),
 }
 
@@ -120,8 +124,9 @@ pub struct PalmGrasp {
     pub cost: f32,
 }
 
-/// Inputs of the search.
-pub struct SearchInput<'a> {
+/// The hand, arm and object a grasp search works on.
+#[derive(Clone, Copy)]
+pub struct GraspSetting<'a> {
     pub model: &'a SkeletonModel,
     /// Shoulder base frame, world.
     pub base: Pose,
@@ -129,13 +134,46 @@ pub struct SearchInput<'a> {
     pub kind: ShapeKind,
     pub shape: &'a ContactShape,
     pub pose: Pose,
+    /// Which faces the task favours.
+    pub prefer: FacePreference,
+}
+
+impl GraspSetting<'_> {
+    /// Shoulder to wrist with the elbow straight, metres.
+    pub fn arm_reach(&self) -> f32 {
+        let m = self.model;
+        m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length()
+    }
+    /// The shoulder joint's centre, world.
+    pub fn shoulder(&self) -> Vec3 {
+        self.base
+            .transform_point(self.model.joints[self.model.arm_joints[0]].offset)
+    }
+    /// The object's three opposable pairs (cylinder radial pairs face the hand's start).
+    pub fn pairs(&self) -> [OpposablePair; 3] {
+        opposable_pairs(self.kind, self.shape, &self.pose, self.start_wrist.translation)
+    }
+    /// Whether the object rests on the table.
+    pub fn resting(&self) -> bool {
+        crate::contact::height_above_table(self.shape, &self.pose) < 0.001
+    }
+    /// Whether a hand whose back faces `n` comes from the hand's side or from
+    /// above, not round the object's far side.
+    pub fn from_near_side(&self, n: Vec3) -> bool {
+        let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+        let to_hand = horizontal(self.start_wrist.translation - self.pose.translation);
+        horizontal(n).length() <= 0.5 || horizontal(n).dot(to_hand) >= -1e-3 * to_hand.length()
+    }
+}
+
+/// Inputs of the palm-opposition search.
+pub struct SearchInput<'a> {
+    pub setting: GraspSetting<'a>,
     /// State vector of the hand's preshape; the object is placed so the
     /// preshaped thumb clears it while the palm approaches.
     pub preshape: &'a [f32],
     /// State vector at the start (the preshape runs linearly from it).
     pub start_state: &'a [f32],
-    /// Which faces the task favours.
-    pub prefer: FacePreference,
 }
 
 /// Clearance kept between the preshaped thumb and the object's proximal side, metres.
@@ -172,7 +210,7 @@ fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
 
 /// Wrist pose that lays the palm on the face with outward normal `n`, hand z along `z_axis`.
 fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
-    let m = input.model;
+    let m = input.setting.model;
     let y = n;
     let x = y.cross(z_axis).normalize();
     let z = x.cross(y);
@@ -180,19 +218,19 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
     let palm = &m.segments[m.palm];
     let mcp_x = m.palm_extent(Vec3::X);
     let palm_z = palm.local.translation.z;
-    let depth_x = half_extent(input.shape, &input.pose, x);
-    let depth_n = half_extent(input.shape, &input.pose, n);
+    let depth_x = half_extent(input.setting.shape, &input.setting.pose, x);
+    let depth_n = half_extent(input.setting.shape, &input.setting.pose, n);
     // Object centre in the hand frame: its far side just inside the MCP row,
     // centred on the palm's breadth, one half-width below the palm surface.
     let palm_bottom = m.palm_extent(-Vec3::Y);
-    let behind_x = half_extent(input.shape, &input.pose, -x);
+    let behind_x = half_extent(input.setting.shape, &input.setting.pose, -x);
     let clear_x = thumb_reach_x(m, input.start_state, input.preshape) + THUMB_CLEARANCE_M + behind_x;
     let c_hand = Vec3::new((mcp_x - 0.9 * depth_x).max(clear_x), -(palm_bottom + depth_n), palm_z);
-    let mut wrist = Pose::new(input.pose.translation - rotation * c_hand, rotation);
+    let mut wrist = Pose::new(input.setting.pose.translation - rotation * c_hand, rotation);
     // Touch exactly: slide along n until the palm's gap is PALM_GAP_M.
     for _ in 0..3 {
         let palm_pose = wrist.mul(&palm.local);
-        let d = signed_distance(&palm.shape, &palm_pose, input.shape, &input.pose);
+        let d = signed_distance(&palm.shape, &palm_pose, input.setting.shape, &input.setting.pose);
         wrist.translation -= n * (d - PALM_GAP_M);
     }
     wrist
@@ -204,35 +242,33 @@ pub fn search_palm_grasp(
     input: &SearchInput,
     mut arm_can_reach: impl FnMut(&Pose) -> bool,
 ) -> Result<PalmGrasp, SearchFailure> {
-    let m = input.model;
+    let m = input.setting.model;
     let spread = max_hand_spread(m);
-    let reach = m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length();
-    let shoulder = input.base.transform_point(m.joints[m.arm_joints[0]].offset);
-    let start = input.start_wrist;
-    let pairs = opposable_pairs(input.kind, input.shape, &input.pose, start.translation);
+    let reach = input.setting.arm_reach();
+    let shoulder = input.setting.shoulder();
+    let start = input.setting.start_wrist;
+    let pairs = input.setting.pairs();
     let axes = [
-        input.pose.rotation * Vec3::X,
-        input.pose.rotation * Vec3::Y,
-        input.pose.rotation * Vec3::Z,
+        input.setting.pose.rotation * Vec3::X,
+        input.setting.pose.rotation * Vec3::Y,
+        input.setting.pose.rotation * Vec3::Z,
     ];
     let mut candidates = Vec::new();
     let (mut any_fit, mut any_reach) = (false, false);
     let mut notes = Vec::new();
-    let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
-    let to_hand = horizontal(start.translation - input.pose.translation);
-    let resting = crate::contact::height_above_table(input.shape, &input.pose) < 0.001;
+    let resting = input.setting.resting();
     for (pair, n) in pairs.iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
         if resting && n.y < -0.7 {
             notes.push(format!("{}: face rests on the table", pair.label));
             continue;
         }
         // The palm comes from the hand's side or from above, never round the far side.
-        if horizontal(n).length() > 0.5 && horizontal(n).dot(to_hand) < -1e-3 * to_hand.length() {
+        if !input.setting.from_near_side(n) {
             continue;
         }
-        let preferred = input.prefer.admits(n);
+        let preferred = input.setting.prefer.admits(n);
         // Hand z runs along the other box axes (for a cylinder's radial faces: its axis).
-        let z_options: Vec<Vec3> = match (input.kind, pair.label) {
+        let z_options: Vec<Vec3> = match (input.setting.kind, pair.label) {
             (ShapeKind::Cylinder, "radial_facing" | "radial_across") => vec![axes[1], -axes[1]],
             _ => axes
                 .iter()
@@ -243,7 +279,7 @@ pub fn search_palm_grasp(
         for z in z_options {
             let wrist = palm_on_face(input, n, z);
             let x = wrist.rotation * Vec3::X;
-            let wrap = 2.0 * half_extent(input.shape, &input.pose, x);
+            let wrap = 2.0 * half_extent(input.setting.shape, &input.setting.pose, x);
             if pair.width > spread || wrap > spread {
                 notes.push(format!(
                     "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
@@ -316,15 +352,17 @@ mod tests {
         q[model.dof_index("shoulder_pitch").unwrap()] = -0.6;
         ik.solve(&model, &base, &mut q, &start).expect("start reachable");
         let input = SearchInput {
-            model: &model,
-            base,
-            start_wrist: start,
-            kind: ShapeKind::Cuboid,
-            shape: &shape,
-            pose,
+            setting: GraspSetting {
+                model: &model,
+                base,
+                start_wrist: start,
+                kind: ShapeKind::Cuboid,
+                shape: &shape,
+                pose,
+                prefer,
+            },
             preshape: &q,
             start_state: &q,
-            prefer,
         };
         let g = search_palm_grasp(&input, |t| ik.solve(&model, &base, &mut q.clone(), t).is_ok()).expect("graspable");
         (g, start.translation - pose.translation)

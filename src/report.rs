@@ -30,12 +30,25 @@ pub struct HandReport {
     /// "grasped" or a failure: "unreachable", "too_wide", "no_rule", "not_closed".
     pub outcome: String,
     pub reason: String,
+    /// Task goal name, when the task was named.
+    pub goal: String,
+    /// Task force and precision after inference ("Low", "Medium", "High").
+    pub force: String,
+    pub precision: String,
+    /// Object mass the rules used (given or inferred), kg.
+    pub mass_kg: f32,
+    /// What the rules assumed for missing attributes.
+    pub assumptions: Vec<String>,
     /// "palm", "pad", "side" (empty when no rule fired).
     pub opposition: String,
-    /// e.g. "power_thumb_abducted".
+    /// "power_thumb_abducted", "power_thumb_adducted", "precision", "lateral_pinch".
     pub grasp: String,
     /// "abducted" or "adducted".
     pub thumb: String,
+    /// Library posture the hand shaped toward.
+    pub posture: String,
+    /// Members of the virtual fingers: "palm", "thumb", "index", "index_side", ...
+    pub vf1: Vec<String>,
     pub vf2: Vec<String>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
@@ -46,6 +59,12 @@ pub struct HandReport {
     pub face_preference: String,
     /// Whether the palm's face is of the preferred kind.
     pub preferred_face: bool,
+    /// Pad and side grasps: angle between the final pinch line and the opposition vector, degrees.
+    pub pinch_alignment_deg: Option<f32>,
+    /// Pad and side grasps: the pinch line midpoint's depth below the palm at contact, metres.
+    pub pinch_depth_m: Option<f32>,
+    /// Pad and side grasps: fraction of the posture path where the pinch matched the object.
+    pub pinch_path_fraction: Option<f32>,
     /// Segments within 1 mm of the object at the end.
     pub contacts: Vec<ContactReport>,
     pub digits: Vec<DigitReport>,

@@ -5,8 +5,10 @@
 use crate::contact::ContactShape;
 use crate::error::{GraspError, parse_ron};
 use crate::hand_model::{ArmDimensions, HandDimensions};
-use crate::knowledge::{KnowledgeBase, ShapeKind, TaskAttributes};
+pub use crate::knowledge::ShapeSpec;
+use crate::knowledge::{KnowledgeBase, ObjectFacts, ShapeKind, TaskQuery};
 use crate::pose::Pose;
+use crate::posture::PostureLibrary;
 use crate::skeleton::Side;
 use glam::{EulerRot, Quat, Vec3};
 use serde::{Deserialize, Serialize};
@@ -14,15 +16,6 @@ use serde::{Deserialize, Serialize};
 /// The demo scene embedded in the binary (`grasp run` with no argument).
 pub const DEMO_SCENE: &str = include_str!("../scenes/lift_steel_cylinder.ron");
 pub const DEMO_SCENE_NAME: &str = "scenes/lift_steel_cylinder.ron";
-
-/// Object shape as written: dimensions in metres.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ShapeSpec {
-    /// Circular cylinder; its axis is the object's local +y.
-    Cylinder { radius_m: f32, height_m: f32 },
-    /// Rectangular box: full sizes along the object's local x, y, z.
-    Cuboid { size_m: (f32, f32, f32) },
-}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -34,16 +27,19 @@ pub struct ObjectSpec {
     /// Orientation as X, Y, Z Euler angles (applied in that order), degrees.
     #[serde(default)]
     pub rotation_deg: (f32, f32, f32),
-    pub mass_kg: f32,
+    /// Mass; when absent the rules infer it from the volume and the material's density.
+    #[serde(default)]
+    pub mass_kg: Option<f32>,
     #[serde(default)]
     pub material: Option<String>,
 }
 
-/// A hand's task: a named goal from the knowledge base or explicit attributes.
+/// A hand's task: a named goal from the knowledge base or explicit attributes
+/// (either of which may be left out and is then inferred).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum TaskSpec {
     Goal(String),
-    Attributes(TaskAttributes),
+    Attributes(TaskQuery),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,6 +91,9 @@ pub struct SceneSpec {
     /// Knowledge base file (relative to the scene); the embedded default if absent.
     #[serde(default)]
     pub knowledge: Option<String>,
+    /// Posture library file (relative to the scene); the embedded default if absent.
+    #[serde(default)]
+    pub postures: Option<String>,
     pub objects: Vec<ObjectSpec>,
     pub hands: Vec<HandSpec>,
 }
@@ -114,8 +113,8 @@ pub struct SceneObject {
     pub shape: ContactShape,
     /// World pose of the object's centre.
     pub pose: Pose,
-    pub mass_kg: f32,
-    pub material: Option<String>,
+    /// What the rules know of it (mass as given, or None to infer).
+    pub facts: ObjectFacts,
 }
 
 /// A validated hand.
@@ -133,7 +132,7 @@ pub struct SceneHand {
     pub start_yaw: f32,
     /// Index into `Scene::objects`.
     pub object: usize,
-    pub task: TaskAttributes,
+    pub task: TaskQuery,
     /// Goal name, when the task was named.
     pub goal: Option<String>,
 }
@@ -153,6 +152,30 @@ pub struct Scene {
     pub objects: Vec<SceneObject>,
     pub hands: Vec<SceneHand>,
     pub knowledge: KnowledgeBase,
+    pub postures: PostureLibrary,
+}
+
+/// Where the knowledge base and posture library come from.
+pub struct Libraries<'a> {
+    /// Reads a knowledge file named by the scene.
+    pub load_knowledge: &'a dyn Fn(&str) -> Result<KnowledgeBase, GraspError>,
+    /// Reads a posture file named by the scene.
+    pub load_postures: &'a dyn Fn(&str) -> Result<PostureLibrary, GraspError>,
+    /// Overrides (e.g. from the command line), used before the scene's files and the defaults.
+    pub knowledge: Option<KnowledgeBase>,
+    pub postures: Option<PostureLibrary>,
+}
+
+impl Libraries<'_> {
+    /// The embedded defaults; a scene naming a file is an error.
+    pub fn embedded() -> Libraries<'static> {
+        Libraries {
+            load_knowledge: &|name| Err(GraspError::Output(format!("cannot read knowledge file {name:?} here"))),
+            load_postures: &|name| Err(GraspError::Output(format!("cannot read posture file {name:?} here"))),
+            knowledge: None,
+            postures: None,
+        }
+    }
 }
 
 struct Check<'a> {
@@ -187,20 +210,32 @@ impl Check<'_> {
 impl Scene {
     /// Parses and validates a scene. `origin` names the file in messages;
     /// `load_knowledge` reads a knowledge file named by the scene.
-    pub fn from_ron(
-        text: &str,
-        origin: &str,
-        load_knowledge: impl Fn(&str) -> Result<KnowledgeBase, GraspError>,
-    ) -> Result<Scene, GraspError> {
+    pub fn from_ron(text: &str, origin: &str, libs: Libraries) -> Result<Scene, GraspError> {
         let spec: SceneSpec = parse_ron(text, origin)?;
-        let knowledge = match &spec.knowledge {
-            Some(path) => load_knowledge(path)?,
-            None => KnowledgeBase::default_base(),
+        let knowledge = match (libs.knowledge, &spec.knowledge) {
+            (Some(k), _) => k,
+            (None, Some(path)) => (libs.load_knowledge)(path)?,
+            (None, None) => KnowledgeBase::default_base(),
         };
-        Scene::validate(&spec, origin, knowledge)
+        let postures = match (libs.postures, &spec.postures) {
+            (Some(p), _) => p,
+            (None, Some(path)) => (libs.load_postures)(path)?,
+            (None, None) => PostureLibrary::default_library(),
+        };
+        let kb_origin = spec
+            .knowledge
+            .as_deref()
+            .unwrap_or(crate::knowledge::DEFAULT_KNOWLEDGE_NAME);
+        knowledge.check_postures(&postures, kb_origin)?;
+        Scene::validate(&spec, origin, knowledge, postures)
     }
 
-    pub fn validate(spec: &SceneSpec, origin: &str, knowledge: KnowledgeBase) -> Result<Scene, GraspError> {
+    pub fn validate(
+        spec: &SceneSpec,
+        origin: &str,
+        knowledge: KnowledgeBase,
+        postures: PostureLibrary,
+    ) -> Result<Scene, GraspError> {
         let c = Check { origin };
         c.positive("duration_s", spec.duration_s, "seconds")?;
         c.positive("tick_rate_hz", spec.tick_rate_hz, "hertz")?;
@@ -266,7 +301,9 @@ impl Scene {
             c.finite(&f("position_m"), &[px, py, pz])?;
             let (rx, ry, rz) = o.rotation_deg;
             c.finite(&f("rotation_deg"), &[rx, ry, rz])?;
-            c.positive(&f("mass_kg"), o.mass_kg, "kilograms")?;
+            if let Some(m) = o.mass_kg {
+                c.positive(&f("mass_kg"), m, "kilograms")?;
+            }
             let rotation = Quat::from_euler(EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
             let pose = Pose::new(Vec3::new(px, py, pz), rotation);
             let bottom = crate::contact::height_above_table(&shape, &pose);
@@ -285,8 +322,7 @@ impl Scene {
                 kind,
                 shape,
                 pose,
-                mass_kg: o.mass_kg,
-                material: o.material.clone(),
+                facts: ObjectFacts::of(&o.shape, o.mass_kg, o.material.clone()),
             });
         }
         let mut hands = Vec::with_capacity(spec.hands.len());
@@ -363,9 +399,9 @@ impl Scene {
                         )
                     })?;
                     (
-                        TaskAttributes {
-                            force: t.force,
-                            precision: t.precision,
+                        TaskQuery {
+                            force: Some(t.force),
+                            precision: Some(t.precision),
                         },
                         Some(g.clone()),
                     )
@@ -395,6 +431,7 @@ impl Scene {
             objects,
             hands,
             knowledge,
+            postures,
         })
     }
 }

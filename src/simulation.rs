@@ -6,6 +6,7 @@ use crate::components::*;
 use crate::contact::signed_distance;
 use crate::hand_model::build_skeleton;
 use crate::pose::Pose;
+use crate::precision::pinch_alignment_deg;
 use crate::report::{ContactReport, DigitReport, HandReport, Report};
 use crate::scene::Scene;
 use crate::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
@@ -57,6 +58,7 @@ impl Simulation {
             close_speed: scene.close_speed,
         });
         world.insert_resource(Knowledge(scene.knowledge.clone()));
+        world.insert_resource(Postures(scene.postures.clone()));
         let objects: Vec<Entity> = scene
             .objects
             .iter()
@@ -67,8 +69,7 @@ impl Simulation {
                             name: o.name.clone(),
                             kind: o.kind,
                             shape: o.shape,
-                            mass_kg: o.mass_kg,
-                            material: o.material.clone(),
+                            facts: o.facts.clone(),
                         },
                         GlobalPose(o.pose),
                     ))
@@ -214,25 +215,29 @@ impl Simulation {
         } else {
             Vec::new()
         };
-        let (opposition, grasp, thumb, rule, trace) = match choice {
-            Some(c) => (
-                c.opposition.name().to_string(),
-                c.grasp.name().to_string(),
-                c.grasp.thumb().name().to_string(),
-                c.rule.clone(),
-                c.trace.clone(),
-            ),
-            None => Default::default(),
+        let members = |role: VfRole| -> Vec<String> {
+            w.get::<Children>(e)
+                .into_iter()
+                .flat_map(|c| c.iter())
+                .filter_map(|c| w.get::<VirtualFinger>(c))
+                .filter(|v| v.role == role)
+                .flat_map(|v| v.members.iter().map(|m| m.name()))
+                .collect()
         };
-        let vf2 = plan
-            .map(|p| {
-                p.closing
-                    .iter()
-                    .filter(|d| **d != crate::skeleton::Digit::Thumb)
-                    .map(|d| d.name().to_string())
-                    .collect()
-            })
-            .unwrap_or_default();
+        let pinch = plan.and_then(|p| p.pinch.as_ref()).map(|pinch| {
+            let q: Vec<f32> = skel
+                .joints
+                .iter()
+                .filter_map(|&j| w.get::<Joint>(j))
+                .flat_map(|j| j.angles[..j.def.dofs.len()].to_vec())
+                .collect();
+            let wrist = w
+                .get::<GlobalPose>(skel.joints[skel.model.wrist])
+                .map_or(Pose::IDENTITY, |g| g.0);
+            let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, &q, pinch.axis);
+            (align, pinch.depth_m, pinch.s_contact)
+        });
+        let task = w.get::<Task>(e).expect("task");
         let digits = wrap
             .map(|w| {
                 w.digits
@@ -256,15 +261,25 @@ impl Simulation {
             object: object.name.clone(),
             outcome,
             reason,
-            opposition,
-            grasp,
-            thumb,
-            vf2,
-            rule,
-            rule_trace: trace,
+            goal: task.goal.clone().unwrap_or_default(),
+            force: choice.map(|c| format!("{:?}", c.task.force)).unwrap_or_default(),
+            precision: choice.map(|c| format!("{:?}", c.task.precision)).unwrap_or_default(),
+            mass_kg: choice.map_or(object.facts.mass_kg.unwrap_or(0.0), |c| c.mass_kg),
+            assumptions: choice.map(|c| c.assumptions.clone()).unwrap_or_default(),
+            opposition: choice.map(|c| c.opposition.name().to_string()).unwrap_or_default(),
+            grasp: choice.map(|c| c.grasp.name().to_string()).unwrap_or_default(),
+            thumb: choice.map(|c| c.grasp.thumb().name().to_string()).unwrap_or_default(),
+            posture: choice.map(|c| c.posture.clone()).unwrap_or_default(),
+            vf1: members(VfRole::Vf1),
+            vf2: members(VfRole::Vf2),
+            rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
+            rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
             opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),
             face_preference: choice.map(|c| c.prefer_faces.name().to_string()).unwrap_or_default(),
             preferred_face: plan.is_some_and(|p| p.preferred_face),
+            pinch_alignment_deg: pinch.map(|p| p.0),
+            pinch_depth_m: pinch.map(|p| p.1),
+            pinch_path_fraction: pinch.map(|p| p.2),
             contacts,
             digits,
             max_penetration_m: rec.max_penetration_m,

@@ -23,6 +23,9 @@ pub enum WrapMode {
     ThumbWrapped,
     /// Thumb adducted: MCP and IP extended, CMC flexes until the thumb touches.
     ThumbCmcOnly,
+    /// Precision and side grasps: all the digit's joints move together in a
+    /// straight line toward the library posture until a segment touches.
+    TowardPosture,
 }
 
 /// What stopped a digit's last moving joint.
@@ -73,6 +76,8 @@ pub struct WrapScene<'a> {
     pub wrist: Pose,
     pub object: &'a ContactShape,
     pub object_pose: Pose,
+    /// Full state of the posture `TowardPosture` digits close toward (empty otherwise).
+    pub posture: &'a [f32],
 }
 
 impl<'a> WrapScene<'a> {
@@ -83,8 +88,76 @@ impl<'a> WrapScene<'a> {
             wrist: crate::ik::wrist_pose(model, base, q),
             object,
             object_pose,
+            posture: &[],
         }
     }
+
+    /// The same scene with digits closing toward `posture`.
+    pub fn closing_toward(self, posture: &'a [f32]) -> Self {
+        WrapScene { posture, ..self }
+    }
+}
+
+/// State indices of a digit's DOFs.
+pub fn digit_dofs(model: &SkeletonModel, digit: Digit) -> std::ops::Range<usize> {
+    let chain = &model.digits[digit.row()];
+    let first = model.joints[chain.joints[0]].first_dof;
+    let last = &model.joints[chain.joints[2]];
+    first..last.first_dof + last.dofs.len()
+}
+
+/// Moves a digit a fraction `f` of the way from `from` toward the scene's posture.
+fn toward(scene: &WrapScene, digit: Digit, from: &[f32], f: f32, out: &mut [f32]) {
+    out.copy_from_slice(from);
+    for i in digit_dofs(scene.model, digit) {
+        out[i] = from[i] + (scene.posture[i] - from[i]) * f;
+    }
+}
+
+/// One closing step of a `TowardPosture` digit: at most `step` radians on any
+/// joint; on a contact, bisection for the fraction where the gap is TARGET_GAP_M.
+fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
+    let (gap, _, cause) = digit_clearance(scene, w.digit, q, 0);
+    if gap <= CONTACT_GAP_M {
+        w.stage = 3;
+        w.stopped_by = Some(cause);
+        return;
+    }
+    let dofs = digit_dofs(scene.model, w.digit);
+    let remaining = dofs.map(|i| (scene.posture[i] - q[i]).abs()).fold(0.0, f32::max);
+    if remaining < 1e-6 {
+        // The posture is reached without a touch: go on closing joint by joint
+        // (fingers MCP -> PIP -> DIP, the thumb wrapped) until it touches.
+        w.mode = if w.digit == Digit::Thumb {
+            WrapMode::ThumbWrapped
+        } else {
+            WrapMode::Finger
+        };
+        w.stage = 0;
+        return;
+    }
+    let f_hi = (step / remaining).min(1.0);
+    let mut trial = q.to_vec();
+    toward(scene, w.digit, q, f_hi, &mut trial);
+    if digit_clearance(scene, w.digit, &trial, 0).0 > CONTACT_GAP_M {
+        q.copy_from_slice(&trial);
+        return;
+    }
+    let (mut a, mut b) = (0.0, f_hi);
+    for _ in 0..24 {
+        let mid = 0.5 * (a + b);
+        toward(scene, w.digit, q, mid, &mut trial);
+        if digit_clearance(scene, w.digit, &trial, 0).0 > TARGET_GAP_M {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    toward(scene, w.digit, q, a, &mut trial);
+    q.copy_from_slice(&trial);
+    let (_, _, cause) = digit_clearance(scene, w.digit, q, 0);
+    w.stage = 3;
+    w.stopped_by = Some(cause);
 }
 
 /// State index of the flexion DOF of chain joint `k` (its last DOF).
@@ -151,6 +224,9 @@ fn on_contact(w: &mut DigitWrap, touched: usize, cause: StopCause) {
 pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
     if w.done() {
         return;
+    }
+    if w.mode == WrapMode::TowardPosture {
+        return toward_posture_tick(scene, q, w, step);
     }
     let m = scene.model;
     let k = w.stage as usize;
@@ -223,6 +299,7 @@ mod tests {
             wrist,
             object: &far_object,
             object_pose: Pose::from_translation(Vec3::new(5.0, 1.0, 5.0)),
+            posture: &[],
         };
         let mut q = model.neutral_state();
         let mut w = DigitWrap::new(Digit::Index, WrapMode::Finger);

@@ -1,48 +1,40 @@
 //! Stage 1, InferRules: for each hand still planning without a choice, run the
-//! knowledge base's rules on its task and object, record the fired rule, and
-//! spawn its virtual fingers (VF1, VF2) as children of the hand.
+//! knowledge base's rules on its task and object (inferring what is missing),
+//! record the fired rule, and spawn its virtual fingers as children of the
+//! hand: VF1 (palm or thumb) and VF2 (fingers, or the index's side).
 
-use crate::components::GlobalPose;
 use crate::components::{
     FailureKind, GraspChoice, GraspObject, Hand, Knowledge, Phase, Skeleton, Task, VfMember, VfRole, VirtualFinger,
 };
-use crate::knowledge::{ObjectFacts, Opposition};
-use crate::opposition::half_extent;
+use crate::knowledge::Opposition;
+use crate::skeleton::Digit;
 use bevy_ecs::prelude::*;
-use glam::Vec3;
 
 pub fn infer_rules(
     mut commands: Commands,
     kb: Res<Knowledge>,
     mut hands: Query<(Entity, &Hand, &Task, &Skeleton, &mut Phase), Without<GraspChoice>>,
-    objects: Query<(&GraspObject, &GlobalPose)>,
+    objects: Query<&GraspObject>,
 ) {
     for (entity, hand, task, skeleton, mut phase) in &mut hands {
         if *phase != Phase::Planning {
             continue;
         }
-        let Ok((object, pose)) = objects.get(hand.object) else {
+        let Ok(object) = objects.get(hand.object) else {
             continue;
         };
-        let extents =
-            [Vec3::X, Vec3::Y, Vec3::Z].map(|a| 2.0 * half_extent(&object.shape, &pose.0, pose.0.rotation * a));
-        let facts = ObjectFacts {
-            shape: object.kind,
-            length_m: extents.iter().copied().fold(0.0, f32::max),
-            width_m: extents.iter().copied().fold(f32::INFINITY, f32::min),
-            mass_kg: object.mass_kg,
-        };
-        let palm_width = skeleton.model.palm_width();
-        match kb.0.infer(&facts, &task.attributes, palm_width) {
+        match kb.0.infer(&object.facts, &task.attributes, skeleton.model.palm_width()) {
             Ok(inf) => {
-                let (vf1, vf2) = match inf.decision.opposition {
-                    Opposition::Palm => (
-                        vec![VfMember::Palm],
-                        inf.vf2.iter().map(|d| VfMember::Digit(*d)).collect(),
+                let fingers = inf.vf2.iter().copied();
+                let (vf1, vf2): (Vec<VfMember>, Vec<VfMember>) = match inf.decision.opposition {
+                    Opposition::Palm => (vec![VfMember::Palm], fingers.map(VfMember::Digit).collect()),
+                    Opposition::Pad => (
+                        vec![VfMember::Digit(Digit::Thumb)],
+                        fingers.map(VfMember::Digit).collect(),
                     ),
-                    Opposition::Pad | Opposition::Side => (
-                        vec![VfMember::Digit(crate::skeleton::Digit::Thumb)],
-                        inf.vf2.iter().map(|d| VfMember::Digit(*d)).collect(),
+                    Opposition::Side => (
+                        vec![VfMember::Digit(Digit::Thumb)],
+                        fingers.map(VfMember::DigitSide).collect(),
                     ),
                 };
                 for (role, members) in [(VfRole::Vf1, vf1), (VfRole::Vf2, vf2)] {
@@ -59,14 +51,18 @@ pub fn infer_rules(
                     opposition: inf.decision.opposition,
                     grasp: inf.decision.grasp,
                     prefer_faces: inf.decision.prefer_faces,
+                    posture: inf.posture,
+                    task: inf.task,
+                    mass_kg: inf.mass_kg,
                     rule: inf.rule,
                     trace: inf.trace,
+                    assumptions: inf.assumptions,
                 });
             }
-            Err(trace) => {
+            Err(e) => {
                 *phase = Phase::Failed {
                     kind: FailureKind::NoRule,
-                    reason: format!("no rule matches the task and object: {}", trace.join("; ")),
+                    reason: format!("no rule matches the task and object: {}", e.trace.join("; ")),
                 };
             }
         }

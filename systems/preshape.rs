@@ -1,8 +1,11 @@
 //! Stage 5, Preshape: while a hand travels, flex its fingers and swing its thumb
 //! toward the planned shape in 0.1 rad steps (thesis 4.2.4), spread over the
 //! reach, within joint limits, never stepping a digit into the object or table.
+//! For pad and side grasps the goal is the opened pinch posture, so the hand
+//! opens wider than the object before it closes (maximum grip aperture).
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
+use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
@@ -41,8 +44,14 @@ pub fn preshape(
             };
             let old = q[i];
             q[i] = model.dof(i).clamp(old + step);
+            // Digits that are not to touch keep a wider berth than the closing ones.
             if let Some(d) = digit_of(model, i)
-                && digit_clearance(&scene, d, &q, 0).0 <= CONTACT_GAP_M
+                && digit_clearance(&scene, d, &q, 0).0
+                    <= if plan.closing.contains(&d) {
+                        CONTACT_GAP_M
+                    } else {
+                        NON_CONTACT_CLEARANCE_M
+                    }
             {
                 q[i] = old;
             }

@@ -1,19 +1,25 @@
 //! Stage 2, SearchOpposition: for each hand with a grasp choice and no plan,
-//! pose the arm at the start, pick the best opposable pair (reach, spread,
-//! least translation + rotation), and lay out the reach path and the preshape.
+//! pose the arm at the start, read its virtual fingers, pick the best
+//! opposable pair (reach, spread, least translation + rotation) and the wrist
+//! pose for it (palm on a face for palm opposition; the pinch line along the
+//! opposition vector for pad and side opposition), and lay out the reach path,
+//! the hand shaping while reaching, and the digits that close.
 
 use crate::components::{
-    FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, IkStatus, Joint, Phase, SimClock, Skeleton,
-    VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
+    FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, IkStatus, Joint, Phase, PinchPlan, Postures,
+    SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
 };
 use crate::ik::ArmIk;
-use crate::knowledge::{GraspKind, ThumbPosture};
-use crate::opposition::{SearchFailure, SearchInput, approach_distance, search_palm_grasp};
+use crate::knowledge::{Opposition, ThumbPosture};
+use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
+use crate::posture::Posture;
+use crate::precision::{ContactSite, PinchGeometry, PinchInput, search_pinch_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::systems::{gather_state, scatter_state};
 use crate::trajectory::{ReachSpec, Trajectory};
 use crate::wrap::{DigitWrap, WrapMode};
 use bevy_ecs::prelude::*;
+use glam::Vec3;
 
 /// Arm posture the start pose is solved from (radians by DOF name).
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
@@ -28,9 +34,33 @@ type Unplanned<'a> = (
     &'a mut IkStatus,
 );
 
+/// What either search found, in the terms the plan needs.
+struct Found {
+    pair: crate::opposition::OpposablePair,
+    /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
+    face_normal: Vec3,
+    preferred: bool,
+    wrist: crate::pose::Pose,
+    preshape: Vec<(usize, f32)>,
+    preshaped: Vec<f32>,
+    pinch: Option<PinchPlan>,
+}
+
+fn failure(e: SearchFailure) -> Phase {
+    let (kind, reason) = match e {
+        SearchFailure::TooWide(w) => (FailureKind::TooWide, w),
+        SearchFailure::TooNarrow(w) => (FailureKind::TooNarrow, w),
+        SearchFailure::Blocked(w) => (FailureKind::Blocked, w),
+        SearchFailure::Unreachable(w) | SearchFailure::NoArmPosture(w) => (FailureKind::Unreachable, w),
+    };
+    Phase::Failed { kind, reason }
+}
+
+#[allow(clippy::too_many_arguments)]
 pub fn search_opposition(
     mut commands: Commands,
     clock: Res<SimClock>,
+    postures: Res<Postures>,
     mut hands: Query<Unplanned, Without<GraspPlan>>,
     vfs: Query<&VirtualFinger>,
     objects: Query<(&GraspObject, &GlobalPose)>,
@@ -62,44 +92,96 @@ pub fn search_opposition(
         };
         ik_status.position_error_m = start_res.position_error_m;
         ik_status.angle_error_rad = start_res.angle_error_rad;
-        let preshape = power_preshape(model, choice.grasp, &vf2_of(entity, &vfs));
-        let mut preshaped = q.clone();
-        for &(i, v) in &preshape {
-            preshaped[i] = v;
-        }
-        let input = SearchInput {
+        let Some(posture) = postures.0.get(&choice.posture) else {
+            *phase = fail(
+                FailureKind::NoRule,
+                format!("posture {:?} is not in the library", choice.posture),
+            );
+            continue;
+        };
+        let vf2 = vf2_of(entity, &vfs);
+        let setting = GraspSetting {
             model,
             base: hand.base,
             start_wrist: hand.start,
             kind: object.kind,
             shape: &object.shape,
             pose: opose.0,
-            preshape: &preshaped,
-            start_state: &q,
             prefer: choice.prefer_faces,
         };
         let start_q = q.clone();
-        let found = search_palm_grasp(&input, |target| {
+        let arm_can_reach = |target: &crate::pose::Pose| {
             let mut trial = start_q.clone();
             ik.solve(model, &hand.base, &mut trial, target).is_ok()
-        });
-        let grasp = match found {
-            Ok(g) => g,
-            Err(SearchFailure::TooWide(why)) => {
-                *phase = fail(FailureKind::TooWide, why);
-                continue;
+        };
+        let found = match choice.opposition {
+            Opposition::Palm => {
+                let preshape = power_preshape(model, posture, &vf2);
+                let mut preshaped = q.clone();
+                for &(i, v) in &preshape {
+                    preshaped[i] = v;
+                }
+                let input = SearchInput {
+                    setting,
+                    preshape: &preshaped,
+                    start_state: &q,
+                };
+                search_palm_grasp(&input, arm_can_reach).map(|g| Found {
+                    pair: g.pair,
+                    face_normal: g.face_normal,
+                    preferred: g.preferred,
+                    wrist: g.wrist,
+                    preshape,
+                    preshaped,
+                    pinch: None,
+                })
             }
-            Err(SearchFailure::Unreachable(why) | SearchFailure::NoArmPosture(why)) => {
-                *phase = fail(FailureKind::Unreachable, why);
+            Opposition::Pad | Opposition::Side => {
+                let site = ContactSite::of(choice.opposition);
+                let posture_state = posture.state(model, &q);
+                let open_state = posture.open_state(model, &q);
+                let input = PinchInput {
+                    setting,
+                    start_state: &open_state,
+                    posture_state: &posture_state,
+                    vf2: &vf2,
+                    site,
+                };
+                search_pinch_grasp(&input, arm_can_reach).map(|g| {
+                    let first = model.joints[model.wrist + 1].first_dof;
+                    let preshape = (first..model.dof_count).map(|i| (i, g.open_state[i])).collect();
+                    Found {
+                        pair: g.pair,
+                        face_normal: g.dorsal,
+                        preferred: g.preferred,
+                        wrist: g.wrist,
+                        preshape,
+                        preshaped: g.open_state.clone(),
+                        pinch: Some(PinchPlan {
+                            geometry: PinchGeometry::new(model, &vf2, site),
+                            axis: g.axis,
+                            s_contact: g.s_contact,
+                            s_open: g.s_open,
+                            depth_m: g.depth_m,
+                            posture_state,
+                        }),
+                    }
+                })
+            }
+        };
+        let found = match found {
+            Ok(f) => f,
+            Err(e) => {
+                *phase = failure(e);
                 continue;
             }
         };
         let spec = ReachSpec {
             start: hand.start,
-            end: grasp.wrist,
+            end: found.wrist,
             apex_height: clock.apex_height_m,
-            approach_distance: approach_distance(model, &preshaped),
-            approach_dir: -grasp.face_normal,
+            approach_distance: approach_distance(model, &found.preshaped),
+            approach_dir: -found.face_normal,
             duration: clock.reach_s,
         };
         let trajectory = match Trajectory::reach(&spec) {
@@ -109,36 +191,33 @@ pub fn search_opposition(
                 continue;
             }
         };
-        let vf2 = vf2_of(entity, &vfs);
         let mut closing = vec![Digit::Thumb];
         closing.extend(vf2.iter().copied());
-        let thumb_mode = match choice.grasp.thumb() {
-            ThumbPosture::Abducted => WrapMode::ThumbWrapped,
-            ThumbPosture::Adducted => WrapMode::ThumbCmcOnly,
+        let thumb_mode = match (found.pinch.is_some(), choice.grasp.thumb()) {
+            (true, _) => WrapMode::TowardPosture,
+            (false, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,
+            (false, ThumbPosture::Adducted) => WrapMode::ThumbCmcOnly,
+        };
+        let finger_mode = if found.pinch.is_some() {
+            WrapMode::TowardPosture
+        } else {
+            WrapMode::Finger
         };
         let wraps = closing
             .iter()
-            .map(|&d| {
-                DigitWrap::new(
-                    d,
-                    if d == Digit::Thumb {
-                        thumb_mode
-                    } else {
-                        WrapMode::Finger
-                    },
-                )
-            })
+            .map(|&d| DigitWrap::new(d, if d == Digit::Thumb { thumb_mode } else { finger_mode }))
             .collect();
         scatter_state(skel, &mut joints, &q);
         commands.entity(entity).insert((
             GraspPlan {
-                pair: grasp.pair,
-                face_normal: grasp.face_normal,
-                preferred_face: grasp.preferred,
-                target: grasp.wrist,
+                pair: found.pair,
+                face_normal: found.face_normal,
+                preferred_face: found.preferred,
+                target: found.wrist,
                 trajectory,
-                preshape,
+                preshape: found.preshape,
                 closing,
+                pinch: found.pinch,
             },
             WristTarget {
                 pose: hand.start,
@@ -155,35 +234,23 @@ fn vf2_of(hand: Entity, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
     vfs.iter()
         .filter(|v| v.hand == hand && v.role == VfRole::Vf2)
         .flat_map(|v| v.members.iter())
-        .filter_map(|m| match m {
-            VfMember::Digit(d) => Some(*d),
-            VfMember::Palm => None,
-        })
+        .filter_map(|m| VfMember::digit(*m))
         .collect()
 }
 
-/// Power-grasp hand shape while reaching (thesis 4.2.4): VF2 fingers slightly
-/// flexed (DIP = 2/3 PIP), the thumb swung out of the palm plane by its posture.
-pub fn power_preshape(model: &SkeletonModel, grasp: GraspKind, vf2: &[Digit]) -> Vec<(usize, f32)> {
-    let mut goals = Vec::new();
-    let mut set = |name: String, deg: f32| {
-        if let Some(i) = model.dof_index(&name) {
-            goals.push((i, model.dof(i).clamp(deg.to_radians())));
-        }
+/// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
+/// for the thumb and the VF2 fingers; the other fingers stay extended.
+pub fn power_preshape(model: &SkeletonModel, posture: &Posture, vf2: &[Digit]) -> Vec<(usize, f32)> {
+    let moving = |name: &str| {
+        name.starts_with("thumb_")
+            || vf2
+                .iter()
+                .any(|d| name.strip_prefix(d.name()).is_some_and(|r| r.starts_with('_')))
     };
-    for d in vf2 {
-        let n = d.name();
-        set(format!("{n}_mcp_flex"), 10.0);
-        set(format!("{n}_pip_flex"), 18.0);
-        set(format!("{n}_dip_flex"), 12.0);
-    }
-    let abduction = match grasp {
-        GraspKind::PowerThumbAbducted => 85.0,
-        GraspKind::PowerThumbAdducted => 20.0,
-    };
-    set("thumb_cmc_abd".into(), abduction);
-    set("thumb_cmc_flex".into(), -20.0);
-    set("thumb_mcp_flex".into(), 0.0);
-    set("thumb_ip_flex".into(), 0.0);
-    goals
+    posture
+        .angles
+        .iter()
+        .filter(|(name, _)| moving(name))
+        .filter_map(|(name, a)| model.dof_index(name).map(|i| (i, model.dof(i).clamp(*a))))
+        .collect()
 }

@@ -1,21 +1,22 @@
 //! Stage 6, WrapContact: once a hand has arrived, close its thumb and VF2
-//! fingers joint by joint until each touches the object (or the table, or a
-//! limit); the hand holds when every closing digit has stopped.
+//! fingers until each touches the object (or the table, or a limit): joint by
+//! joint for power grasps, toward the library posture for pad and side grasps.
+//! The hand holds when every closing digit has stopped.
 
-use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, SimClock, Skeleton, WrapState};
+use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton, WrapState};
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(
     clock: Res<SimClock>,
-    mut hands: Query<(&Hand, &Skeleton, &mut WrapState, &mut Phase)>,
+    mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &mut WrapState, &mut Phase)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
     mut joints: Query<&mut Joint>,
 ) {
     let step = (clock.close_speed * clock.dt).min(0.1);
     let mut q = Vec::new();
-    for (hand, skel, mut wrap, mut phase) in &mut hands {
+    for (hand, skel, plan, mut wrap, mut phase) in &mut hands {
         if *phase != Phase::Enclosing {
             continue;
         }
@@ -24,7 +25,8 @@ pub fn wrap_contact(
         };
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
-        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
+        let posture = plan.pinch.as_ref().map_or(&[][..], |p| &p.posture_state[..]);
+        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0).closing_toward(posture);
         for digit in wrap.digits.iter_mut() {
             wrap_tick(&scene, &mut q, digit, step);
         }

@@ -66,7 +66,7 @@ fn lift_steel_cylinder_coal_hammer_grip() {
     let scene = load("lift_steel_cylinder.ron");
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
-    assert_eq!(h.rule, "heavy_long_object_coal_hammer");
+    assert_eq!(h.rule, "cylinder_precision_small_dimensions_large_palm");
     // The lifting rule prefers a side face: the palm meets the bar's round side.
     assert_eq!(h.face_preference, "side");
     assert!(

@@ -16,7 +16,7 @@ pub fn load(name: &str) -> Scene {
 }
 
 pub fn load_text(text: &str) -> Scene {
-    Scene::from_ron(text, "inline.ron", |_| panic!("no knowledge file")).expect("scene validates")
+    Scene::from_ron(text, "inline.ron", grasp::scene::Libraries::embedded()).expect("scene validates")
 }
 
 /// Runs a scene to the end and returns the simulation for inspection.

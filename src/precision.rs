@@ -1,0 +1,666 @@
+//! The precision grasp algorithm (thesis section 4.2.3) and side opposition.
+//! The pinch line runs from VF1 (the thumb pad) to VF2 (the centroid of the
+//! VF2 fingers' pads, or the radial side of the index's middle phalanx for a
+//! lateral pinch). Its length is measured as the widest slab that fits between
+//! the digits across the line. An array of lengths from the initial posture to
+//! the library posture is binary-searched for the opposition vector's
+//! magnitude; the hand is then turned by quaternion so the pinch line lies
+//! along the opposition vector, with the pinch line's midpoint at the object.
+
+use crate::contact::{ContactShape, height_above_table, signed_distance};
+use crate::knowledge::{Opposition, ShapeKind};
+use crate::opposition::{GraspSetting, OpposablePair, ROTATION_COST_M_PER_RAD, SearchFailure, half_extent};
+use crate::pose::{Pose, rotation_angle_between};
+use crate::skeleton::{Digit, SkeletonModel};
+use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
+use glam::{Quat, Vec3};
+
+/// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
+pub const PINCH_SAMPLES: usize = 65;
+/// How much wider than the object the hand opens while reaching (maximum grip
+/// aperture; Jeannerod 1984), metres: the widest of these that keeps the open
+/// hand clear of the object and the table at the grasp pose.
+pub const APERTURE_MARGINS_M: [f32; 4] = [0.02, 0.014, 0.008, 0.004];
+/// Roll steps about the opposition vector tried besides the face-aligned rolls.
+pub const ROLL_STEPS: usize = 12;
+/// Pinch lines further than this from the opposition vector after closing rank below the rest, degrees.
+pub const ALIGNMENT_GOAL_DEG: f32 = 5.0;
+/// Turns of the hand that bring the closed pinch line onto the opposition vector.
+pub const ALIGN_ITERATIONS: usize = 4;
+/// Least gap kept at the grasp pose between the object and hand parts that are
+/// not to touch it (palm, fingers outside the virtual fingers), metres.
+pub const NON_CONTACT_CLEARANCE_M: f32 = 0.002;
+/// Least height of any segment above the table at the grasp pose, metres.
+pub const TABLE_CLEARANCE_M: f32 = 0.001;
+/// When the hand is moved out along its back to clear the object or the table,
+/// how far every contact segment must still reach past the object's near face, metres.
+pub const LIFT_OVERLAP_M: f32 = 0.001;
+/// Steps of that move, metres, and their number.
+pub const LIFT_STEP_M: f32 = 0.0025;
+pub const LIFT_STEPS: usize = 40;
+
+/// Which surface of VF2 meets the object.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactSite {
+    /// Finger pads (pad opposition).
+    Pad,
+    /// Radial side of the index's middle phalanx (side opposition, lateral pinch).
+    Side,
+}
+
+impl ContactSite {
+    pub fn of(opposition: Opposition) -> ContactSite {
+        if opposition == Opposition::Side {
+            ContactSite::Side
+        } else {
+            ContactSite::Pad
+        }
+    }
+}
+
+/// A digit's contact surface: its segment and a reference point on it (segment frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSurface {
+    pub digit: Digit,
+    pub segment: usize,
+    /// Point on the surface, segment frame.
+    pub point: Vec3,
+}
+
+/// Unit direction, in joint `j`'s frame, in which its DOF `k` moves a point on the x axis.
+fn motion_direction(model: &SkeletonModel, j: usize, k: usize) -> Vec3 {
+    model.joints[j].dofs[k].axis.cross(Vec3::X).normalize()
+}
+
+/// Surface point of an ellipsoid segment `axial` of the way from its centre to
+/// its tip, on the side facing `dir` (a segment-frame axis).
+fn surface_point(model: &SkeletonModel, segment: usize, dir: Vec3, axial: f32) -> Vec3 {
+    let s = match model.segments[segment].shape {
+        ContactShape::Ellipsoid { semi_axes } => semi_axes,
+        _ => Vec3::splat(0.005),
+    };
+    let r = (dir * s).length();
+    Vec3::new(axial * s.x, 0.0, 0.0) + dir * r * (1.0 - axial * axial).sqrt()
+}
+
+/// The contact surface of `digit` for a grasp at `site`: the distal pad (the
+/// side flexion moves toward), or the index middle phalanx's radial side.
+pub fn contact_surface(model: &SkeletonModel, digit: Digit, site: ContactSite) -> ContactSurface {
+    let chain = &model.digits[digit.row()];
+    if site == ContactSite::Side && digit != Digit::Thumb {
+        // Abduction of the index (first MCP DOF) moves it radially.
+        let segment = chain.segments[1];
+        let dir = motion_direction(model, chain.joints[0], 0);
+        return ContactSurface {
+            digit,
+            segment,
+            point: surface_point(model, segment, dir, 0.0),
+        };
+    }
+    let j = chain.joints[2];
+    let segment = chain.segments[2];
+    let dir = motion_direction(model, j, model.joints[j].dofs.len() - 1);
+    ContactSurface {
+        digit,
+        segment,
+        point: surface_point(model, segment, dir, 0.5),
+    }
+}
+
+/// The pinch line in one posture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pinch {
+    /// VF1's reference point (thumb pad).
+    pub vf1: Vec3,
+    /// VF2's reference point (centroid of its contact points).
+    pub vf2: Vec3,
+    /// Unit direction from VF1 to VF2.
+    pub dir: Vec3,
+    /// Width of the widest slab across `dir` that fits between VF1 and VF2, metres.
+    pub length: f32,
+    /// Middle of that slab on the pinch line.
+    pub centre: Vec3,
+}
+
+/// VF1 and VF2 contact surfaces of a hand for a pinch posture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinchGeometry {
+    pub vf1: ContactSurface,
+    pub vf2: Vec<ContactSurface>,
+    pub site: ContactSite,
+}
+
+impl PinchGeometry {
+    pub fn new(model: &SkeletonModel, vf2: &[Digit], site: ContactSite) -> PinchGeometry {
+        PinchGeometry {
+            vf1: contact_surface(model, Digit::Thumb, site),
+            vf2: vf2.iter().map(|&d| contact_surface(model, d, site)).collect(),
+            site,
+        }
+    }
+
+    /// The pinch line of state `q` with the wrist at `wrist`; `poses` is scratch.
+    pub fn measure(&self, model: &SkeletonModel, wrist: &Pose, q: &[f32], poses: &mut [Pose]) -> Pinch {
+        model.hand_poses_from_wrist(wrist, q, poses);
+        let seg_pose = |c: &ContactSurface| model.segment_pose(c.segment, poses);
+        let p1 = seg_pose(&self.vf1).transform_point(self.vf1.point);
+        let p2 = self
+            .vf2
+            .iter()
+            .map(|c| seg_pose(c).transform_point(c.point))
+            .sum::<Vec3>()
+            / self.vf2.len() as f32;
+        let dir = (p2 - p1).normalize_or(Vec3::X);
+        let support = |c: &ContactSurface, d: Vec3| model.segments[c.segment].shape.support_point(&seg_pose(c), d);
+        let a = support(&self.vf1, dir).dot(dir);
+        let b = self
+            .vf2
+            .iter()
+            .map(|c| support(c, -dir).dot(dir))
+            .fold(f32::INFINITY, f32::min);
+        let mid = 0.5 * (p1 + p2);
+        Pinch {
+            vf1: p1,
+            vf2: p2,
+            dir,
+            length: b - a,
+            centre: mid + dir * (0.5 * (a + b) - mid.dot(dir)),
+        }
+    }
+}
+
+/// Digit angles a fraction `s` of the way from `from` to `to` (arm DOFs from `from`).
+pub fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, out: &mut [f32]) {
+    let first = model.joints[model.wrist + 1].first_dof;
+    out.copy_from_slice(from);
+    for i in first..from.len() {
+        out[i] = from[i] + (to[i] - from[i]) * s;
+    }
+}
+
+/// Why no pinch length matches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PinchFailure {
+    /// Wider than the initial posture's pinch: the hand cannot open so far.
+    TooWide { width: f32, max: f32 },
+    /// Narrower than the library posture's pinch: it closes no tighter.
+    TooNarrow { width: f32, min: f32 },
+}
+
+/// The array of pinch-line lengths from the initial posture (s = 0) to the
+/// library posture (s = 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinchTable {
+    pub s: Vec<f32>,
+    pub lengths: Vec<f32>,
+    from: Vec<f32>,
+    to: Vec<f32>,
+}
+
+impl PinchTable {
+    pub fn build(model: &SkeletonModel, geom: &PinchGeometry, from: &[f32], to: &[f32]) -> PinchTable {
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut q = from.to_vec();
+        let s: Vec<f32> = (0..PINCH_SAMPLES)
+            .map(|i| i as f32 / (PINCH_SAMPLES - 1) as f32)
+            .collect();
+        let lengths = s
+            .iter()
+            .map(|&si| {
+                state_between(model, from, to, si, &mut q);
+                geom.measure(model, &Pose::IDENTITY, &q, &mut poses).length
+            })
+            .collect();
+        PinchTable {
+            s,
+            lengths,
+            from: from.to_vec(),
+            to: to.to_vec(),
+        }
+    }
+
+    /// Longest and shortest pinch in the table, metres.
+    pub fn range(&self) -> (f32, f32) {
+        let max = self.lengths.iter().copied().fold(f32::MIN, f32::max);
+        let min = self.lengths.iter().copied().fold(f32::MAX, f32::min);
+        (min, max)
+    }
+
+    /// The state at fraction `s`.
+    pub fn state(&self, model: &SkeletonModel, s: f32) -> Vec<f32> {
+        let mut q = self.from.clone();
+        state_between(model, &self.from, &self.to, s, &mut q);
+        q
+    }
+
+    /// Fraction s whose pinch length is `width`: a binary search of the array
+    /// for the bracketing samples, then bisection between them.
+    pub fn find(&self, model: &SkeletonModel, geom: &PinchGeometry, width: f32) -> Result<f32, PinchFailure> {
+        let n = self.lengths.len();
+        let (first, last) = (self.lengths[0], self.lengths[n - 1]);
+        if width > first {
+            return Err(PinchFailure::TooWide { width, max: first });
+        }
+        if width < last {
+            return Err(PinchFailure::TooNarrow { width, min: last });
+        }
+        // Invariant: lengths[lo] >= width >= lengths[hi].
+        let (mut lo, mut hi) = (0, n - 1);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.lengths[mid] >= width {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut q = self.from.clone();
+        let (mut a, mut b) = (self.s[lo], self.s[hi]);
+        for _ in 0..30 {
+            let m = 0.5 * (a + b);
+            state_between(model, &self.from, &self.to, m, &mut q);
+            if geom.measure(model, &Pose::IDENTITY, &q, &mut poses).length >= width {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        Ok(0.5 * (a + b))
+    }
+}
+
+/// Inputs of the pinch placement search.
+pub struct PinchInput<'a> {
+    pub setting: GraspSetting<'a>,
+    /// Full state where the pinch path starts (the posture's open form).
+    pub start_state: &'a [f32],
+    /// Full state with the library posture's digit angles.
+    pub posture_state: &'a [f32],
+    pub vf2: &'a [Digit],
+    pub site: ContactSite,
+}
+
+/// A planned pinch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinchGrasp {
+    pub pair: OpposablePair,
+    /// Opposition vector's unit direction (VF1 toward VF2), world.
+    pub axis: Vec3,
+    /// Dorsal direction of the hand at the grasp (the hand approaches along its opposite), world.
+    pub dorsal: Vec3,
+    pub preferred: bool,
+    pub wrist: Pose,
+    /// Fraction of the posture path whose pinch equals the object's width (+ contact gaps).
+    pub s_contact: f32,
+    /// Fraction the hand shapes to while reaching (wider by the aperture margin).
+    pub s_open: f32,
+    pub contact_state: Vec<f32>,
+    pub open_state: Vec<f32>,
+    /// Pinch line midpoint's depth below the palm's surface, metres.
+    pub depth_m: f32,
+    pub cost: f32,
+}
+
+/// How far the fingers reach from the palm: the depth of the hand (middle finger length), metres.
+pub fn hand_depth(model: &SkeletonModel) -> f32 {
+    let chain = &model.digits[Digit::Middle.row()];
+    chain.joints[1..]
+        .iter()
+        .map(|&j| model.joints[j].offset.length())
+        .sum::<f32>()
+        + chain.tip.length()
+}
+
+/// Clearances of a hand in state `q` at `wrist`: the least gap to the object
+/// of the parts that are not to touch it (palm, fingers outside the virtual
+/// fingers), of the virtual fingers' segments other than their contact
+/// segments, and the lowest point above the table.
+fn clearances(
+    input: &PinchInput,
+    geom: &PinchGeometry,
+    contact_digits: &[Digit],
+    wrist: &Pose,
+    q: &[f32],
+    poses: &mut [Pose],
+) -> (f32, f32, f32) {
+    let m = input.setting.model;
+    m.hand_poses_from_wrist(wrist, q, poses);
+    let (mut free, mut vf_other, mut low) = (f32::INFINITY, f32::INFINITY, f32::INFINITY);
+    for (s, seg) in m.segments.iter().enumerate() {
+        let sp = m.segment_pose(s, poses);
+        low = low.min(height_above_table(&seg.shape, &sp));
+        let contact = s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
+        if contact {
+            continue;
+        }
+        let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
+        match seg.kind {
+            crate::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => vf_other = vf_other.min(d),
+            _ => free = free.min(d),
+        }
+    }
+    (free, vf_other, low)
+}
+
+/// Unit directions along which a face of `pair` extends: for a box its other
+/// two axes, for a cylinder's round side its axis and the tangent; both signs.
+fn face_axes(kind: ShapeKind, pair: OpposablePair, pose: &Pose) -> Vec<Vec3> {
+    let axes = [
+        pose.rotation * Vec3::X,
+        pose.rotation * Vec3::Y,
+        pose.rotation * Vec3::Z,
+    ];
+    let mut out: Vec<Vec3> = match kind {
+        ShapeKind::Cylinder if pair.label != "axial" => {
+            let y = axes[1];
+            vec![y, y.cross(pair.axis).normalize()]
+        }
+        _ => axes.iter().copied().filter(|a| a.dot(pair.axis).abs() < 0.5).collect(),
+    };
+    let negated: Vec<Vec3> = out.iter().map(|a| -*a).collect();
+    out.extend(negated);
+    out
+}
+
+/// The rotation taking hand direction `u` to `a` and (the part of) hand `z`
+/// perpendicular to `u` to the part of `b` perpendicular to `a`.
+fn frame_rotation(u: Vec3, z: Vec3, a: Vec3, b: Vec3) -> Quat {
+    let frame = |x: Vec3, y: Vec3| {
+        let y = (y - x * y.dot(x)).normalize();
+        glam::Mat3::from_cols(x, y, x.cross(y))
+    };
+    let h = frame(u.normalize(), z);
+    let w = frame(a.normalize(), b);
+    Quat::from_mat3(&(w * h.transpose())).normalize()
+}
+
+/// Finds the pinch posture for the best opposable pair and the wrist pose that
+/// aligns its pinch line with the pair's opposition vector.
+pub fn search_pinch_grasp(
+    input: &PinchInput,
+    mut arm_can_reach: impl FnMut(&Pose) -> bool,
+) -> Result<PinchGrasp, SearchFailure> {
+    let m = input.setting.model;
+    let geom = PinchGeometry::new(m, input.vf2, input.site);
+    let table = PinchTable::build(m, &geom, input.start_state, input.posture_state);
+    let mut contact_digits = vec![Digit::Thumb];
+    contact_digits.extend_from_slice(input.vf2);
+    let reach = input.setting.arm_reach();
+    let shoulder = input.setting.shoulder();
+    let start = input.setting.start_wrist;
+    let pairs = input.setting.pairs();
+    let resting = input.setting.resting();
+    let depth_limit = hand_depth(m);
+    let palm_surface = m.palm_extent(-Vec3::Y);
+    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+    let mut notes = Vec::new();
+    let (mut any_fit, mut any_reach) = (false, false);
+    let mut wide = None;
+    struct Candidate {
+        pair: OpposablePair,
+        axis: Vec3,
+        rotation: Quat,
+        s_contact: f32,
+        s_open: Vec<f32>,
+        centre: Vec3,
+        depth: f32,
+        preferred: bool,
+        cost: f32,
+    }
+    let mut candidates = Vec::new();
+    // Side opposition holds a flat object by its broad faces: the thinnest pair only.
+    let thinnest = pairs.iter().map(|p| p.width).fold(f32::INFINITY, f32::min);
+    for pair in pairs {
+        if input.site == ContactSite::Side && pair.width > thinnest + 1e-6 {
+            continue;
+        }
+        if resting && pair.axis.y.abs() > 0.7 {
+            notes.push(format!("{}: one of its faces rests on the table", pair.label));
+            continue;
+        }
+        let width = pair.width + 2.0 * TARGET_GAP_M;
+        let s_contact = match table.find(m, &geom, width) {
+            Ok(s) => s,
+            Err(e) => {
+                notes.push(match e {
+                    PinchFailure::TooWide { max, .. } => {
+                        wide.get_or_insert(true);
+                        format!(
+                            "{}: width {:.4} m exceeds the posture's widest pinch {max:.4} m",
+                            pair.label, pair.width
+                        )
+                    }
+                    PinchFailure::TooNarrow { min, .. } => {
+                        wide = Some(false);
+                        format!(
+                            "{}: width {:.4} m is below the posture's narrowest pinch {min:.4} m",
+                            pair.label, pair.width
+                        )
+                    }
+                });
+                continue;
+            }
+        };
+        any_fit = true;
+        // Openings to try while reaching, widest first (maximum grip aperture).
+        let s_open: Vec<f32> = APERTURE_MARGINS_M
+            .iter()
+            .map(|mg| table.find(m, &geom, (width + mg).min(table.lengths[0])).unwrap_or(0.0))
+            .collect();
+        let q = table.state(m, s_contact);
+        let pinch = geom.measure(m, &Pose::IDENTITY, &q, &mut poses);
+        let depth = -pinch.centre.y - palm_surface;
+        if depth > depth_limit {
+            notes.push(format!(
+                "{}: pinch midpoint {depth:.3} m from the palm, deeper than the hand {depth_limit:.3} m",
+                pair.label
+            ));
+            continue;
+        }
+        // The finger row (hand z) lies along one of the face's principal axes.
+        for sign in [1.0, -1.0] {
+            let axis = pair.axis * sign;
+            let align = Quat::from_rotation_arc(pinch.dir, axis);
+            let rolls = (0..ROLL_STEPS).map(|k| {
+                let a = k as f32 * std::f32::consts::TAU / ROLL_STEPS as f32;
+                (Quat::from_axis_angle(axis, a) * align).normalize()
+            });
+            let along_faces = face_axes(input.setting.kind, pair, &input.setting.pose)
+                .into_iter()
+                .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
+            for rotation in along_faces.chain(rolls) {
+                let dorsal = rotation * Vec3::Y;
+                // The hand comes from the side or above, never from below or round the far side.
+                if dorsal.y < -0.3 || !input.setting.from_near_side(dorsal) {
+                    continue;
+                }
+                let wrist_t = input.setting.pose.translation - rotation * pinch.centre;
+                let translation = (wrist_t - start.translation).length();
+                let rot = rotation_angle_between(start.rotation, rotation);
+                candidates.push(Candidate {
+                    pair,
+                    axis,
+                    rotation,
+                    s_contact,
+                    s_open: s_open.clone(),
+                    centre: pinch.centre,
+                    depth,
+                    preferred: input.setting.prefer.admits(dorsal),
+                    cost: translation + ROTATION_COST_M_PER_RAD * rot,
+                });
+            }
+        }
+    }
+    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    let mut blocked = 0;
+    let mut fallback: Option<(u8, PinchGrasp)> = None;
+    for c in &candidates {
+        let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
+        let contact_state = table.state(m, c.s_contact);
+        let dorsal = c.rotation * Vec3::Y;
+        // The pinch line goes through the object's centre, or is moved out along
+        // the back of the hand (toward the object's near face) until the palm,
+        // the fingers outside the virtual fingers and the table are clear, as
+        // long as the contact segments still reach past that face.
+        let near_face =
+            input.setting.pose.translation.dot(dorsal) + half_extent(input.setting.shape, &input.setting.pose, dorsal);
+        let mut placed = None;
+        for k in 0..=LIFT_STEPS {
+            let lift = k as f32 * LIFT_STEP_M;
+            let wrist = Pose::new(centred.translation + dorsal * lift, c.rotation);
+            m.hand_poses_from_wrist(&wrist, &contact_state, &mut poses);
+            let reach = std::iter::once(&geom.vf1)
+                .chain(&geom.vf2)
+                .map(|s| {
+                    m.segments[s.segment]
+                        .shape
+                        .support_point(&m.segment_pose(s.segment, &poses), -dorsal)
+                        .dot(dorsal)
+                })
+                .fold(f32::NEG_INFINITY, f32::max);
+            if reach > near_face - LIFT_OVERLAP_M {
+                break;
+            }
+            let mut clear = |q: &[f32]| {
+                let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &wrist, q, &mut poses);
+                free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
+            };
+            if !clear(&contact_state) {
+                continue;
+            }
+            if let Some(&s) = c.s_open.iter().find(|&&s| clear(&table.state(m, s))) {
+                placed = Some((wrist, s));
+                break;
+            }
+        }
+        let Some((wrist, s_open)) = placed else {
+            blocked += 1;
+            continue;
+        };
+        let open_state = table.state(m, s_open);
+
+        let dist = (wrist.translation - shoulder).length();
+        if dist > reach {
+            notes.push(format!(
+                "{}: wrist target {dist:.3} m from the shoulder, arm reach {reach:.3} m",
+                c.pair.label
+            ));
+            continue;
+        }
+        any_reach = true;
+        // Close the virtual fingers as WrapContact will, to see that every one
+        // touches; turn the hand about the object so the closed pinch line, not
+        // only the planned one, lies along the opposition vector.
+        let (mut wrist, mut closed, mut all_touch) = {
+            let (q, t) = simulate_closing(input, &contact_digits, &wrist, &open_state);
+            (wrist, q, t)
+        };
+        for _ in 0..ALIGN_ITERATIONS {
+            let p = geom.measure(m, &wrist, &closed, &mut poses);
+            if p.dir.angle_between(c.axis) < 0.2f32.to_radians() {
+                break;
+            }
+            let turn = Quat::from_rotation_arc(p.dir, c.axis);
+            let pivot = input.setting.pose.translation;
+            let turned = Pose::new(
+                pivot + turn * (wrist.translation - pivot),
+                (turn * wrist.rotation).normalize(),
+            );
+            let clear = [&contact_state, &open_state].iter().all(|q| {
+                let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &turned, q, &mut poses);
+                free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
+            });
+            if !clear {
+                break;
+            }
+            let (q, t) = simulate_closing(input, &contact_digits, &turned, &open_state);
+            if !t && all_touch {
+                break;
+            }
+            (wrist, closed, all_touch) = (turned, q, t);
+        }
+        let aligned = pinch_alignment_deg(m, &geom, &wrist, &closed, c.axis) <= ALIGNMENT_GOAL_DEG;
+        let quality = u8::from(all_touch) + u8::from(all_touch && aligned);
+        if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
+            continue;
+        }
+        if !arm_can_reach(&wrist) {
+            notes.push(format!("{}: no arm posture within joint limits", c.pair.label));
+            continue;
+        }
+        let grasp = PinchGrasp {
+            pair: c.pair,
+            axis: c.axis,
+            dorsal,
+            preferred: c.preferred,
+            wrist,
+            s_contact: c.s_contact,
+            s_open,
+            contact_state,
+            open_state,
+            depth_m: c.depth,
+            cost: c.cost,
+        };
+        if quality == 2 {
+            return Ok(grasp);
+        }
+        fallback = Some((quality, grasp));
+    }
+    if let Some((_, g)) = fallback {
+        return Ok(g);
+    }
+    if blocked > 0 {
+        notes.push(format!(
+            "{blocked} hand orientations would touch the object with the palm or a finger outside the virtual fingers, or the table"
+        ));
+    }
+    let why = notes.join("; ");
+    if !any_fit {
+        Err(if wide == Some(false) {
+            SearchFailure::TooNarrow(why)
+        } else {
+            SearchFailure::TooWide(why)
+        })
+    } else if candidates.is_empty() || (!any_reach && blocked == candidates.len()) {
+        Err(SearchFailure::Blocked(why))
+    } else if !any_reach {
+        Err(SearchFailure::Unreachable(why))
+    } else {
+        Err(SearchFailure::NoArmPosture(why))
+    }
+}
+
+/// Closes the digits from `open` at the grasp pose as WrapContact does;
+/// returns the closed state and whether every digit stopped on the object.
+fn simulate_closing(input: &PinchInput, digits: &[Digit], wrist: &Pose, open: &[f32]) -> (Vec<f32>, bool) {
+    let scene = WrapScene {
+        model: input.setting.model,
+        wrist: *wrist,
+        object: input.setting.shape,
+        object_pose: input.setting.pose,
+        posture: input.posture_state,
+    };
+    let mut q = open.to_vec();
+    let mut wraps: Vec<DigitWrap> = digits
+        .iter()
+        .map(|&d| DigitWrap::new(d, WrapMode::TowardPosture))
+        .collect();
+    for _ in 0..400 {
+        if wraps.iter().all(DigitWrap::done) {
+            break;
+        }
+        for w in &mut wraps {
+            wrap_tick(&scene, &mut q, w, 0.1);
+        }
+    }
+    let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
+    (q, all)
+}
+
+/// Angle between the pinch line of state `q` and the opposition vector `axis`, degrees.
+pub fn pinch_alignment_deg(model: &SkeletonModel, geom: &PinchGeometry, wrist: &Pose, q: &[f32], axis: Vec3) -> f32 {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let p = geom.measure(model, wrist, q, &mut poses);
+    p.dir.angle_between(axis).to_degrees()
+}
