@@ -85,6 +85,7 @@ pub enum FailureKind {
     TooNarrow,
     Blocked,
     NotClosed,
+    NotHeld,
 }
 
 impl FailureKind {
@@ -96,6 +97,7 @@ impl FailureKind {
             FailureKind::TooNarrow => "too_narrow",
             FailureKind::Blocked => "blocked",
             FailureKind::NotClosed => "not_closed",
+            FailureKind::NotHeld => "not_held",
         }
     }
 }

@@ -11,6 +11,8 @@ use glam::{Mat3, Quat, Vec3};
 
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
 pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
+/// Least height of the preshaped hand above the table at a palm grasp, metres.
+pub const PALM_TABLE_CLEARANCE_M: f32 = 0.01;
 /// Gap left between the palm and the object at the grasp pose, metres.
 pub const PALM_GAP_M: f32 = 0.0002;
 
@@ -232,6 +234,18 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
         let palm_pose = wrist.mul(&palm.local);
         let d = signed_distance(&palm.shape, &palm_pose, input.setting.shape, &input.setting.pose);
         wrist.translation -= n * (d - PALM_GAP_M);
+    }
+    // A short object on the table: slide the hand up along the face until the
+    // preshaped hand clears the table (the fingers then wrap its upper part).
+    let up = Vec3::Y - n * n.y;
+    if up.length() > 0.5 {
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        m.hand_poses_from_wrist(&wrist, input.preshape, &mut poses);
+        let low = -m.reach_along(&poses, 0..m.segments.len(), -Vec3::Y);
+        if low < PALM_TABLE_CLEARANCE_M {
+            let up = up.normalize();
+            wrist.translation += up * ((PALM_TABLE_CLEARANCE_M - low) / up.y);
+        }
     }
     wrist
 }

@@ -12,7 +12,7 @@ use crate::knowledge::{Opposition, ShapeKind};
 use crate::opposition::{GraspSetting, OpposablePair, ROTATION_COST_M_PER_RAD, SearchFailure, half_extent};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
-use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
+use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, digit_dofs, wrap_tick};
 use glam::{Quat, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
@@ -499,6 +499,19 @@ pub fn search_pinch_grasp(
         let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
         let contact_state = table.state(m, c.s_contact);
         let dorsal = c.rotation * Vec3::Y;
+        // The hand opens while reaching; in a lateral pinch the index, the
+        // anvil, already takes its contact shape and only the thumb opens.
+        let open_at = |s: f32| {
+            let mut q = table.state(m, s);
+            if input.site == ContactSite::Side {
+                for d in input.vf2 {
+                    for i in digit_dofs(m, *d) {
+                        q[i] = contact_state[i];
+                    }
+                }
+            }
+            q
+        };
         // The pinch line goes through the object's centre, or is moved out along
         // the back of the hand (toward the object's near face) until the palm,
         // the fingers outside the virtual fingers and the table are clear, as
@@ -529,7 +542,7 @@ pub fn search_pinch_grasp(
             if !clear(&contact_state) {
                 continue;
             }
-            if let Some(&s) = c.s_open.iter().find(|&&s| clear(&table.state(m, s))) {
+            if let Some(&s) = c.s_open.iter().find(|&&s| clear(&open_at(s))) {
                 placed = Some((wrist, s));
                 break;
             }
@@ -538,7 +551,7 @@ pub fn search_pinch_grasp(
             blocked += 1;
             continue;
         };
-        let open_state = table.state(m, s_open);
+        let open_state = open_at(s_open);
 
         let dist = (wrist.translation - shoulder).length();
         if dist > reach {
@@ -631,6 +644,16 @@ pub fn search_pinch_grasp(
     }
 }
 
+/// How a digit of a pad or side grasp closes: all move toward the posture,
+/// except the index of a lateral pinch, which holds still as the anvil.
+pub fn closing_mode(digit: Digit, site: ContactSite) -> WrapMode {
+    if site == ContactSite::Side && digit != Digit::Thumb {
+        WrapMode::Hold
+    } else {
+        WrapMode::TowardPosture
+    }
+}
+
 /// Closes the digits from `open` at the grasp pose as WrapContact does;
 /// returns the closed state and whether every digit stopped on the object.
 fn simulate_closing(input: &PinchInput, digits: &[Digit], wrist: &Pose, open: &[f32]) -> (Vec<f32>, bool) {
@@ -644,7 +667,7 @@ fn simulate_closing(input: &PinchInput, digits: &[Digit], wrist: &Pose, open: &[
     let mut q = open.to_vec();
     let mut wraps: Vec<DigitWrap> = digits
         .iter()
-        .map(|&d| DigitWrap::new(d, WrapMode::TowardPosture))
+        .map(|&d| DigitWrap::new(d, closing_mode(d, input.site)))
         .collect();
     for _ in 0..400 {
         if wraps.iter().all(DigitWrap::done) {
@@ -663,4 +686,88 @@ pub fn pinch_alignment_deg(model: &SkeletonModel, geom: &PinchGeometry, wrist: &
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     let p = geom.measure(model, wrist, q, &mut poses);
     p.dir.angle_between(axis).to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::posture::PostureLibrary;
+    use crate::skeleton::Side;
+
+    fn model(side: Side, hand: HandDimensions) -> SkeletonModel {
+        build_skeleton(&hand, &ArmDimensions::TYPICAL_ADULT, side)
+    }
+
+    /// For every pad and side posture, on a typical right hand and a small left
+    /// hand: the binary search finds the width within 0.5 mm across the
+    /// posture's range, and reports too_wide (too_narrow) beyond its ends.
+    #[test]
+    fn the_binary_search_finds_the_pinch_length_across_the_postures_range() {
+        let lib = PostureLibrary::default_library();
+        let small = HandDimensions {
+            length: 0.17,
+            breadth: 0.075,
+        };
+        for (side, hand) in [(Side::Right, HandDimensions::TYPICAL_ADULT), (Side::Left, small)] {
+            let m = model(side, hand);
+            let q0 = m.neutral_state();
+            let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+            for p in lib.postures.values().filter(|p| p.opposition != Opposition::Palm) {
+                let geom = PinchGeometry::new(&m, &p.vf2, ContactSite::of(p.opposition));
+                let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &p.state(&m, &q0));
+                let (first, last) = (table.lengths[0], table.lengths[PINCH_SAMPLES - 1]);
+                assert!(
+                    first > last + 0.03,
+                    "{}: the path closes the pinch ({first} -> {last})",
+                    p.name
+                );
+                let lo = last.max(0.0) + 0.001;
+                for k in 0..=10 {
+                    let w = lo + (first - 0.001 - lo) * k as f32 / 10.0;
+                    let s = table
+                        .find(&m, &geom, w)
+                        .unwrap_or_else(|e| panic!("{}: {w}: {e:?}", p.name));
+                    let got = geom
+                        .measure(&m, &Pose::IDENTITY, &table.state(&m, s), &mut poses)
+                        .length;
+                    assert!(
+                        (got - w).abs() <= 0.0005,
+                        "{} {side:?}: width {w} -> pinch {got}",
+                        p.name
+                    );
+                }
+                assert!(
+                    matches!(table.find(&m, &geom, first + 0.001), Err(PinchFailure::TooWide { .. })),
+                    "{}",
+                    p.name
+                );
+                if last > 0.001 {
+                    assert!(
+                        matches!(table.find(&m, &geom, last - 0.001), Err(PinchFailure::TooNarrow { .. })),
+                        "{}",
+                        p.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn contact_surfaces_face_the_way_the_digit_closes() {
+        for side in [Side::Right, Side::Left] {
+            let m = model(side, HandDimensions::TYPICAL_ADULT);
+            // Finger pads face palmar (-y of the phalanx frame); the index side faces the thumb.
+            let pad = contact_surface(&m, Digit::Index, ContactSite::Pad);
+            assert!(pad.point.y < -0.004, "{side:?} pad {:?}", pad.point);
+            let radial = contact_surface(&m, Digit::Index, ContactSite::Side);
+            let thumb_side = if side == Side::Right { -1.0 } else { 1.0 };
+            assert!(radial.point.z * thumb_side > 0.005, "{side:?} side {:?}", radial.point);
+            assert_eq!(
+                radial.segment,
+                m.digits[Digit::Index.row()].segments[1],
+                "middle phalanx"
+            );
+        }
+    }
 }

@@ -12,7 +12,6 @@ use crate::scene::Scene;
 use crate::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::skeleton::SkeletonModel;
 use crate::systems::build_schedule;
-use crate::wrap::StopCause;
 use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
 use std::sync::Arc;
@@ -244,11 +243,7 @@ impl Simulation {
                     .iter()
                     .map(|d| DigitReport {
                         digit: d.digit.name().to_string(),
-                        stopped_by: d.stopped_by.map(|c| match c {
-                            StopCause::Object => "object".to_string(),
-                            StopCause::Table => "table".to_string(),
-                            StopCause::Limit => "limit".to_string(),
-                        }),
+                        stopped_by: d.stopped_by.map(|c| c.name().to_string()),
                         stiffened: d.stiffened,
                         coupling_kept: !d.coupling_broken,
                     })

@@ -147,6 +147,12 @@ impl Trajectory {
             .collect();
         if spec.approach_distance > 1e-6 {
             let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
+            // The parabola arrives at the pre-grasp point level, so the
+            // approach leg does not dip below it (a steep arrival tangent would
+            // make the cubic overshoot downward before it turns along the approach).
+            if let Some(last) = knots.last_mut() {
+                last.tangent.y = 0.0;
+            }
             knots.push(Knot {
                 s: 1.0,
                 position: p_end,

@@ -26,6 +26,9 @@ pub enum WrapMode {
     /// Precision and side grasps: all the digit's joints move together in a
     /// straight line toward the library posture until a segment touches.
     TowardPosture,
+    /// The digit keeps its shape (the index as the anvil of a lateral pinch);
+    /// it is done at once, stopped by the object if it touches it.
+    Hold,
 }
 
 /// What stopped a digit's last moving joint.
@@ -35,6 +38,16 @@ pub enum StopCause {
     Object,
     Table,
     Limit,
+}
+
+impl StopCause {
+    pub fn name(self) -> &'static str {
+        match self {
+            StopCause::Object => "object",
+            StopCause::Table => "table",
+            StopCause::Limit => "limit",
+        }
+    }
 }
 
 /// Progress of one digit.
@@ -225,8 +238,15 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     if w.done() {
         return;
     }
-    if w.mode == WrapMode::TowardPosture {
-        return toward_posture_tick(scene, q, w, step);
+    match w.mode {
+        WrapMode::TowardPosture => return toward_posture_tick(scene, q, w, step),
+        WrapMode::Hold => {
+            let (gap, _, cause) = digit_clearance(scene, w.digit, q, 0);
+            w.stage = 3;
+            w.stopped_by = Some(if gap <= CONTACT_GAP_M { cause } else { StopCause::Limit });
+            return;
+        }
+        _ => {}
     }
     let m = scene.model;
     let k = w.stage as usize;

@@ -13,7 +13,7 @@ use crate::ik::ArmIk;
 use crate::knowledge::{Opposition, ThumbPosture};
 use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
 use crate::posture::Posture;
-use crate::precision::{ContactSite, PinchGeometry, PinchInput, search_pinch_grasp};
+use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::systems::{gather_state, scatter_state};
 use crate::trajectory::{ReachSpec, Trajectory};
@@ -23,6 +23,10 @@ use glam::Vec3;
 
 /// Arm posture the start pose is solved from (radians by DOF name).
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
+
+/// Forearm turns (degrees) added to the start posture to seed the IK when
+/// testing whether the arm reaches a grasp pose.
+const IK_SEEDS_DEG: [f32; 3] = [0.0, 90.0, -60.0];
 
 /// Hands waiting for a plan.
 type Unplanned<'a> = (
@@ -110,9 +114,17 @@ pub fn search_opposition(
             prefer: choice.prefer_faces,
         };
         let start_q = q.clone();
+        // The arm reaches a wrist pose if the IK converges from the start
+        // posture, or from it with the forearm turned (another solution branch).
+        let supination = model.dof_index("forearm_supination");
         let arm_can_reach = |target: &crate::pose::Pose| {
-            let mut trial = start_q.clone();
-            ik.solve(model, &hand.base, &mut trial, target).is_ok()
+            IK_SEEDS_DEG.iter().any(|&turn| {
+                let mut trial = start_q.clone();
+                if let Some(i) = supination {
+                    trial[i] = model.dof(i).clamp(trial[i] + turn.to_radians());
+                }
+                ik.solve(model, &hand.base, &mut trial, target).is_ok()
+            })
         };
         let found = match choice.opposition {
             Opposition::Palm => {
@@ -193,20 +205,14 @@ pub fn search_opposition(
         };
         let mut closing = vec![Digit::Thumb];
         closing.extend(vf2.iter().copied());
-        let thumb_mode = match (found.pinch.is_some(), choice.grasp.thumb()) {
-            (true, _) => WrapMode::TowardPosture,
-            (false, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,
-            (false, ThumbPosture::Adducted) => WrapMode::ThumbCmcOnly,
+        let site = ContactSite::of(choice.opposition);
+        let mode = |d: Digit| match (found.pinch.is_some(), d, choice.grasp.thumb()) {
+            (true, _, _) => closing_mode(d, site),
+            (false, Digit::Thumb, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,
+            (false, Digit::Thumb, ThumbPosture::Adducted) => WrapMode::ThumbCmcOnly,
+            (false, _, _) => WrapMode::Finger,
         };
-        let finger_mode = if found.pinch.is_some() {
-            WrapMode::TowardPosture
-        } else {
-            WrapMode::Finger
-        };
-        let wraps = closing
-            .iter()
-            .map(|&d| DigitWrap::new(d, if d == Digit::Thumb { thumb_mode } else { finger_mode }))
-            .collect();
+        let wraps = closing.iter().map(|&d| DigitWrap::new(d, mode(d))).collect();
         scatter_state(skel, &mut joints, &q);
         commands.entity(entity).insert((
             GraspPlan {

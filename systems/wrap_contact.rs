@@ -3,9 +3,12 @@
 //! joint for power grasps, toward the library posture for pad and side grasps.
 //! The hand holds when every closing digit has stopped.
 
-use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton, WrapState};
+use crate::components::{
+    FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton, WrapState,
+};
+use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
-use crate::wrap::{WrapScene, wrap_tick};
+use crate::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(
@@ -32,7 +35,33 @@ pub fn wrap_contact(
         }
         scatter_state(skel, &mut joints, &q);
         if wrap.digits.iter().all(|d| d.done()) {
-            *phase = Phase::Holding;
+            // Held when opposition exists: a VF2 finger on the object, and for
+            // pad and side grasps the thumb (VF1) as well.
+            let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
+            let vf2 = wrap.digits.iter().any(|d| d.digit != Digit::Thumb && on(d));
+            let thumb = plan.pinch.is_none() || wrap.digits.iter().any(|d| d.digit == Digit::Thumb && on(d));
+            *phase = if vf2 && thumb {
+                Phase::Holding
+            } else {
+                let stops: Vec<String> = wrap
+                    .digits
+                    .iter()
+                    .map(|d| {
+                        format!(
+                            "{} by {}",
+                            d.digit.name(),
+                            d.stopped_by.map_or("nothing", StopCause::name)
+                        )
+                    })
+                    .collect();
+                Phase::Failed {
+                    kind: FailureKind::NotHeld,
+                    reason: format!(
+                        "the digits closed without opposing each other on the object: {}",
+                        stops.join(", ")
+                    ),
+                }
+            };
         }
     }
 }

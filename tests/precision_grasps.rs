@@ -1,0 +1,178 @@
+//! Pad opposition end to end (thesis 4.2.3): the precision algorithm's pinch,
+//! the virtual fingers as entities, what touches and what must not, the pinch
+//! alignment, and the task deciding between power and precision for one glass.
+
+mod common;
+use common::{hand, load, load_text, run, scene_path, sequence};
+use grasp::components::{VfMember, VfRole, VirtualFinger};
+use grasp::report::HandReport;
+use grasp::simulation::Simulation;
+
+/// Within this of the object a segment touches it, metres.
+const TOUCH_M: f32 = 0.001;
+
+fn digit_touches(h: &HandReport, digit: &str) -> bool {
+    h.contacts
+        .iter()
+        .any(|c| c.segment.starts_with(&format!("{digit}_")) && c.distance_m <= TOUCH_M)
+}
+
+/// The checks for a pad grasp: grasped; the thumb and exactly the VF2
+/// fingers touch within 1 mm; the palm and the other fingers do not;
+/// penetration at most 0.5 mm; pinch alignment within 5 degrees; no joint
+/// outside its limits at any keyframe.
+fn assert_pad_grasp(sim: &Simulation, h: &HandReport, vf2: &[&str]) {
+    assert_eq!(h.outcome, "grasped", "{}: {}", h.name, h.reason);
+    assert_eq!(h.opposition, "pad");
+    assert_eq!(h.grasp, "precision");
+    assert_eq!(h.thumb, "abducted");
+    assert_eq!(h.vf1, ["thumb"]);
+    assert_eq!(h.vf2, vf2);
+    assert!(digit_touches(h, "thumb"), "thumb touches: {:?}", h.contacts);
+    for d in ["index", "middle", "ring", "little"] {
+        assert_eq!(
+            digit_touches(h, d),
+            vf2.contains(&d),
+            "{d} touches iff in VF2 {vf2:?}: {:?}",
+            h.contacts
+        );
+    }
+    assert!(
+        !h.contacts.iter().any(|c| c.segment == "palm"),
+        "the palm stays off the object: {:?}",
+        h.contacts
+    );
+    assert!(
+        h.max_penetration_m <= 0.0005,
+        "penetration {} mm",
+        h.max_penetration_m * 1e3
+    );
+    let align = h.pinch_alignment_deg.expect("pad grasps report the pinch alignment");
+    assert!(align <= 5.0, "pinch line {align} deg off the opposition vector");
+    let depth = h.pinch_depth_m.expect("pinch depth");
+    assert!(depth > 0.0, "the pinch lies below the palm: {depth}");
+    assert_eq!(h.joint_limit_violations, 0);
+    let seq = sequence(sim, &h.name);
+    for k in &seq.keyframes {
+        for (a, dof) in k.angles.iter().zip(seq.skeleton.dofs()) {
+            assert!(
+                *a >= dof.min - 1e-5 && *a <= dof.max + 1e-5,
+                "{} = {a} outside [{}, {}] at t = {}",
+                dof.name,
+                dof.min,
+                dof.max,
+                k.time
+            );
+        }
+    }
+}
+
+#[test]
+fn moving_a_glass_pinches_it_with_thumb_index_and_middle() {
+    let scene = load("move_glass.ron");
+    let (sim, report) = run(&scene);
+    let h = hand(&report, "right");
+    assert_eq!(h.rule, "cylinder_precision_large_pad");
+    assert_eq!(h.posture, "prismatic_3");
+    assert_pad_grasp(&sim, h, &["index", "middle"]);
+    // Each closing digit stopped on the object.
+    for d in &h.digits {
+        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{}", d.digit);
+    }
+}
+
+#[test]
+fn the_virtual_fingers_are_entities_the_later_systems_read() {
+    let scene = load("move_glass.ron");
+    let mut sim = Simulation::new(&scene);
+    sim.step();
+    let mut q = sim.world.query::<&VirtualFinger>();
+    let vfs: Vec<VirtualFinger> = q.iter(&sim.world).cloned().collect();
+    assert_eq!(vfs.len(), 2, "VF1 and VF2");
+    let vf1 = vfs.iter().find(|v| v.role == VfRole::Vf1).unwrap();
+    let vf2 = vfs.iter().find(|v| v.role == VfRole::Vf2).unwrap();
+    assert_eq!(vf1.members, [VfMember::Digit(grasp::skeleton::Digit::Thumb)]);
+    assert_eq!(vf2.members.len(), 2);
+    // The plan closes exactly the VF members.
+    let plan = sim
+        .world
+        .query::<&grasp::components::GraspPlan>()
+        .single(&sim.world)
+        .unwrap();
+    let members: Vec<_> = vf1
+        .members
+        .iter()
+        .chain(&vf2.members)
+        .filter_map(|m| m.digit())
+        .collect();
+    assert_eq!(plan.closing, members);
+    assert!(plan.pinch.is_some(), "pad opposition plans a pinch");
+}
+
+#[test]
+fn the_task_not_the_glass_decides_power_or_precision() {
+    let drink = load("drink_from_glass.ron");
+    let moving = load("move_glass.ron");
+    assert_eq!(drink.objects[0].shape, moving.objects[0].shape, "the same glass");
+    assert_eq!(drink.objects[0].pose, moving.objects[0].pose, "in the same place");
+    let (_, a) = run(&drink);
+    let (_, b) = run(&moving);
+    let (a, b) = (hand(&a, "right"), hand(&b, "right"));
+    assert_eq!(
+        (a.outcome.as_str(), a.opposition.as_str()),
+        ("grasped", "palm"),
+        "{}",
+        a.reason
+    );
+    assert_eq!(a.grasp, "power_thumb_abducted");
+    assert!(
+        a.contacts.iter().any(|c| c.segment == "palm"),
+        "the palm holds the glass"
+    );
+    assert!(a.max_penetration_m <= 0.0005 && a.min_table_clearance_m >= 0.0);
+    assert_eq!(
+        (b.outcome.as_str(), b.opposition.as_str()),
+        ("grasped", "pad"),
+        "{}",
+        b.reason
+    );
+    assert!(!b.contacts.iter().any(|c| c.segment == "palm"));
+}
+
+#[test]
+fn missing_mass_and_task_attributes_are_inferred_and_reported() {
+    let text = std::fs::read_to_string(scene_path("move_glass.ron")).unwrap();
+    let text = text
+        .replace("            mass_kg: 0.25,\n", "")
+        .replace("task: Goal(\"move_glass\")", "task: Attributes((precision: High))");
+    let scene = load_text(&text);
+    let (_, report) = run(&scene);
+    let h = hand(&report, "right");
+    // 2500 kg/m^3 x pi r^2 h of the glass's outer volume.
+    let expected = 2500.0 * std::f32::consts::PI * 0.021 * 0.021 * 0.10;
+    assert!((h.mass_kg - expected).abs() < 1e-3, "{} vs {expected}", h.mass_kg);
+    assert_eq!(h.force, "Low", "0.35 kg is below the Medium threshold");
+    assert_eq!(h.precision, "High", "given");
+    assert_eq!(h.assumptions.len(), 2, "{:?}", h.assumptions);
+    assert!(h.assumptions[0].contains("glass 2500"), "{:?}", h.assumptions);
+    assert!(
+        h.assumptions[1].starts_with("force Low inferred"),
+        "{:?}",
+        h.assumptions
+    );
+    assert_eq!(h.opposition, "pad");
+}
+
+#[test]
+fn a_left_hand_pinches_the_mirrored_glass_too() {
+    // Mirror the scene through z = 0: a left hand, the glass on its side.
+    let text = std::fs::read_to_string(scene_path("move_glass.ron")).unwrap();
+    let text = text
+        .replace("side: Right", "side: Left")
+        .replace("position_m: (0.38, 0.05, 0.06)", "position_m: (0.38, 0.05, -0.06)")
+        .replace("shoulder_m: (0.0, 0.40, 0.18)", "shoulder_m: (0.0, 0.40, -0.18)")
+        .replace("start_m: (0.26, 0.25)", "start_m: (0.26, -0.25)");
+    let (sim, report) = run(&load_text(&text));
+    let h = hand(&report, "right");
+    assert_pad_grasp(&sim, h, &["index", "middle"]);
+}
