@@ -61,6 +61,75 @@ impl Default for ArmIk {
     }
 }
 
+/// Arm postures (degrees by DOF name, others 0) the IK restarts from when the
+/// warm start does not converge: other branches of the arm's solutions.
+pub const RESTARTS_DEG: [&[(&str, f32)]; 4] = [
+    &[("shoulder_pitch", -35.0), ("elbow_flex", 70.0), ("shoulder_yaw", 10.0)],
+    &[
+        ("shoulder_pitch", -35.0),
+        ("elbow_flex", 70.0),
+        ("forearm_supination", 90.0),
+    ],
+    &[
+        ("shoulder_pitch", -20.0),
+        ("elbow_flex", 100.0),
+        ("shoulder_roll", 40.0),
+    ],
+    &[
+        ("shoulder_pitch", -50.0),
+        ("elbow_flex", 45.0),
+        ("forearm_supination", 45.0),
+        ("shoulder_yaw", 30.0),
+    ],
+];
+
+impl ArmIk {
+    /// Like [`ArmIk::solve`], warm-started from `q`; when that does not
+    /// converge, restarts from each of [`RESTARTS_DEG`] and keeps the converged
+    /// solution nearest the warm start (in joint space), so the arm changes
+    /// branch only when it must. The hand DOFs of `q` are kept.
+    pub fn solve_with_restarts(
+        &self,
+        model: &SkeletonModel,
+        base: &Pose,
+        q: &mut [f32],
+        target: &Pose,
+    ) -> Result<IkResidual, IkError> {
+        let warm = q.to_vec();
+        let first = self.solve(model, base, q, target);
+        if first.is_ok() || matches!(first, Err(IkError::OutOfReach { .. })) {
+            return first;
+        }
+        let arm = model.joints[model.wrist].first_dof + model.joints[model.wrist].dofs.len();
+        let mut best: Option<(f32, Vec<f32>, IkResidual)> = None;
+        for restart in RESTARTS_DEG {
+            let mut trial = warm.clone();
+            trial[..arm].iter_mut().for_each(|a| *a = 0.0);
+            for (name, deg) in restart.iter() {
+                if let Some(i) = model.dof_index(name) {
+                    trial[i] = deg.to_radians();
+                }
+            }
+            for (i, a) in trial[..arm].iter_mut().enumerate() {
+                *a = model.dof(i).clamp(*a);
+            }
+            if let Ok(r) = self.solve(model, base, &mut trial, target) {
+                let d: f32 = (0..arm).map(|i| (trial[i] - warm[i]).powi(2)).sum();
+                if best.as_ref().is_none_or(|b| d < b.0) {
+                    best = Some((d, trial, r));
+                }
+            }
+        }
+        match best {
+            Some((_, trial, r)) => {
+                q.copy_from_slice(&trial);
+                Ok(r)
+            }
+            None => first,
+        }
+    }
+}
+
 /// Wrist pose from the arm angles in `q` (the other entries are ignored).
 pub fn wrist_pose(model: &SkeletonModel, base: &Pose, q: &[f32]) -> Pose {
     let mut pose = *base;

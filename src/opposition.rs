@@ -251,10 +251,11 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
 }
 
 /// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
-/// tests a wrist pose with the arm's IK; candidates it rejects are skipped.
+/// tests a wrist pose (with the approach direction and distance that lead
+/// to it) with the arm's IK; candidates it rejects are skipped.
 pub fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose) -> bool,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,
 ) -> Result<PalmGrasp, SearchFailure> {
     let m = input.setting.model;
     let spread = max_hand_spread(m);
@@ -325,7 +326,7 @@ pub fn search_palm_grasp(
     // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     for c in &candidates {
-        if arm_can_reach(&c.wrist) {
+        if arm_can_reach(&c.wrist, -c.face_normal, approach_distance(m, input.preshape)) {
             return Ok(*c);
         }
         notes.push(format!("{}: no arm posture within joint limits", c.pair.label));
@@ -378,7 +379,8 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t| ik.solve(&model, &base, &mut q.clone(), t).is_ok()).expect("graspable");
+        let g =
+            search_palm_grasp(&input, |t, _, _| ik.solve(&model, &base, &mut q.clone(), t).is_ok()).expect("graspable");
         (g, start.translation - pose.translation)
     }
 

@@ -22,11 +22,11 @@ pub const PINCH_SAMPLES: usize = 65;
 /// hand clear of the object and the table at the grasp pose.
 pub const APERTURE_MARGINS_M: [f32; 4] = [0.02, 0.014, 0.008, 0.004];
 /// Roll steps about the opposition vector tried besides the face-aligned rolls.
-pub const ROLL_STEPS: usize = 12;
+pub const ROLL_STEPS: usize = 24;
 /// Pinch lines further than this from the opposition vector after closing rank below the rest, degrees.
 pub const ALIGNMENT_GOAL_DEG: f32 = 5.0;
 /// Turns of the hand that bring the closed pinch line onto the opposition vector.
-pub const ALIGN_ITERATIONS: usize = 4;
+pub const ALIGN_ITERATIONS: usize = 6;
 /// Least gap kept at the grasp pose between the object and hand parts that are
 /// not to touch it (palm, fingers outside the virtual fingers), metres.
 pub const NON_CONTACT_CLEARANCE_M: f32 = 0.002;
@@ -299,6 +299,8 @@ pub struct PinchGrasp {
     pub open_state: Vec<f32>,
     /// Pinch line midpoint's depth below the palm's surface, metres.
     pub depth_m: f32,
+    /// Length of the straight approach, metres.
+    pub approach_m: f32,
     pub cost: f32,
 }
 
@@ -379,7 +381,7 @@ fn frame_rotation(u: Vec3, z: Vec3, a: Vec3, b: Vec3) -> Quat {
 /// aligns its pinch line with the pair's opposition vector.
 pub fn search_pinch_grasp(
     input: &PinchInput,
-    mut arm_can_reach: impl FnMut(&Pose) -> bool,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,
 ) -> Result<PinchGrasp, SearchFailure> {
     let m = input.setting.model;
     let geom = PinchGeometry::new(m, input.vf2, input.site);
@@ -542,7 +544,11 @@ pub fn search_pinch_grasp(
             if !clear(&contact_state) {
                 continue;
             }
-            if let Some(&s) = c.s_open.iter().find(|&&s| clear(&open_at(s))) {
+            let open_ok = |s: f32, clear: &mut dyn FnMut(&[f32]) -> bool| {
+                let q = open_at(s);
+                clear(&q) && (input.site != ContactSite::Side || approach_is_clear(input, &wrist, dorsal, &q))
+            };
+            if let Some(&s) = c.s_open.iter().find(|&&s| open_ok(s, &mut clear)) {
                 placed = Some((wrist, s));
                 break;
             }
@@ -571,41 +577,52 @@ pub fn search_pinch_grasp(
         };
         for _ in 0..ALIGN_ITERATIONS {
             let p = geom.measure(m, &wrist, &closed, &mut poses);
-            if p.dir.angle_between(c.axis) < 0.2f32.to_radians() {
+            let off = p.dir.angle_between(c.axis);
+            if off < 0.2f32.to_radians() {
                 break;
             }
-            let turn = Quat::from_rotation_arc(p.dir, c.axis);
+            // The whole turn, or half of it when the whole one would touch
+            // something it must not or lose a contact.
+            let full = Quat::from_rotation_arc(p.dir, c.axis);
             let pivot = input.setting.pose.translation;
-            let turned = Pose::new(
-                pivot + turn * (wrist.translation - pivot),
-                (turn * wrist.rotation).normalize(),
-            );
-            let clear = [&contact_state, &open_state].iter().all(|q| {
-                let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &turned, q, &mut poses);
-                free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
+            let step = [1.0, 0.5].iter().find_map(|&f| {
+                let turn = Quat::IDENTITY.slerp(full, f);
+                let turned = Pose::new(
+                    pivot + turn * (wrist.translation - pivot),
+                    (turn * wrist.rotation).normalize(),
+                );
+                let clear = [&contact_state, &open_state].iter().all(|q| {
+                    let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &turned, q, &mut poses);
+                    free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
+                });
+                let swept = input.site != ContactSite::Side
+                    || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, &open_state);
+                if !clear || !swept {
+                    return None;
+                }
+                let (q, t) = simulate_closing(input, &contact_digits, &turned, &open_state);
+                let better = geom.measure(m, &turned, &q, &mut poses).dir.angle_between(c.axis) < off;
+                (better && (t || !all_touch)).then_some((turned, q, t))
             });
-            if !clear {
-                break;
+            match step {
+                Some(s) => (wrist, closed, all_touch) = s,
+                None => break,
             }
-            let (q, t) = simulate_closing(input, &contact_digits, &turned, &open_state);
-            if !t && all_touch {
-                break;
-            }
-            (wrist, closed, all_touch) = (turned, q, t);
         }
         let aligned = pinch_alignment_deg(m, &geom, &wrist, &closed, c.axis) <= ALIGNMENT_GOAL_DEG;
         let quality = u8::from(all_touch) + u8::from(all_touch && aligned);
         if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
             continue;
         }
-        if !arm_can_reach(&wrist) {
+        let approach = pinch_approach_distance(input, &wrist, &open_state);
+        if !arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach) {
             notes.push(format!("{}: no arm posture within joint limits", c.pair.label));
             continue;
         }
         let grasp = PinchGrasp {
             pair: c.pair,
             axis: c.axis,
-            dorsal,
+            dorsal: wrist.rotation * Vec3::Y,
             preferred: c.preferred,
             wrist,
             s_contact: c.s_contact,
@@ -613,6 +630,7 @@ pub fn search_pinch_grasp(
             contact_state,
             open_state,
             depth_m: c.depth,
+            approach_m: approach,
             cost: c.cost,
         };
         if quality == 2 {
@@ -642,6 +660,53 @@ pub fn search_pinch_grasp(
     } else {
         Err(SearchFailure::NoArmPosture(why))
     }
+}
+
+/// Clearance between the open hand and the object where the approach starts, metres.
+pub const APPROACH_CLEARANCE_M: f32 = 0.01;
+/// Shortest straight approach of a pinch, metres.
+pub const MIN_PINCH_APPROACH_M: f32 = 0.03;
+
+/// Length of a pinch's straight approach along the palm normal: far enough
+/// back that the whole open hand starts clear of the object.
+pub fn pinch_approach_distance(input: &PinchInput, wrist: &Pose, open: &[f32]) -> f32 {
+    let m = input.setting.model;
+    let down = -(wrist.rotation * Vec3::Y);
+    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+    m.hand_poses_from_wrist(wrist, open, &mut poses);
+    let deepest = m.reach_along(&poses, 0..m.segments.len(), down);
+    let shallowest = input.setting.shape.support_point(&input.setting.pose, -down).dot(down);
+    (deepest - shallowest + APPROACH_CLEARANCE_M).max(MIN_PINCH_APPROACH_M)
+}
+
+/// Samples along the straight final approach, one every this many metres.
+pub const APPROACH_SAMPLE_M: f32 = 0.005;
+
+/// Whether the hand, opened to `open`, slides in along `-dorsal` to `wrist`
+/// over the approach distance without entering the object. Checked for
+/// lateral pinches, whose hand is fully shaped before the approach; a pad
+/// grasp goes on opening while it approaches.
+fn approach_is_clear(input: &PinchInput, wrist: &Pose, dorsal: Vec3, open: &[f32]) -> bool {
+    let m = input.setting.model;
+    let dist = pinch_approach_distance(input, &Pose::new(wrist.translation, wrist.rotation), open);
+    let _ = dorsal;
+    let n = (dist / APPROACH_SAMPLE_M).ceil() as usize;
+    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+    (1..=n).all(|k| {
+        let w = Pose::new(
+            wrist.translation + dorsal * (dist * k as f32 / n as f32),
+            wrist.rotation,
+        );
+        m.hand_poses_from_wrist(&w, open, &mut poses);
+        (0..m.segments.len()).all(|s| {
+            signed_distance(
+                &m.segments[s].shape,
+                &m.segment_pose(s, &poses),
+                input.setting.shape,
+                &input.setting.pose,
+            ) > 0.0
+        })
+    })
 }
 
 /// How a digit of a pad or side grasp closes: all move toward the posture,

@@ -89,6 +89,8 @@ pub struct Trajectory {
     pub end_rotation: Quat,
     /// Orientation reaches `end_rotation` at this s (the approach keeps it).
     pub rotation_done_s: f32,
+    /// The straight final approach starts at this s (1 when there is none).
+    pub approach_s: f32,
     /// Movement time, seconds.
     pub duration: f32,
     /// Apex height above the table, metres (as requested).
@@ -147,11 +149,12 @@ impl Trajectory {
             .collect();
         if spec.approach_distance > 1e-6 {
             let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
-            // The parabola arrives at the pre-grasp point level, so the
-            // approach leg does not dip below it (a steep arrival tangent would
-            // make the cubic overshoot downward before it turns along the approach).
+            // The hand comes to rest at the pre-grasp point (the low-velocity
+            // phase before the grasp): with a zero tangent there, the parabola
+            // stays in its vertical plane and the approach leg is a straight
+            // line along the approach, neither bulging nor dipping below it.
             if let Some(last) = knots.last_mut() {
-                last.tangent.y = 0.0;
+                last.tangent = Vec3::ZERO;
             }
             knots.push(Knot {
                 s: 1.0,
@@ -164,6 +167,7 @@ impl Trajectory {
             start_rotation: spec.start.rotation,
             end_rotation: spec.end.rotation,
             rotation_done_s: s_p * 0.85,
+            approach_s: if spec.approach_distance > 1e-6 { s_p } else { 1.0 },
             duration: spec.duration,
             apex_height: h,
         })
@@ -176,6 +180,7 @@ impl Trajectory {
             start_rotation,
             end_rotation,
             rotation_done_s: 0.85,
+            approach_s: 1.0,
             duration,
             apex_height: points.iter().fold(f32::MIN, |m, p| m.max(p.y)),
         }

@@ -28,7 +28,18 @@ pub fn preshape(
         let Ok((object, opose)) = objects.get(hand.object) else {
             continue;
         };
-        let progress = (clock.time() / plan.trajectory.duration).clamp(0.0, 1.0);
+        // Grasps shape over the whole travel; a lateral pinch has its anvil
+        // (the index) in place before the straight approach begins.
+        let traj = &plan.trajectory;
+        let lateral = plan
+            .pinch
+            .as_ref()
+            .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
+        let progress = if lateral {
+            (traj.s_at(clock.time()) / traj.approach_s).clamp(0.0, 1.0)
+        } else {
+            (clock.time() / traj.duration).clamp(0.0, 1.0)
+        };
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
         let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);

@@ -12,6 +12,7 @@ use crate::components::{
 use crate::ik::ArmIk;
 use crate::knowledge::{Opposition, ThumbPosture};
 use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
+use crate::pose::Pose;
 use crate::posture::Posture;
 use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
@@ -23,10 +24,6 @@ use glam::Vec3;
 
 /// Arm posture the start pose is solved from (radians by DOF name).
 const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
-
-/// Forearm turns (degrees) added to the start posture to seed the IK when
-/// testing whether the arm reaches a grasp pose.
-const IK_SEEDS_DEG: [f32; 3] = [0.0, 90.0, -60.0];
 
 /// Hands waiting for a plan.
 type Unplanned<'a> = (
@@ -44,9 +41,10 @@ struct Found {
     /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
     face_normal: Vec3,
     preferred: bool,
-    wrist: crate::pose::Pose,
+    wrist: Pose,
     preshape: Vec<(usize, f32)>,
-    preshaped: Vec<f32>,
+    /// Length of the straight final approach, metres.
+    approach_m: f32,
     pinch: Option<PinchPlan>,
 }
 
@@ -116,15 +114,11 @@ pub fn search_opposition(
         let start_q = q.clone();
         // The arm reaches a wrist pose if the IK converges from the start
         // posture, or from it with the forearm turned (another solution branch).
-        let supination = model.dof_index("forearm_supination");
-        let arm_can_reach = |target: &crate::pose::Pose| {
-            IK_SEEDS_DEG.iter().any(|&turn| {
-                let mut trial = start_q.clone();
-                if let Some(i) = supination {
-                    trial[i] = model.dof(i).clamp(trial[i] + turn.to_radians());
-                }
-                ik.solve(model, &hand.base, &mut trial, target).is_ok()
-            })
+        // The arm reaches a grasp pose if the IK converges from the start
+        // posture or, failing that, from one of the restart postures.
+        let arm_can_reach = |target: &Pose, _approach_dir: Vec3, _approach_distance: f32| {
+            let mut trial = start_q.clone();
+            ik.solve_with_restarts(model, &hand.base, &mut trial, target).is_ok()
         };
         let found = match choice.opposition {
             Opposition::Palm => {
@@ -143,8 +137,8 @@ pub fn search_opposition(
                     face_normal: g.face_normal,
                     preferred: g.preferred,
                     wrist: g.wrist,
+                    approach_m: approach_distance(model, &preshaped),
                     preshape,
-                    preshaped,
                     pinch: None,
                 })
             }
@@ -168,7 +162,7 @@ pub fn search_opposition(
                         preferred: g.preferred,
                         wrist: g.wrist,
                         preshape,
-                        preshaped: g.open_state.clone(),
+                        approach_m: g.approach_m,
                         pinch: Some(PinchPlan {
                             geometry: PinchGeometry::new(model, &vf2, site),
                             axis: g.axis,
@@ -192,7 +186,7 @@ pub fn search_opposition(
             start: hand.start,
             end: found.wrist,
             apex_height: clock.apex_height_m,
-            approach_distance: approach_distance(model, &found.preshaped),
+            approach_distance: found.approach_m,
             approach_dir: -found.face_normal,
             duration: clock.reach_s,
         };

@@ -18,7 +18,7 @@ pub fn solve_ik(
             continue;
         }
         gather_state(skel, &joints, &mut q);
-        let (pos, ang) = match ik.solve(&skel.model, &hand.base, &mut q, &target.pose) {
+        let (pos, ang) = match ik.solve_with_restarts(&skel.model, &hand.base, &mut q, &target.pose) {
             Ok(r) => (r.position_error_m, r.angle_error_rad),
             Err(IkError::NotConverged {
                 position_error_m,

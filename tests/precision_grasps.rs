@@ -176,3 +176,38 @@ fn a_left_hand_pinches_the_mirrored_glass_too() {
     let h = hand(&report, "right");
     assert_pad_grasp(&sim, h, &["index", "middle"]);
 }
+
+#[test]
+fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
+    let scene = load("turn_key.ron");
+    let (sim, report) = run(&scene);
+    let h = hand(&report, "right");
+    assert_eq!(h.outcome, "grasped", "{}", h.reason);
+    assert_eq!(h.rule, "thin_flat_object_lateral_pinch");
+    assert_eq!((h.opposition.as_str(), h.grasp.as_str()), ("side", "lateral_pinch"));
+    assert_eq!(h.thumb, "adducted");
+    assert_eq!(h.vf1, ["thumb"]);
+    assert_eq!(h.vf2, ["index_side"]);
+    let touching = |seg: &str| h.contacts.iter().any(|c| c.segment == seg && c.distance_m <= TOUCH_M);
+    assert!(
+        touching("thumb_distal"),
+        "the thumb pad presses the key: {:?}",
+        h.contacts
+    );
+    assert!(
+        touching("index_middle"),
+        "on the index's middle phalanx: {:?}",
+        h.contacts
+    );
+    for d in ["middle", "ring", "little"] {
+        assert!(!digit_touches(h, d), "{d} stays off the key: {:?}", h.contacts);
+    }
+    assert!(!h.contacts.iter().any(|c| c.segment == "palm"));
+    assert!(h.max_penetration_m <= 0.0005, "{} mm", h.max_penetration_m * 1e3);
+    let align = h.pinch_alignment_deg.unwrap();
+    assert!(align <= 5.0, "pinch line {align} deg off the key's normal");
+    assert_eq!(h.joint_limit_violations, 0);
+    // The side contact is the index's radial side: the thumb-side of the phalanx faces the key.
+    let seq = sequence(&sim, "right");
+    assert_eq!(seq.keyframes.last().unwrap().angles.len(), seq.skeleton.dof_count);
+}
