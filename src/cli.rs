@@ -117,6 +117,12 @@ pub fn explain(scene: &Scene) -> String {
             facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
             facts.material.as_deref().unwrap_or("not given"),
         );
+        let pairs: Vec<String> = facts
+            .surface_pairs
+            .iter()
+            .map(|p| format!("{} {:.4} m", p.label, p.width_m))
+            .collect();
+        out += &format!("  opposable surface pairs: {}\n", pairs.join(", "));
         out += &format!(
             "  task: {} (force {}, precision {}); palm width {:.4} m\n",
             h.goal.as_deref().unwrap_or("attributes"),
@@ -146,7 +152,16 @@ pub fn explain(scene: &Scene) -> String {
                     out += &format!("  source: {}\n", r.source);
                 }
                 if let Some(g) = h.goal.as_deref().and_then(|g| scene.knowledge.task(g)) {
-                    out += &format!("  expected: {:?} ({})\n", g.expected, g.source);
+                    let e = &g.expected;
+                    let vf2: Vec<&str> = e.vf2.iter().map(|d| d.name()).collect();
+                    out += &format!(
+                        "  expected: {} opposition, thumb {}, VF2 [{}], posture {} ({})\n",
+                        e.opposition.name(),
+                        e.thumb.name(),
+                        vf2.join(", "),
+                        e.posture,
+                        g.source
+                    );
                 }
             }
             Err(e) => {

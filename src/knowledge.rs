@@ -346,6 +346,42 @@ pub struct ObjectFacts {
     pub volume_m3: f32,
     pub mass_kg: Option<f32>,
     pub material: Option<String>,
+    /// Its three pairs of opposable surfaces (thesis 4.1: a cylinder counts as a
+    /// box), each with the width between its faces, metres.
+    pub surface_pairs: [SurfacePair; 3],
+}
+
+/// A pair of opposable surfaces in the object's own frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SurfacePair {
+    /// "x", "y", "z" of a box; "axial", "radial", "radial" of a cylinder.
+    pub label: &'static str,
+    pub width_m: f32,
+}
+
+impl ShapeSpec {
+    /// The three opposable pairs and their widths.
+    pub fn surface_pairs(&self) -> [SurfacePair; 3] {
+        match *self {
+            ShapeSpec::Cylinder { radius_m, height_m } => [
+                SurfacePair {
+                    label: "axial",
+                    width_m: height_m,
+                },
+                SurfacePair {
+                    label: "radial",
+                    width_m: 2.0 * radius_m,
+                },
+                SurfacePair {
+                    label: "radial",
+                    width_m: 2.0 * radius_m,
+                },
+            ],
+            ShapeSpec::Cuboid { size_m: (x, y, z) } => {
+                [("x", x), ("y", y), ("z", z)].map(|(label, width_m)| SurfacePair { label, width_m })
+            }
+        }
+    }
 }
 
 impl ObjectFacts {
@@ -356,6 +392,7 @@ impl ObjectFacts {
             thickness_m,
             width_m,
             length_m,
+            surface_pairs: shape.surface_pairs(),
             volume_m3: shape.volume_m3(),
             mass_kg,
             material,

@@ -1,0 +1,72 @@
+//! Every catalogue scene end to end: the engine, stepping the schedule, makes
+//! the choice its task goal's expected grasp names (opposition, thumb, VF2,
+//! posture); the scenes whose motion succeeds hold the object without
+//! penetrating it or the table and within the joint limits.
+
+mod common;
+use common::{hand, load, run};
+use grasp::knowledge::{KnowledgeBase, Opposition};
+
+/// (scene, goal, whether the motion is expected to hold the object today).
+const CATALOGUE: [(&str, &str, bool); 10] = [
+    ("lift_steel_cylinder.ron", "lift_steel_cylinder", true),
+    ("drink_from_glass.ron", "drink_from_glass", true),
+    ("move_glass.ron", "move_glass", true),
+    ("lift_large_glass.ron", "lift_large_glass", true),
+    ("pick_up_coin.ron", "pick_up_coin", false),
+    ("pick_up_pencil.ron", "pick_up_pencil", false),
+    ("pick_up_small_cube.ron", "pick_up_small_cube", false),
+    ("lift_heavy_box.ron", "lift_heavy_box", true),
+    ("turn_key.ron", "turn_key", true),
+    ("hold_hammer.ron", "hold_hammer", true),
+];
+
+#[test]
+fn every_catalogue_scene_makes_the_expected_choice_and_the_held_ones_are_clean() {
+    let kb = KnowledgeBase::default_base();
+    for (file, goal, holds) in CATALOGUE {
+        let scene = load(file);
+        assert_eq!(scene.hands[0].goal.as_deref(), Some(goal), "{file}");
+        let (_, report) = run(&scene);
+        let h = hand(&report, "right");
+        let e = &kb.task(goal).unwrap().expected;
+        assert_eq!(h.opposition, e.opposition.name(), "{file}");
+        assert_eq!(h.thumb, e.thumb.name(), "{file}");
+        assert_eq!(h.posture, e.posture, "{file}");
+        let vf2: Vec<String> = e
+            .vf2
+            .iter()
+            .map(|d| match e.opposition {
+                Opposition::Side => format!("{}_side", d.name()),
+                _ => d.name().to_string(),
+            })
+            .collect();
+        assert_eq!(h.vf2, vf2, "{file}");
+        assert!(!h.rule.is_empty(), "{file}: a rule fired");
+        if !holds {
+            // Not yet: the motion fails, and says why.
+            assert_ne!(h.outcome, "grasped", "{file} now holds: move it to the held list");
+            assert!(!h.reason.is_empty(), "{file}: a failure gives its reason");
+            continue;
+        }
+        assert_eq!(h.outcome, "grasped", "{file}: {}", h.reason);
+        assert!(
+            h.max_penetration_m <= 0.0005,
+            "{file}: {} mm",
+            h.max_penetration_m * 1e3
+        );
+        assert!(h.min_table_clearance_m >= 0.0, "{file}: {} m", h.min_table_clearance_m);
+        assert_eq!(h.joint_limit_violations, 0, "{file}");
+        if e.opposition != Opposition::Palm {
+            for d in std::iter::once("thumb").chain(e.vf2.iter().map(|d| d.name())) {
+                assert!(
+                    h.contacts
+                        .iter()
+                        .any(|c| c.segment.starts_with(&format!("{d}_")) && c.distance_m <= 0.001),
+                    "{file}: {d} touches: {:?}",
+                    h.contacts
+                );
+            }
+        }
+    }
+}
