@@ -62,7 +62,15 @@ pub fn infer_rules(
             Err(e) => {
                 *phase = Phase::Failed {
                     kind: FailureKind::NoRule,
-                    reason: format!("no rule matches the task and object: {}", e.trace.join("; ")),
+                    reason: if e.assumptions.is_empty() {
+                        format!("no rule matches the task and object: {}", e.trace.join("; "))
+                    } else {
+                        format!(
+                            "no rule matches the task and object: {} (assumed: {})",
+                            e.trace.join("; "),
+                            e.assumptions.join("; ")
+                        )
+                    },
                 };
             }
         }

@@ -218,3 +218,52 @@ fn explain_prints_the_fired_rule_and_why_the_ones_before_it_did_not_fire() {
     );
     assert!(out.contains("VF2 [index, middle, ring, little]"), "{out}");
 }
+
+#[test]
+fn a_scene_may_name_its_own_knowledge_base_and_posture_library() {
+    let dir = std::env::temp_dir().join(format!("grasp-own-kb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A knowledge base in which moving the glass needs little precision.
+    let kb = grasp::knowledge::DEFAULT_KNOWLEDGE.replacen(
+        "description: \"Move the same glass to another place on the table\",\n            force: Low, precision: High,",
+        "description: \"Move the same glass to another place on the table\",\n            force: Medium, precision: Low,",
+        1,
+    );
+    assert_ne!(kb, grasp::knowledge::DEFAULT_KNOWLEDGE, "fixture edit applies");
+    std::fs::write(dir.join("my_rules.ron"), &kb).unwrap();
+    std::fs::write(dir.join("my_postures.ron"), grasp::posture::DEFAULT_POSTURES).unwrap();
+    let text = std::fs::read_to_string(scene("move_glass.ron")).unwrap().replacen(
+        "    apex_height_m: 0.25,",
+        "    apex_height_m: 0.25,\n    knowledge: \"my_rules.ron\",\n    postures: \"my_postures.ron\",",
+        1,
+    );
+    let path = dir.join("scene.ron");
+    std::fs::write(&path, &text).unwrap();
+    let (code, out, err) = grasp_bin(&["explain", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("fired: cylinder_precision_small_dimensions_large_palm -> palm opposition"),
+        "{out}"
+    );
+    // The command line overrides the scene's file.
+    let (code, out, err) = grasp_bin(&[
+        "explain",
+        path.to_str().unwrap(),
+        "--knowledge",
+        &format!("{}/postures/knowledge.ron", env!("CARGO_MANIFEST_DIR")),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("fired: cylinder_precision_large_pad -> pad opposition"),
+        "{out}"
+    );
+    // A bad posture file named by the scene is reported with its own path.
+    let bad = grasp::posture::DEFAULT_POSTURES.replacen("\"thumb_cmc_abd\": 90", "\"thumb_cmc_abd\": 95", 1);
+    std::fs::write(dir.join("my_postures.ron"), bad).unwrap();
+    let (code, _, err) = grasp_bin(&["check", path.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("my_postures.ron") && err.contains("thumb_cmc_abd") && err.contains("[0, 90]"),
+        "{err}"
+    );
+}
