@@ -54,16 +54,22 @@ pub fn preshape(
                 continue;
             };
             let old = q[i];
+            let Some(d) = digit_of(model, i) else {
+                q[i] = model.dof(i).clamp(old + step);
+                continue;
+            };
+            // Digits that are not to touch keep a wider berth than the closing
+            // ones. A step is refused only when it brings the digit closer
+            // than that and closer than it was: backing away is always allowed.
+            let berth = if plan.closing.contains(&d) {
+                CONTACT_GAP_M
+            } else {
+                NON_CONTACT_CLEARANCE_M
+            };
+            let before = digit_clearance(&scene, d, &q, 0).0;
             q[i] = model.dof(i).clamp(old + step);
-            // Digits that are not to touch keep a wider berth than the closing ones.
-            if let Some(d) = digit_of(model, i)
-                && digit_clearance(&scene, d, &q, 0).0
-                    <= if plan.closing.contains(&d) {
-                        CONTACT_GAP_M
-                    } else {
-                        NON_CONTACT_CLEARANCE_M
-                    }
-            {
+            let after = digit_clearance(&scene, d, &q, 0).0;
+            if after <= berth && after < before {
                 q[i] = old;
             }
         }
