@@ -95,6 +95,7 @@ pub fn load_scene_with(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspEr
             load_postures: &|name| load_postures(&dir.join(name)),
             knowledge,
             postures,
+            knowledge_origin: libs.knowledge.as_ref().map(|p| p.display().to_string()),
         },
     )
 }
@@ -202,6 +203,7 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                 None => {
                     let mut l = Libraries::embedded();
                     l.knowledge = libs.knowledge.as_deref().map(load_knowledge).transpose()?;
+                    l.knowledge_origin = libs.knowledge.as_ref().map(|p| p.display().to_string());
                     l.postures = libs.postures.as_deref().map(load_postures).transpose()?;
                     Scene::from_ron(DEMO_SCENE, DEMO_SCENE_NAME, l)?
                 }

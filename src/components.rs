@@ -132,6 +132,14 @@ pub struct GraspChoice {
     pub assumptions: Vec<String>,
 }
 
+/// What the rules inferred for a hand no rule matched (the report shows it).
+#[derive(Component, Clone, Debug)]
+pub struct Unmatched {
+    pub task: TaskAttributes,
+    pub mass_kg: f32,
+    pub assumptions: Vec<String>,
+}
+
 /// Which virtual finger.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VfRole {

@@ -354,7 +354,8 @@ pub struct ObjectFacts {
 /// A pair of opposable surfaces in the object's own frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SurfacePair {
-    /// "x", "y", "z" of a box; "axial", "radial", "radial" of a cylinder.
+    /// "x", "y", "z" of a box; "axial", "radial_facing", "radial_across" of a
+    /// cylinder (the names the opposition search and the report use).
     pub label: &'static str,
     pub width_m: f32,
 }
@@ -369,11 +370,11 @@ impl ShapeSpec {
                     width_m: height_m,
                 },
                 SurfacePair {
-                    label: "radial",
+                    label: "radial_facing",
                     width_m: 2.0 * radius_m,
                 },
                 SurfacePair {
-                    label: "radial",
+                    label: "radial_across",
                     width_m: 2.0 * radius_m,
                 },
             ],
@@ -551,10 +552,11 @@ impl KnowledgeBase {
                 );
             }
             let n = r.then.postures.len();
-            if !(n == 1 || (n == 4 && r.then.vf2 == VfMapping::PalmWidthQuarters)) {
+            let quarters = r.then.vf2 == VfMapping::PalmWidthQuarters;
+            if !((n == 1 && !quarters) || (n == 4 && quarters)) {
                 return bad(
                     f("then.postures"),
-                    format!("must name one posture, or four (one per VF2 size) with PalmWidthQuarters; got {n}"),
+                    format!("must name four postures (one per VF2 size) with PalmWidthQuarters, else one; got {n}"),
                 );
             }
             let side = r.then.opposition == Opposition::Side;
@@ -608,13 +610,19 @@ impl KnowledgeBase {
                         ),
                     ));
                 }
-                if r.then.postures.len() == 4 && p.vf2.len() != k + 1 {
+                let wanted = match (r.then.vf2, r.then.postures.len()) {
+                    (_, 4) => Some(k + 1),
+                    (VfMapping::AllFingers, _) => Some(4),
+                    (VfMapping::IndexSide, _) => Some(1),
+                    (VfMapping::PalmWidthQuarters, _) => None,
+                };
+                if wanted.is_some_and(|n| p.vf2.len() != n) {
                     return Err(GraspError::invalid(
                         origin,
                         field,
                         format!(
                             "entry {k} is for a VF2 of {} finger(s), but posture {name:?} has {}",
-                            k + 1,
+                            wanted.unwrap_or(0),
                             p.vf2.len()
                         ),
                     ));

@@ -648,10 +648,11 @@ pub fn search_pinch_grasp(
     }
     let why = notes.join("; ");
     if !any_fit {
-        Err(if wide == Some(false) {
-            SearchFailure::TooNarrow(why)
-        } else {
-            SearchFailure::TooWide(why)
+        Err(match wide {
+            Some(true) => SearchFailure::TooWide(why),
+            Some(false) => SearchFailure::TooNarrow(why),
+            // No pair got as far as the pinch search (faces on the table).
+            None => SearchFailure::Blocked(why),
         })
     } else if candidates.is_empty() || (!any_reach && blocked == candidates.len()) {
         Err(SearchFailure::Blocked(why))

@@ -164,6 +164,8 @@ pub struct Libraries<'a> {
     /// Overrides (e.g. from the command line), used before the scene's files and the defaults.
     pub knowledge: Option<KnowledgeBase>,
     pub postures: Option<PostureLibrary>,
+    /// Where the overriding knowledge base came from, for messages.
+    pub knowledge_origin: Option<String>,
 }
 
 impl Libraries<'_> {
@@ -174,6 +176,7 @@ impl Libraries<'_> {
             load_postures: &|name| Err(GraspError::Output(format!("cannot read posture file {name:?} here"))),
             knowledge: None,
             postures: None,
+            knowledge_origin: None,
         }
     }
 }
@@ -212,6 +215,11 @@ impl Scene {
     /// `load_knowledge` reads a knowledge file named by the scene.
     pub fn from_ron(text: &str, origin: &str, libs: Libraries) -> Result<Scene, GraspError> {
         let spec: SceneSpec = parse_ron(text, origin)?;
+        let kb_origin = match (&libs.knowledge_origin, &spec.knowledge) {
+            (Some(o), _) if libs.knowledge.is_some() => o.clone(),
+            (_, Some(path)) if libs.knowledge.is_none() => path.clone(),
+            _ => crate::knowledge::DEFAULT_KNOWLEDGE_NAME.to_string(),
+        };
         let knowledge = match (libs.knowledge, &spec.knowledge) {
             (Some(k), _) => k,
             (None, Some(path)) => (libs.load_knowledge)(path)?,
@@ -222,11 +230,7 @@ impl Scene {
             (None, Some(path)) => (libs.load_postures)(path)?,
             (None, None) => PostureLibrary::default_library(),
         };
-        let kb_origin = spec
-            .knowledge
-            .as_deref()
-            .unwrap_or(crate::knowledge::DEFAULT_KNOWLEDGE_NAME);
-        knowledge.check_postures(&postures, kb_origin)?;
+        knowledge.check_postures(&postures, &kb_origin)?;
         Scene::validate(&spec, origin, knowledge, postures)
     }
 

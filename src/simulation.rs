@@ -237,6 +237,10 @@ impl Simulation {
             (align, pinch.depth_m, pinch.s_contact)
         });
         let task = w.get::<Task>(e).expect("task");
+        // Task, mass and assumptions after inference, whether or not a rule fired.
+        let inferred = choice
+            .map(|c| (c.task, c.mass_kg, &c.assumptions[..]))
+            .or_else(|| w.get::<Unmatched>(e).map(|u| (u.task, u.mass_kg, &u.assumptions[..])));
         let digits = wrap
             .map(|w| {
                 w.digits
@@ -257,10 +261,10 @@ impl Simulation {
             outcome,
             reason,
             goal: task.goal.clone().unwrap_or_default(),
-            force: choice.map(|c| format!("{:?}", c.task.force)).unwrap_or_default(),
-            precision: choice.map(|c| format!("{:?}", c.task.precision)).unwrap_or_default(),
-            mass_kg: choice.map_or(object.facts.mass_kg.unwrap_or(0.0), |c| c.mass_kg),
-            assumptions: choice.map(|c| c.assumptions.clone()).unwrap_or_default(),
+            force: inferred.map(|i| format!("{:?}", i.0.force)).unwrap_or_default(),
+            precision: inferred.map(|i| format!("{:?}", i.0.precision)).unwrap_or_default(),
+            mass_kg: inferred.map_or(object.facts.mass_kg.unwrap_or(0.0), |i| i.1),
+            assumptions: inferred.map(|i| i.2.to_vec()).unwrap_or_default(),
             opposition: choice.map(|c| c.opposition.name().to_string()).unwrap_or_default(),
             grasp: choice.map(|c| c.grasp.name().to_string()).unwrap_or_default(),
             thumb: choice.map(|c| c.grasp.thumb().name().to_string()).unwrap_or_default(),

@@ -38,6 +38,8 @@ pub enum StopCause {
     Object,
     Table,
     Limit,
+    /// A digit that holds still (a lateral pinch's anvil) and touches nothing.
+    Nothing,
 }
 
 impl StopCause {
@@ -46,6 +48,7 @@ impl StopCause {
             StopCause::Object => "object",
             StopCause::Table => "table",
             StopCause::Limit => "limit",
+            StopCause::Nothing => "nothing",
         }
     }
 }
@@ -243,7 +246,11 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         WrapMode::Hold => {
             let (gap, _, cause) = digit_clearance(scene, w.digit, q, 0);
             w.stage = 3;
-            w.stopped_by = Some(if gap <= CONTACT_GAP_M { cause } else { StopCause::Limit });
+            w.stopped_by = Some(if gap <= CONTACT_GAP_M {
+                cause
+            } else {
+                StopCause::Nothing
+            });
             return;
         }
         _ => {}

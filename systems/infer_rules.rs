@@ -4,7 +4,8 @@
 //! hand: VF1 (palm or thumb) and VF2 (fingers, or the index's side).
 
 use crate::components::{
-    FailureKind, GraspChoice, GraspObject, Hand, Knowledge, Phase, Skeleton, Task, VfMember, VfRole, VirtualFinger,
+    FailureKind, GraspChoice, GraspObject, Hand, Knowledge, Phase, Skeleton, Task, Unmatched, VfMember, VfRole,
+    VirtualFinger,
 };
 use crate::knowledge::Opposition;
 use crate::skeleton::Digit;
@@ -60,6 +61,12 @@ pub fn infer_rules(
                 });
             }
             Err(e) => {
+                let (mass_kg, task, assumptions) = kb.0.complete(&object.facts, &task.attributes);
+                commands.entity(entity).insert(Unmatched {
+                    task,
+                    mass_kg,
+                    assumptions,
+                });
                 *phase = Phase::Failed {
                     kind: FailureKind::NoRule,
                     reason: if e.assumptions.is_empty() {

@@ -70,3 +70,30 @@ fn every_catalogue_scene_makes_the_expected_choice_and_the_held_ones_are_clean()
         }
     }
 }
+
+#[test]
+fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
+    let text = std::fs::read_to_string(common::scene_path("lift_heavy_box.ron")).unwrap();
+    let text = text
+        .replace("Cuboid(size_m: (0.05, 0.16, 0.05))", "Cuboid(size_m: (0.5, 0.5, 0.5))")
+        .replace("position_m: (0.42, 0.08, 0.02)", "position_m: (0.8, 0.25, 0.02)")
+        .replace("            mass_kg: 1.6,\n", "")
+        .replace("material: \"cardboard, full of books\"", "material: \"wood\"")
+        .replace("task: Goal(\"lift_heavy_box\")", "task: Attributes((precision: High))");
+    let (_, report) = run(&common::load_text(&text));
+    let h = hand(&report, "right");
+    assert_eq!(h.outcome, "no_rule", "{}", h.reason);
+    assert!((h.mass_kg - 700.0 * 0.125).abs() < 0.01, "{}", h.mass_kg);
+    assert_eq!((h.force.as_str(), h.precision.as_str()), ("High", "High"));
+    assert_eq!(h.assumptions.len(), 2, "{:?}", h.assumptions);
+    let kb = KnowledgeBase::default_base();
+    for r in &kb.rules {
+        assert!(
+            h.reason.contains(&format!("{}: ", r.name)),
+            "{} missing from {}",
+            r.name,
+            h.reason
+        );
+    }
+    assert!(h.reason.contains("assumed: mass 87.500 kg"), "{}", h.reason);
+}

@@ -207,7 +207,21 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
     let align = h.pinch_alignment_deg.unwrap();
     assert!(align <= 5.0, "pinch line {align} deg off the key's normal");
     assert_eq!(h.joint_limit_violations, 0);
-    // The side contact is the index's radial side: the thumb-side of the phalanx faces the key.
-    let seq = sequence(&sim, "right");
-    assert_eq!(seq.keyframes.last().unwrap().angles.len(), seq.skeleton.dof_count);
+    // The contact is on the index's radial side: the point of the middle
+    // phalanx nearest the key lies toward the thumb (-z of a right hand's
+    // phalanx frame), not on its pad (-y) or its back.
+    let world = &sim.world;
+    let skel = world.get::<grasp::components::Skeleton>(sim.hands[0]).unwrap();
+    let seg = skel.model.digits[grasp::skeleton::Digit::Index.row()].segments[1];
+    let seg_pose = world
+        .get::<grasp::components::GlobalPose>(skel.segments[seg])
+        .unwrap()
+        .0;
+    let obj = &scene.objects[0];
+    let p = grasp::contact::proximity(&skel.model.segments[seg].shape, &seg_pose, &obj.shape, &obj.pose);
+    let local = seg_pose.inverse().transform_point(p.point_a);
+    assert!(
+        local.z < -0.004 && local.z.abs() > local.y.abs(),
+        "contact at {local} (phalanx frame)"
+    );
 }

@@ -31,6 +31,21 @@ fn same_scene_same_bytes() {
         ]);
     }
     assert!(outs[0] == outs[1], "outputs differ between runs");
+    // Pad and side grasps (the pinch search, the dry-run closing) too.
+    for name in ["move_glass.ron", "turn_key.ron"] {
+        let scene = load(name);
+        let runs: Vec<[Vec<u8>; 2]> = (0..2)
+            .map(|k| {
+                let out = dir.join(format!("{name}-{k}"));
+                grasp::cli::run_scene(&scene, &out, false).unwrap();
+                [
+                    std::fs::read(out.join("report.ron")).unwrap(),
+                    std::fs::read(out.join("right.seq.ron")).unwrap(),
+                ]
+            })
+            .collect();
+        assert!(runs[0] == runs[1], "{name}: outputs differ between runs");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
