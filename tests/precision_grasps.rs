@@ -225,3 +225,13 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
         "contact at {local} (phalanx frame)"
     );
 }
+
+#[test]
+fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
+    let scene = load("lift_large_glass.ron");
+    let (sim, report) = run(&scene);
+    let h = hand(&report, "right");
+    assert_eq!(h.rule, "cylinder_precision_large_pad");
+    assert_eq!(h.posture, "prismatic_4");
+    assert_pad_grasp(&sim, h, &["index", "middle", "ring"]);
+}
