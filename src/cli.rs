@@ -30,6 +30,18 @@ pub struct LibraryArgs {
     pub postures: Option<PathBuf>,
 }
 
+impl LibraryArgs {
+    /// Reads the files given: (knowledge base with its path, posture library).
+    #[allow(clippy::type_complexity)]
+    pub fn load(&self) -> Result<(Option<(KnowledgeBase, String)>, Option<PostureLibrary>), GraspError> {
+        let knowledge = match &self.knowledge {
+            Some(p) => Some((load_knowledge(p)?, p.display().to_string())),
+            None => None,
+        };
+        Ok((knowledge, self.postures.as_deref().map(load_postures).transpose()?))
+    }
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Run a scene (the embedded demo when none is given) and write report + sequences.
@@ -85,8 +97,7 @@ pub fn load_scene_with(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspEr
     let text = read(path)?;
     let origin = path.display().to_string();
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let knowledge = libs.knowledge.as_deref().map(load_knowledge).transpose()?;
-    let postures = libs.postures.as_deref().map(load_postures).transpose()?;
+    let (knowledge, postures) = libs.load()?;
     Scene::from_ron(
         &text,
         &origin,
@@ -95,7 +106,6 @@ pub fn load_scene_with(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspEr
             load_postures: &|name| load_postures(&dir.join(name)),
             knowledge,
             postures,
-            knowledge_origin: libs.knowledge.as_ref().map(|p| p.display().to_string()),
         },
     )
 }
@@ -202,9 +212,7 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                 Some(p) => load_scene_with(&p, &libs)?,
                 None => {
                     let mut l = Libraries::embedded();
-                    l.knowledge = libs.knowledge.as_deref().map(load_knowledge).transpose()?;
-                    l.knowledge_origin = libs.knowledge.as_ref().map(|p| p.display().to_string());
-                    l.postures = libs.postures.as_deref().map(load_postures).transpose()?;
+                    (l.knowledge, l.postures) = libs.load()?;
                     Scene::from_ron(DEMO_SCENE, DEMO_SCENE_NAME, l)?
                 }
             };

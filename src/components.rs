@@ -121,20 +121,15 @@ pub struct GraspChoice {
     pub prefer_faces: FacePreference,
     /// Library posture the grasp shapes toward.
     pub posture: String,
-    /// Task attributes after inference.
-    pub task: TaskAttributes,
-    /// Object mass used (given or inferred), kg.
-    pub mass_kg: f32,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub trace: Vec<String>,
-    /// What was assumed for missing attributes.
-    pub assumptions: Vec<String>,
 }
 
-/// What the rules inferred for a hand no rule matched (the report shows it).
+/// The task and object mass after inference (set by InferRules whether or
+/// not a rule fires), and what was assumed for missing attributes.
 #[derive(Component, Clone, Debug)]
-pub struct Unmatched {
+pub struct Inferred {
     pub task: TaskAttributes,
     pub mass_kg: f32,
     pub assumptions: Vec<String>,

@@ -83,53 +83,6 @@ pub const RESTARTS_DEG: [&[(&str, f32)]; 4] = [
     ],
 ];
 
-impl ArmIk {
-    /// Like [`ArmIk::solve`], warm-started from `q`; when that does not
-    /// converge, restarts from each of [`RESTARTS_DEG`] and keeps the converged
-    /// solution nearest the warm start (in joint space), so the arm changes
-    /// branch only when it must. The hand DOFs of `q` are kept.
-    pub fn solve_with_restarts(
-        &self,
-        model: &SkeletonModel,
-        base: &Pose,
-        q: &mut [f32],
-        target: &Pose,
-    ) -> Result<IkResidual, IkError> {
-        let warm = q.to_vec();
-        let first = self.solve(model, base, q, target);
-        if first.is_ok() || matches!(first, Err(IkError::OutOfReach { .. })) {
-            return first;
-        }
-        let arm = model.joints[model.wrist].first_dof + model.joints[model.wrist].dofs.len();
-        let mut best: Option<(f32, Vec<f32>, IkResidual)> = None;
-        for restart in RESTARTS_DEG {
-            let mut trial = warm.clone();
-            trial[..arm].iter_mut().for_each(|a| *a = 0.0);
-            for (name, deg) in restart.iter() {
-                if let Some(i) = model.dof_index(name) {
-                    trial[i] = deg.to_radians();
-                }
-            }
-            for (i, a) in trial[..arm].iter_mut().enumerate() {
-                *a = model.dof(i).clamp(*a);
-            }
-            if let Ok(r) = self.solve(model, base, &mut trial, target) {
-                let d: f32 = (0..arm).map(|i| (trial[i] - warm[i]).powi(2)).sum();
-                if best.as_ref().is_none_or(|b| d < b.0) {
-                    best = Some((d, trial, r));
-                }
-            }
-        }
-        match best {
-            Some((_, trial, r)) => {
-                q.copy_from_slice(&trial);
-                Ok(r)
-            }
-            None => first,
-        }
-    }
-}
-
 /// Wrist pose from the arm angles in `q` (the other entries are ignored).
 pub fn wrist_pose(model: &SkeletonModel, base: &Pose, q: &[f32]) -> Pose {
     let mut pose = *base;
@@ -153,6 +106,59 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
 const MAX_ARM_DOFS: usize = 8;
 
 impl ArmIk {
+    /// Like [`ArmIk::solve`], warm-started from `q`; when that does not
+    /// converge, restarts from each of [`RESTARTS_DEG`] and keeps the converged
+    /// solution nearest the warm start (in joint space), so the arm changes
+    /// branch only when it must. The hand DOFs of `q` are kept. Runs every
+    /// tick per hand, so the copies live on the stack.
+    pub fn solve_with_restarts(
+        &self,
+        model: &SkeletonModel,
+        base: &Pose,
+        q: &mut [f32],
+        target: &Pose,
+    ) -> Result<IkResidual, IkError> {
+        let n = model.arm_dofs().end;
+        let mut warm = [0f32; MAX_ARM_DOFS];
+        warm[..n].copy_from_slice(&q[..n]);
+        let first = self.solve(model, base, q, target);
+        if first.is_ok() || matches!(first, Err(IkError::OutOfReach { .. })) {
+            return first;
+        }
+        let mut failed = [0f32; MAX_ARM_DOFS];
+        failed[..n].copy_from_slice(&q[..n]);
+        let mut best: Option<(f32, [f32; MAX_ARM_DOFS], IkResidual)> = None;
+        for restart in RESTARTS_DEG {
+            q[..n].fill(0.0);
+            for (name, deg) in restart.iter() {
+                if let Some(i) = model.dof_index(name) {
+                    q[i] = deg.to_radians();
+                }
+            }
+            for (i, a) in q[..n].iter_mut().enumerate() {
+                *a = model.dof(i).clamp(*a);
+            }
+            if let Ok(r) = self.solve(model, base, q, target) {
+                let d: f32 = q[..n].iter().zip(&warm).map(|(a, b)| (a - b).powi(2)).sum();
+                if best.as_ref().is_none_or(|b| d < b.0) {
+                    let mut arm = [0f32; MAX_ARM_DOFS];
+                    arm[..n].copy_from_slice(&q[..n]);
+                    best = Some((d, arm, r));
+                }
+            }
+        }
+        match best {
+            Some((_, arm, r)) => {
+                q[..n].copy_from_slice(&arm[..n]);
+                Ok(r)
+            }
+            None => {
+                q[..n].copy_from_slice(&failed[..n]);
+                first
+            }
+        }
+    }
+
     /// Moves the arm DOFs of `q` so the wrist meets `target`; `q` is the warm start.
     pub fn solve(
         &self,

@@ -420,6 +420,9 @@ pub struct Inference {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NoRule {
     pub trace: Vec<String>,
+    /// What inference completed before the rules ran, as in [`Inference`].
+    pub task: TaskAttributes,
+    pub mass_kg: f32,
     pub assumptions: Vec<String>,
 }
 
@@ -761,7 +764,12 @@ impl KnowledgeBase {
                 }
             }
         }
-        Err(NoRule { trace, assumptions })
+        Err(NoRule {
+            trace,
+            task: attributes,
+            mass_kg: mass,
+            assumptions,
+        })
     }
 }
 

@@ -106,7 +106,6 @@ impl PostureLibrary {
             &ArmDimensions::TYPICAL_ADULT,
             Side::Right,
         );
-        let first_digit_dof = model.joints[model.wrist + 1].first_dof;
         let mut postures = BTreeMap::new();
         for (name, spec) in file.postures {
             let field = |f: &str| format!("postures.{name}.{f}");
@@ -121,7 +120,10 @@ impl PostureLibrary {
                 let mut angles = Vec::with_capacity(map.len());
                 for (dof_name, &deg) in map {
                     let f = field(&format!("{key}.{dof_name}"));
-                    let Some(i) = model.dof_index(dof_name).filter(|&i| i >= first_digit_dof) else {
+                    let Some(i) = model
+                        .dof_index(dof_name)
+                        .filter(|i| model.digit_dof_range().contains(i))
+                    else {
                         return Err(GraspError::invalid(
                             origin,
                             f,

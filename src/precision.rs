@@ -12,7 +12,7 @@ use crate::knowledge::{Opposition, ShapeKind};
 use crate::opposition::{GraspSetting, OpposablePair, ROTATION_COST_M_PER_RAD, SearchFailure, half_extent};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
-use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, digit_dofs, wrap_tick};
+use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
 use glam::{Quat, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
@@ -171,9 +171,8 @@ impl PinchGeometry {
 
 /// Digit angles a fraction `s` of the way from `from` to `to` (arm DOFs from `from`).
 pub fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, out: &mut [f32]) {
-    let first = model.joints[model.wrist + 1].first_dof;
     out.copy_from_slice(from);
-    for i in first..from.len() {
+    for i in model.digit_dof_range() {
         out[i] = from[i] + (to[i] - from[i]) * s;
     }
 }
@@ -217,13 +216,6 @@ impl PinchTable {
             from: from.to_vec(),
             to: to.to_vec(),
         }
-    }
-
-    /// Longest and shortest pinch in the table, metres.
-    pub fn range(&self) -> (f32, f32) {
-        let max = self.lengths.iter().copied().fold(f32::MIN, f32::max);
-        let min = self.lengths.iter().copied().fold(f32::MAX, f32::min);
-        (min, max)
     }
 
     /// The state at fraction `s`.
@@ -314,35 +306,34 @@ pub fn hand_depth(model: &SkeletonModel) -> f32 {
         + chain.tip.length()
 }
 
-/// Clearances of a hand in state `q` at `wrist`: the least gap to the object
-/// of the parts that are not to touch it (palm, fingers outside the virtual
-/// fingers), of the virtual fingers' segments other than their contact
-/// segments, and the lowest point above the table.
-fn clearances(
+/// Whether a hand in state `q` at `wrist` keeps the palm and the fingers
+/// outside the virtual fingers at least NON_CONTACT_CLEARANCE_M off the
+/// object, the virtual fingers' segments other than their contact segments
+/// out of it, and every segment TABLE_CLEARANCE_M above the table.
+fn is_clear(
     input: &PinchInput,
     geom: &PinchGeometry,
     contact_digits: &[Digit],
     wrist: &Pose,
     q: &[f32],
     poses: &mut [Pose],
-) -> (f32, f32, f32) {
+) -> bool {
     let m = input.setting.model;
     m.hand_poses_from_wrist(wrist, q, poses);
-    let (mut free, mut vf_other, mut low) = (f32::INFINITY, f32::INFINITY, f32::INFINITY);
-    for (s, seg) in m.segments.iter().enumerate() {
+    m.segments.iter().enumerate().all(|(s, seg)| {
         let sp = m.segment_pose(s, poses);
-        low = low.min(height_above_table(&seg.shape, &sp));
-        let contact = s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
-        if contact {
-            continue;
+        if height_above_table(&seg.shape, &sp) < TABLE_CLEARANCE_M {
+            return false;
+        }
+        if s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s) {
+            return true;
         }
         let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
         match seg.kind {
-            crate::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => vf_other = vf_other.min(d),
-            _ => free = free.min(d),
+            crate::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => d >= 0.0,
+            _ => d >= NON_CONTACT_CLEARANCE_M,
         }
-    }
-    (free, vf_other, low)
+    })
 }
 
 /// Unit directions along which a face of `pair` extends: for a box its other
@@ -507,7 +498,7 @@ pub fn search_pinch_grasp(
             let mut q = table.state(m, s);
             if input.site == ContactSite::Side {
                 for d in input.vf2 {
-                    for i in digit_dofs(m, *d) {
+                    for i in m.digit_dofs(*d) {
                         q[i] = contact_state[i];
                     }
                 }
@@ -537,10 +528,7 @@ pub fn search_pinch_grasp(
             if reach > near_face - LIFT_OVERLAP_M {
                 break;
             }
-            let mut clear = |q: &[f32]| {
-                let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &wrist, q, &mut poses);
-                free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
-            };
+            let mut clear = |q: &[f32]| is_clear(input, &geom, &contact_digits, &wrist, q, &mut poses);
             if !clear(&contact_state) {
                 continue;
             }
@@ -591,10 +579,9 @@ pub fn search_pinch_grasp(
                     pivot + turn * (wrist.translation - pivot),
                     (turn * wrist.rotation).normalize(),
                 );
-                let clear = [&contact_state, &open_state].iter().all(|q| {
-                    let (free, vf_other, low) = clearances(input, &geom, &contact_digits, &turned, q, &mut poses);
-                    free >= NON_CONTACT_CLEARANCE_M && vf_other >= 0.0 && low >= TABLE_CLEARANCE_M
-                });
+                let clear = [&contact_state, &open_state]
+                    .iter()
+                    .all(|q| is_clear(input, &geom, &contact_digits, &turned, q, &mut poses));
                 let swept = input.site != ContactSite::Side
                     || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, &open_state);
                 if !clear || !swept {

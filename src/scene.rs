@@ -161,11 +161,10 @@ pub struct Libraries<'a> {
     pub load_knowledge: &'a dyn Fn(&str) -> Result<KnowledgeBase, GraspError>,
     /// Reads a posture file named by the scene.
     pub load_postures: &'a dyn Fn(&str) -> Result<PostureLibrary, GraspError>,
-    /// Overrides (e.g. from the command line), used before the scene's files and the defaults.
-    pub knowledge: Option<KnowledgeBase>,
+    /// Overrides (e.g. from the command line), used before the scene's files
+    /// and the defaults; the knowledge base with where it came from, for messages.
+    pub knowledge: Option<(KnowledgeBase, String)>,
     pub postures: Option<PostureLibrary>,
-    /// Where the overriding knowledge base came from, for messages.
-    pub knowledge_origin: Option<String>,
 }
 
 impl Libraries<'_> {
@@ -176,7 +175,6 @@ impl Libraries<'_> {
             load_postures: &|name| Err(GraspError::Output(format!("cannot read posture file {name:?} here"))),
             knowledge: None,
             postures: None,
-            knowledge_origin: None,
         }
     }
 }
@@ -215,15 +213,13 @@ impl Scene {
     /// `load_knowledge` reads a knowledge file named by the scene.
     pub fn from_ron(text: &str, origin: &str, libs: Libraries) -> Result<Scene, GraspError> {
         let spec: SceneSpec = parse_ron(text, origin)?;
-        let kb_origin = match (&libs.knowledge_origin, &spec.knowledge) {
-            (Some(o), _) if libs.knowledge.is_some() => o.clone(),
-            (_, Some(path)) if libs.knowledge.is_none() => path.clone(),
-            _ => crate::knowledge::DEFAULT_KNOWLEDGE_NAME.to_string(),
-        };
-        let knowledge = match (libs.knowledge, &spec.knowledge) {
+        let (knowledge, kb_origin) = match (libs.knowledge, &spec.knowledge) {
             (Some(k), _) => k,
-            (None, Some(path)) => (libs.load_knowledge)(path)?,
-            (None, None) => KnowledgeBase::default_base(),
+            (None, Some(path)) => ((libs.load_knowledge)(path)?, path.clone()),
+            (None, None) => (
+                KnowledgeBase::default_base(),
+                crate::knowledge::DEFAULT_KNOWLEDGE_NAME.to_string(),
+            ),
         };
         let postures = match (libs.postures, &spec.postures) {
             (Some(p), _) => p,

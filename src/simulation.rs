@@ -238,9 +238,7 @@ impl Simulation {
         });
         let task = w.get::<Task>(e).expect("task");
         // Task, mass and assumptions after inference, whether or not a rule fired.
-        let inferred = choice
-            .map(|c| (c.task, c.mass_kg, &c.assumptions[..]))
-            .or_else(|| w.get::<Unmatched>(e).map(|u| (u.task, u.mass_kg, &u.assumptions[..])));
+        let inferred = w.get::<Inferred>(e);
         let digits = wrap
             .map(|w| {
                 w.digits
@@ -261,10 +259,10 @@ impl Simulation {
             outcome,
             reason,
             goal: task.goal.clone().unwrap_or_default(),
-            force: inferred.map(|i| format!("{:?}", i.0.force)).unwrap_or_default(),
-            precision: inferred.map(|i| format!("{:?}", i.0.precision)).unwrap_or_default(),
-            mass_kg: inferred.map_or(object.facts.mass_kg.unwrap_or(0.0), |i| i.1),
-            assumptions: inferred.map(|i| i.2.to_vec()).unwrap_or_default(),
+            force: inferred.map(|i| format!("{:?}", i.task.force)).unwrap_or_default(),
+            precision: inferred.map(|i| format!("{:?}", i.task.precision)).unwrap_or_default(),
+            mass_kg: inferred.map_or(object.facts.mass_kg.unwrap_or(0.0), |i| i.mass_kg),
+            assumptions: inferred.map(|i| i.assumptions.clone()).unwrap_or_default(),
             opposition: choice.map(|c| c.opposition.name().to_string()).unwrap_or_default(),
             grasp: choice.map(|c| c.grasp.name().to_string()).unwrap_or_default(),
             thumb: choice.map(|c| c.grasp.thumb().name().to_string()).unwrap_or_default(),

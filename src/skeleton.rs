@@ -242,6 +242,29 @@ impl SkeletonModel {
         self.palm_extent(Vec3::Z) + self.palm_extent(-Vec3::Z)
     }
 
+    /// State indices of the arm DOFs (shoulder, elbow, wrist): `0..n`.
+    pub fn arm_dofs(&self) -> std::ops::Range<usize> {
+        let w = &self.joints[self.wrist];
+        0..w.first_dof + w.dofs.len()
+    }
+
+    /// State indices of the digits' DOFs (everything past the wrist).
+    pub fn digit_dof_range(&self) -> std::ops::Range<usize> {
+        self.arm_dofs().end..self.dof_count
+    }
+
+    /// State indices of one digit's DOFs.
+    pub fn digit_dofs(&self, digit: Digit) -> std::ops::Range<usize> {
+        let chain = &self.digits[digit.row()];
+        let last = &self.joints[chain.joints[2]];
+        self.joints[chain.joints[0]].first_dof..last.first_dof + last.dofs.len()
+    }
+
+    /// The digit whose chain holds state index `i`.
+    pub fn digit_of_dof(&self, i: usize) -> Option<Digit> {
+        Digit::ALL.into_iter().find(|&d| self.digit_dofs(d).contains(&i))
+    }
+
     /// Number of DOFs of the hand proper (wrist and below).
     pub fn hand_dof_count(&self) -> usize {
         self.joints[self.wrist..].iter().map(|j| j.dofs.len()).sum()

@@ -114,18 +114,10 @@ impl<'a> WrapScene<'a> {
     }
 }
 
-/// State indices of a digit's DOFs.
-pub fn digit_dofs(model: &SkeletonModel, digit: Digit) -> std::ops::Range<usize> {
-    let chain = &model.digits[digit.row()];
-    let first = model.joints[chain.joints[0]].first_dof;
-    let last = &model.joints[chain.joints[2]];
-    first..last.first_dof + last.dofs.len()
-}
-
 /// Moves a digit a fraction `f` of the way from `from` toward the scene's posture.
 fn toward(scene: &WrapScene, digit: Digit, from: &[f32], f: f32, out: &mut [f32]) {
     out.copy_from_slice(from);
-    for i in digit_dofs(scene.model, digit) {
+    for i in scene.model.digit_dofs(digit) {
         out[i] = from[i] + (scene.posture[i] - from[i]) * f;
     }
 }
@@ -139,7 +131,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
         w.stopped_by = Some(cause);
         return;
     }
-    let dofs = digit_dofs(scene.model, w.digit);
+    let dofs = scene.model.digit_dofs(w.digit);
     let remaining = dofs.map(|i| (scene.posture[i] - q[i]).abs()).fold(0.0, f32::max);
     if remaining < 1e-6 {
         // The posture is reached without a touch: go on closing joint by joint

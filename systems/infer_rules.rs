@@ -4,7 +4,7 @@
 //! hand: VF1 (palm or thumb) and VF2 (fingers, or the index's side).
 
 use crate::components::{
-    FailureKind, GraspChoice, GraspObject, Hand, Knowledge, Phase, Skeleton, Task, Unmatched, VfMember, VfRole,
+    FailureKind, GraspChoice, GraspObject, Hand, Inferred, Knowledge, Phase, Skeleton, Task, VfMember, VfRole,
     VirtualFinger,
 };
 use crate::knowledge::Opposition;
@@ -53,20 +53,16 @@ pub fn infer_rules(
                     grasp: inf.decision.grasp,
                     prefer_faces: inf.decision.prefer_faces,
                     posture: inf.posture,
-                    task: inf.task,
-                    mass_kg: inf.mass_kg,
                     rule: inf.rule,
                     trace: inf.trace,
+                });
+                commands.entity(entity).insert(Inferred {
+                    task: inf.task,
+                    mass_kg: inf.mass_kg,
                     assumptions: inf.assumptions,
                 });
             }
             Err(e) => {
-                let (mass_kg, task, assumptions) = kb.0.complete(&object.facts, &task.attributes);
-                commands.entity(entity).insert(Unmatched {
-                    task,
-                    mass_kg,
-                    assumptions,
-                });
                 *phase = Phase::Failed {
                     kind: FailureKind::NoRule,
                     reason: if e.assumptions.is_empty() {
@@ -79,6 +75,11 @@ pub fn infer_rules(
                         )
                     },
                 };
+                commands.entity(entity).insert(Inferred {
+                    task: e.task,
+                    mass_kg: e.mass_kg,
+                    assumptions: e.assumptions,
+                });
             }
         }
     }

@@ -6,7 +6,6 @@
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
 use crate::precision::NON_CONTACT_CLEARANCE_M;
-use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
 use bevy_ecs::prelude::*;
@@ -54,7 +53,7 @@ pub fn preshape(
                 continue;
             };
             let old = q[i];
-            let Some(d) = digit_of(model, i) else {
+            let Some(d) = model.digit_of_dof(i) else {
                 q[i] = model.dof(i).clamp(old + step);
                 continue;
             };
@@ -66,26 +65,17 @@ pub fn preshape(
             } else {
                 NON_CONTACT_CLEARANCE_M
             };
-            let before = digit_clearance(&scene, d, &q, 0).0;
             q[i] = model.dof(i).clamp(old + step);
             let after = digit_clearance(&scene, d, &q, 0).0;
-            if after <= berth && after < before {
+            if after <= berth {
+                // Too close: keep the step only if it backs away.
+                let new = q[i];
                 q[i] = old;
+                if after >= digit_clearance(&scene, d, &q, 0).0 {
+                    q[i] = new;
+                }
             }
         }
         scatter_state(skel, &mut joints, &q);
     }
-}
-
-/// The digit whose chain holds state index `i`.
-fn digit_of(model: &crate::skeleton::SkeletonModel, i: usize) -> Option<Digit> {
-    model.digits.iter().find_map(|c| {
-        c.joints
-            .iter()
-            .any(|&j| {
-                let d = &model.joints[j];
-                (d.first_dof..d.first_dof + d.dofs.len()).contains(&i)
-            })
-            .then_some(c.digit)
-    })
 }

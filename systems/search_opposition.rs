@@ -154,8 +154,7 @@ pub fn search_opposition(
                     site,
                 };
                 search_pinch_grasp(&input, arm_can_reach).map(|g| {
-                    let first = model.joints[model.wrist + 1].first_dof;
-                    let preshape = (first..model.dof_count).map(|i| (i, g.open_state[i])).collect();
+                    let preshape = model.digit_dof_range().map(|i| (i, g.open_state[i])).collect();
                     Found {
                         pair: g.pair,
                         face_normal: g.dorsal,
@@ -241,16 +240,19 @@ fn vf2_of(hand: Entity, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
 /// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
 /// for the thumb and the VF2 fingers; the other fingers stay extended.
 pub fn power_preshape(model: &SkeletonModel, posture: &Posture, vf2: &[Digit]) -> Vec<(usize, f32)> {
-    let moving = |name: &str| {
-        name.starts_with("thumb_")
-            || vf2
-                .iter()
-                .any(|d| name.strip_prefix(d.name()).is_some_and(|r| r.starts_with('_')))
+    let moving = |i: usize| {
+        model
+            .digit_of_dof(i)
+            .is_some_and(|d| d == Digit::Thumb || vf2.contains(&d))
     };
     posture
         .angles
         .iter()
-        .filter(|(name, _)| moving(name))
-        .filter_map(|(name, a)| model.dof_index(name).map(|i| (i, model.dof(i).clamp(*a))))
+        .filter_map(|(name, a)| {
+            model
+                .dof_index(name)
+                .filter(|&i| moving(i))
+                .map(|i| (i, model.dof(i).clamp(*a)))
+        })
         .collect()
 }
