@@ -152,6 +152,8 @@ pub enum VfMapping {
     PalmWidthQuarters,
     /// The radial side of the index (side opposition).
     IndexSide,
+    /// The index alone, whatever the size (a tip pinch).
+    Index,
 }
 
 /// Which opposable faces a task favours (thesis 4.2.2: "some of the opposition
@@ -479,7 +481,7 @@ impl Conditions {
 pub fn vf2_count(mapping: VfMapping, d: f32, palm_width: f32) -> usize {
     match mapping {
         VfMapping::AllFingers => 4,
-        VfMapping::IndexSide => 1,
+        VfMapping::IndexSide | VfMapping::Index => 1,
         VfMapping::PalmWidthQuarters => {
             let q = d / palm_width;
             if q < 0.25 {
@@ -616,7 +618,7 @@ impl KnowledgeBase {
                 let wanted = match (r.then.vf2, r.then.postures.len()) {
                     (_, 4) => Some(k + 1),
                     (VfMapping::AllFingers, _) => Some(4),
-                    (VfMapping::IndexSide, _) => Some(1),
+                    (VfMapping::IndexSide | VfMapping::Index, _) => Some(1),
                     (VfMapping::PalmWidthQuarters, _) => None,
                 };
                 if wanted.is_some_and(|n| p.vf2.len() != n) {

@@ -29,6 +29,9 @@ pub struct PostureSpec {
     /// The real fingers of VF2 in this posture (VF1 is the thumb for pad and
     /// side opposition, the palm for palm opposition).
     pub vf2: Vec<Digit>,
+    /// Which part of the fingers meets the object in pad opposition.
+    #[serde(default)]
+    pub contact: PadContact,
     #[serde(default)]
     pub degrees: BTreeMap<String, f32>,
     /// Where the precision algorithm's path of pinch lengths starts (degrees by
@@ -36,6 +39,17 @@ pub struct PostureSpec {
     /// already swung into opposition. Empty: the initial posture itself.
     #[serde(default)]
     pub open_degrees: BTreeMap<String, f32>,
+}
+
+/// The part of the thumb and fingers that meets the object in pad opposition.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PadContact {
+    /// The distal pads (palmar pinch, prismatic grasps).
+    #[default]
+    Pad,
+    /// The fingertips, just short of the nail (tip pinch): small, thin things
+    /// picked off a table, where only the tips get low enough.
+    Tip,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,6 +67,7 @@ pub struct Posture {
     pub source: String,
     pub opposition: Opposition,
     pub vf2: Vec<Digit>,
+    pub contact: PadContact,
     /// (DOF name, radians), in name order.
     pub angles: Vec<(String, f32)>,
     /// Start of the pinch path: (DOF name, radians).
@@ -116,6 +131,13 @@ impl PostureLibrary {
                     "must list one or more fingers (index, middle, ring, little); the thumb is VF1",
                 ));
             }
+            if spec.contact == PadContact::Tip && spec.opposition != Opposition::Pad {
+                return Err(GraspError::invalid(
+                    origin,
+                    field("contact"),
+                    "Tip needs opposition Pad (the fingertips oppose the thumb tip)",
+                ));
+            }
             let check = |map: &BTreeMap<String, f32>, key: &str| -> Result<Vec<(String, f32)>, GraspError> {
                 let mut angles = Vec::with_capacity(map.len());
                 for (dof_name, &deg) in map {
@@ -153,6 +175,7 @@ impl PostureLibrary {
                     source: spec.source,
                     opposition: spec.opposition,
                     vf2: spec.vf2,
+                    contact: spec.contact,
                     angles,
                     open,
                 },
@@ -182,6 +205,7 @@ mod tests {
             "prismatic_3",
             "prismatic_4",
             "prismatic_5",
+            "tip_pinch",
             "tripod",
             "precision_disk",
             "precision_sphere",
@@ -193,6 +217,16 @@ mod tests {
         }
         assert_eq!(lib.get("prismatic_4").unwrap().vf2.len(), 3);
         assert_eq!(lib.get("lateral_pinch").unwrap().opposition, Opposition::Side);
+        assert_eq!(lib.get("tip_pinch").unwrap().contact, PadContact::Tip);
+        assert_eq!(lib.get("prismatic_2").unwrap().contact, PadContact::Pad);
+    }
+
+    #[test]
+    fn a_tip_contact_outside_pad_opposition_is_rejected_with_its_field() {
+        let text = "(version: 1, postures: { \"fist\": (description: \"\", source: \"\", opposition: Side, \
+                    vf2: [index], contact: Tip) })";
+        let err = PostureLibrary::from_ron(text, "p.ron").unwrap_err().to_string();
+        assert!(err.contains("postures.fist.contact") && err.contains("Pad"), "{err}");
     }
 
     #[test]

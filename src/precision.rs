@@ -11,6 +11,7 @@ use crate::contact::{ContactShape, height_above_table, signed_distance};
 use crate::knowledge::{Opposition, ShapeKind};
 use crate::opposition::{GraspSetting, OpposablePair, ROTATION_COST_M_PER_RAD, SearchFailure, half_extent};
 use crate::pose::{Pose, rotation_angle_between};
+use crate::posture::PadContact;
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
 use glam::{Quat, Vec3};
@@ -31,32 +32,43 @@ pub const ALIGN_ITERATIONS: usize = 6;
 /// not to touch it (palm, fingers outside the virtual fingers), metres.
 pub const NON_CONTACT_CLEARANCE_M: f32 = 0.002;
 /// Least height of any segment above the table at the grasp pose, metres.
-pub const TABLE_CLEARANCE_M: f32 = 0.001;
+pub const TABLE_CLEARANCE_M: f32 = 0.0008;
 /// When the hand is moved out along its back to clear the object or the table,
-/// how far every contact segment must still reach past the object's near face, metres.
+/// how far every contact segment must still reach past the object's near face,
+/// metres, or this fraction of the object's thickness there when it is thinner.
 pub const LIFT_OVERLAP_M: f32 = 0.001;
+pub const LIFT_OVERLAP_OF_THICKNESS: f32 = 0.3;
 /// Steps of that move, metres, and their number.
 pub const LIFT_STEP_M: f32 = 0.0025;
 pub const LIFT_STEPS: usize = 40;
+/// Step of the fine lifts just above the table, metres.
+pub const FINE_LIFT_STEP_M: f32 = 0.0003;
 
 /// Which surface of VF2 meets the object.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactSite {
     /// Finger pads (pad opposition).
     Pad,
+    /// Fingertips (pad opposition, tip pinch).
+    Tip,
     /// Radial side of the index's middle phalanx (side opposition, lateral pinch).
     Side,
 }
 
 impl ContactSite {
-    pub fn of(opposition: Opposition) -> ContactSite {
-        if opposition == Opposition::Side {
-            ContactSite::Side
-        } else {
-            ContactSite::Pad
+    pub fn of(opposition: Opposition, contact: PadContact) -> ContactSite {
+        match (opposition, contact) {
+            (Opposition::Side, _) => ContactSite::Side,
+            (_, PadContact::Tip) => ContactSite::Tip,
+            _ => ContactSite::Pad,
         }
     }
 }
+
+/// Where on the distal segment a pad and a tip meet the object: the fraction
+/// of the way from the segment's centre to its end.
+pub const PAD_AXIAL: f32 = 0.5;
+pub const TIP_AXIAL: f32 = 0.9;
 
 /// A digit's contact surface: its segment and a reference point on it (segment frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,7 +115,12 @@ pub fn contact_surface(model: &SkeletonModel, digit: Digit, site: ContactSite) -
     ContactSurface {
         digit,
         segment,
-        point: surface_point(model, segment, dir, 0.5),
+        point: surface_point(
+            model,
+            segment,
+            dir,
+            if site == ContactSite::Tip { TIP_AXIAL } else { PAD_AXIAL },
+        ),
     }
 }
 
@@ -159,6 +176,17 @@ impl PinchGeometry {
             .map(|c| support(c, -dir).dot(dir))
             .fold(f32::INFINITY, f32::min);
         let mid = 0.5 * (p1 + p2);
+        if self.site == ContactSite::Tip {
+            // Tips meet a small object with their ends, narrower than the
+            // segments' widest parts: the pinch is the gap between the points.
+            return Pinch {
+                vf1: p1,
+                vf2: p2,
+                dir,
+                length: (p2 - p1).length(),
+                centre: mid,
+            };
+        }
         Pinch {
             vf1: p1,
             vf2: p2,
@@ -368,6 +396,48 @@ fn frame_rotation(u: Vec3, z: Vec3, a: Vec3, b: Vec3) -> Quat {
     Quat::from_mat3(&(w * h.transpose())).normalize()
 }
 
+/// Roll steps of the scan for table-top pinches.
+pub const TABLE_ROLL_STEPS: usize = 360;
+/// How much narrower than the object the table-top roll scan looks, metres.
+pub const CLOSED_MARGIN_M: f32 = 0.003;
+/// How many of the best table-top rolls become candidates.
+pub const TABLE_ROLLS_KEPT: usize = 3;
+
+/// For an object resting on the table: the rolls of the hand about the
+/// (horizontal) opposition `axis`, applied after `align`, at which the contact
+/// segments of the hand in `poses` (hand frame) are its lowest points and the
+/// other segments stay above them, best first. Picking a thin object off the
+/// table needs the tips to be the only part of the hand that gets that low.
+fn table_rolls(m: &SkeletonModel, geom: &PinchGeometry, shapes: &[Vec<Pose>], align: Quat, axis: Vec3) -> Vec<Quat> {
+    if axis.y.abs() > 0.3 {
+        return Vec::new();
+    }
+    let contact = |s: usize| s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
+    let mut scored: Vec<(f32, Quat)> = (0..TABLE_ROLL_STEPS)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32;
+            let rotation = (Quat::from_axis_angle(axis, a) * align).normalize();
+            let up = rotation.conjugate() * Vec3::Y;
+            let (mut reach, mut lowest, mut others) = (f32::NEG_INFINITY, f32::INFINITY, f32::INFINITY);
+            for (s, seg) in m.segments.iter().enumerate() {
+                for poses in shapes {
+                    let low = seg.shape.support_point(&m.segment_pose(s, poses), -up).dot(up);
+                    lowest = lowest.min(low);
+                    if contact(s) {
+                        reach = reach.max(low);
+                    } else {
+                        others = others.min(low);
+                    }
+                }
+            }
+            let score = (reach - lowest) + (reach + 2.0 * NON_CONTACT_CLEARANCE_M - others).max(0.0);
+            (score, rotation)
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored.into_iter().take(TABLE_ROLLS_KEPT).map(|(_, r)| r).collect()
+}
+
 /// Finds the pinch posture for the best opposable pair and the wrist pose that
 /// aligns its pinch line with the pair's opposition vector.
 pub fn search_pinch_grasp(
@@ -399,6 +469,8 @@ pub fn search_pinch_grasp(
         centre: Vec3,
         depth: f32,
         preferred: bool,
+        /// Direction the hand moves out from the object's centre to clear it.
+        lift: Vec3,
         cost: f32,
     }
     let mut candidates = Vec::new();
@@ -441,6 +513,13 @@ pub fn search_pinch_grasp(
             .iter()
             .map(|mg| table.find(m, &geom, (width + mg).min(table.lengths[0])).unwrap_or(0.0))
             .collect();
+        let s_closed = table
+            .find(
+                m,
+                &geom,
+                (width - CLOSED_MARGIN_M).max(table.lengths[table.lengths.len() - 1]),
+            )
+            .unwrap_or(1.0);
         let q = table.state(m, s_contact);
         let pinch = geom.measure(m, &Pose::IDENTITY, &q, &mut poses);
         let depth = -pinch.centre.y - palm_surface;
@@ -462,7 +541,23 @@ pub fn search_pinch_grasp(
             let along_faces = face_axes(input.setting.kind, pair, &input.setting.pose)
                 .into_iter()
                 .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
-            for rotation in along_faces.chain(rolls) {
+            let low = if resting {
+                // The contact shape, the least open one and one a little
+                // narrower than the object, so the tips stay low all the way.
+                let shapes: Vec<Vec<Pose>> = [s_contact, s_open[s_open.len() - 1], s_closed]
+                    .iter()
+                    .map(|&s| {
+                        let mut p = vec![Pose::IDENTITY; m.joints.len()];
+                        m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
+                        p
+                    })
+                    .collect();
+                table_rolls(m, &geom, &shapes, align, axis)
+            } else {
+                Vec::new()
+            };
+            let lows = low.len();
+            for (n, rotation) in low.into_iter().chain(along_faces).chain(rolls).enumerate() {
                 let dorsal = rotation * Vec3::Y;
                 // The hand comes from the side or above, never from below or round the far side.
                 if dorsal.y < -0.3 || !input.setting.from_near_side(dorsal) {
@@ -480,6 +575,8 @@ pub fn search_pinch_grasp(
                     centre: pinch.centre,
                     depth,
                     preferred: input.setting.prefer.admits(dorsal),
+                    // Table-top rolls rise straight up off the table.
+                    lift: if n < lows { Vec3::Y } else { dorsal },
                     cost: translation + ROTATION_COST_M_PER_RAD * rot,
                 });
             }
@@ -509,23 +606,43 @@ pub fn search_pinch_grasp(
         // the back of the hand (toward the object's near face) until the palm,
         // the fingers outside the virtual fingers and the table are clear, as
         // long as the contact segments still reach past that face.
-        let near_face =
-            input.setting.pose.translation.dot(dorsal) + half_extent(input.setting.shape, &input.setting.pose, dorsal);
+        let up = c.lift;
+        let half = half_extent(input.setting.shape, &input.setting.pose, up);
+        let near_face = input.setting.pose.translation.dot(up) + half;
+        let overlap = LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half);
+        // The ladder, plus the lifts that just clear the table: for a thin
+        // object the window between clearing the table and still reaching
+        // past the near face is narrower than a step. Both the contact shape
+        // and the least open shape must clear it.
+        let mut lifts: Vec<f32> = (0..=LIFT_STEPS).map(|k| k as f32 * LIFT_STEP_M).collect();
+        if up.y > 0.1 {
+            let least_open = open_at(c.s_open[c.s_open.len() - 1]);
+            for q in [&contact_state, &least_open] {
+                m.hand_poses_from_wrist(&centred, q, &mut poses);
+                let lowest = (0..m.segments.len())
+                    .map(|s| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses)))
+                    .fold(f32::INFINITY, f32::min);
+                if lowest < TABLE_CLEARANCE_M {
+                    let clear = (TABLE_CLEARANCE_M - lowest) / up.y;
+                    lifts.extend((0..4).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
+                }
+            }
+            lifts.sort_by(f32::total_cmp);
+        }
         let mut placed = None;
-        for k in 0..=LIFT_STEPS {
-            let lift = k as f32 * LIFT_STEP_M;
-            let wrist = Pose::new(centred.translation + dorsal * lift, c.rotation);
+        for lift in lifts {
+            let wrist = Pose::new(centred.translation + up * lift, c.rotation);
             m.hand_poses_from_wrist(&wrist, &contact_state, &mut poses);
             let reach = std::iter::once(&geom.vf1)
                 .chain(&geom.vf2)
                 .map(|s| {
                     m.segments[s.segment]
                         .shape
-                        .support_point(&m.segment_pose(s.segment, &poses), -dorsal)
-                        .dot(dorsal)
+                        .support_point(&m.segment_pose(s.segment, &poses), -up)
+                        .dot(up)
                 })
                 .fold(f32::NEG_INFINITY, f32::max);
-            if reach > near_face - LIFT_OVERLAP_M {
+            if reach > near_face - overlap {
                 break;
             }
             let mut clear = |q: &[f32]| is_clear(input, &geom, &contact_digits, &wrist, q, &mut poses);
@@ -767,7 +884,7 @@ mod tests {
             let q0 = m.neutral_state();
             let mut poses = vec![Pose::IDENTITY; m.joints.len()];
             for p in lib.postures.values().filter(|p| p.opposition != Opposition::Palm) {
-                let geom = PinchGeometry::new(&m, &p.vf2, ContactSite::of(p.opposition));
+                let geom = PinchGeometry::new(&m, &p.vf2, ContactSite::of(p.opposition, p.contact));
                 let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &p.state(&m, &q0));
                 let (first, last) = (table.lengths[0], table.lengths[PINCH_SAMPLES - 1]);
                 assert!(

@@ -6,6 +6,7 @@
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
 use crate::precision::NON_CONTACT_CLEARANCE_M;
+use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
 use bevy_ecs::prelude::*;
@@ -34,40 +35,68 @@ pub fn preshape(
             .pinch
             .as_ref()
             .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
+        // A pinch's open shape was checked at the grasp pose, and the closing
+        // starts from it, so it is complete one tick ahead (FollowTrajectory
+        // ends the reach on the tick the hand arrives). A power preshape is
+        // only a start for the wrap and may lag by a step.
+        let t = clock.time() + if plan.pinch.is_some() { clock.dt } else { 0.0 };
         let progress = if lateral {
-            (traj.s_at(clock.time()) / traj.approach_s).clamp(0.0, 1.0)
+            (traj.s_at(t) / traj.approach_s).clamp(0.0, 1.0)
         } else {
-            (clock.time() / traj.duration).clamp(0.0, 1.0)
+            (t / traj.duration).clamp(0.0, 1.0)
         };
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
         let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
+        // Digits that are not to touch keep a wider berth than the closing
+        // ones. A step is refused only when it brings the digit closer than
+        // that and closer than it was: backing away is always allowed.
+        let berth = |d| {
+            if plan.closing.contains(&d) {
+                CONTACT_GAP_M
+            } else {
+                NON_CONTACT_CLEARANCE_M
+            }
+        };
+        if progress >= 1.0 {
+            // The last step puts each digit in its planned shape at once (the
+            // planner checked that shape), so the order of its joints' steps
+            // cannot leave one of them behind.
+            for d in Digit::ALL {
+                let before = q.clone();
+                let mut moved = false;
+                for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i) == Some(d)) {
+                    q[i] = model.dof(i).clamp(goal);
+                    moved |= q[i] != before[i];
+                }
+                if moved {
+                    let after = digit_clearance(&scene, d, &q, 0).0;
+                    if after <= berth(d) && after < digit_clearance(&scene, d, &before, 0).0 {
+                        q = before;
+                    }
+                }
+            }
+            for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i).is_none()) {
+                q[i] = model.dof(i).clamp(goal);
+            }
+            scatter_state(skel, &mut joints, &q);
+            continue;
+        }
         for &(i, goal) in &plan.preshape {
             let due = goal * progress;
             let behind = due - q[i];
-            let step = if progress >= 1.0 {
-                behind
-            } else if behind.abs() >= PRESHAPE_STEP_RAD - 1e-6 {
-                PRESHAPE_STEP_RAD.copysign(behind)
-            } else {
+            if behind.abs() < PRESHAPE_STEP_RAD - 1e-6 {
                 continue;
-            };
+            }
+            let step = PRESHAPE_STEP_RAD.copysign(behind);
             let old = q[i];
             let Some(d) = model.digit_of_dof(i) else {
                 q[i] = model.dof(i).clamp(old + step);
                 continue;
             };
-            // Digits that are not to touch keep a wider berth than the closing
-            // ones. A step is refused only when it brings the digit closer
-            // than that and closer than it was: backing away is always allowed.
-            let berth = if plan.closing.contains(&d) {
-                CONTACT_GAP_M
-            } else {
-                NON_CONTACT_CLEARANCE_M
-            };
             q[i] = model.dof(i).clamp(old + step);
             let after = digit_clearance(&scene, d, &q, 0).0;
-            if after <= berth {
+            if after <= berth(d) {
                 // Too close: keep the step only if it backs away.
                 let new = q[i];
                 q[i] = old;

@@ -143,7 +143,7 @@ pub fn search_opposition(
                 })
             }
             Opposition::Pad | Opposition::Side => {
-                let site = ContactSite::of(choice.opposition);
+                let site = ContactSite::of(choice.opposition, posture.contact);
                 let posture_state = posture.state(model, &q);
                 let open_state = posture.open_state(model, &q);
                 let input = PinchInput {
@@ -198,7 +198,7 @@ pub fn search_opposition(
         };
         let mut closing = vec![Digit::Thumb];
         closing.extend(vf2.iter().copied());
-        let site = ContactSite::of(choice.opposition);
+        let site = ContactSite::of(choice.opposition, posture.contact);
         let mode = |d: Digit| match (found.pinch.is_some(), d, choice.grasp.thumb()) {
             (true, _, _) => closing_mode(d, site),
             (false, Digit::Thumb, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,

@@ -235,3 +235,33 @@ fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
     assert_eq!(h.posture, "prismatic_4");
     assert_pad_grasp(&sim, h, &["index", "middle", "ring"]);
 }
+
+#[test]
+fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
+    let scene = load("pick_up_coin.ron");
+    let (sim, report) = run(&scene);
+    let h = hand(&report, "right");
+    assert_eq!(h.rule, "small_thin_object_tip_pinch");
+    assert_eq!(h.posture, "tip_pinch");
+    assert_pad_grasp(&sim, h, &["index"]);
+    // The tips do it: only the distal segments of thumb and index touch the
+    // 2.5 mm coin, and no part of the hand goes into the table on the way.
+    let touching: Vec<&str> = h
+        .contacts
+        .iter()
+        .filter(|c| c.distance_m <= TOUCH_M)
+        .map(|c| c.segment.as_str())
+        .collect();
+    assert!(
+        touching.iter().all(|s| *s == "thumb_distal" || *s == "index_distal"),
+        "{touching:?}"
+    );
+    assert!(
+        h.min_table_clearance_m >= 0.0,
+        "table clearance {} m",
+        h.min_table_clearance_m
+    );
+    for d in &h.digits {
+        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{}", d.digit);
+    }
+}
