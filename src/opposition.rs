@@ -32,6 +32,9 @@ pub fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
     (shape.support_point(pose, dir) - pose.translation).dot(dir)
 }
 
+/// A cylinder whose axis has at most this vertical component lies on its side.
+pub const LYING_AXIS_Y: f32 = 0.3;
+
 /// The three pairs. For a cylinder the two radial pairs are oriented so one
 /// faces `toward` (the hand's start), since its round side has no faces of its own.
 pub fn opposable_pairs(kind: ShapeKind, shape: &ContactShape, pose: &Pose, toward: Vec3) -> [OpposablePair; 3] {
@@ -52,7 +55,12 @@ pub fn opposable_pairs(kind: ShapeKind, shape: &ContactShape, pose: &Pose, towar
         }
         ShapeKind::Cylinder => {
             let axial = axes[1];
-            let to = toward - pose.translation;
+            let mut to = toward - pose.translation;
+            if axial.y.abs() < LYING_AXIS_Y {
+                // A lying cylinder: the facing pair is level, the other one
+                // upright (it rests on the table), whatever the hand's height.
+                to.y = 0.0;
+            }
             let mut facing = to - axial * to.dot(axial);
             if facing.length_squared() < 1e-10 {
                 facing = axes[0];

@@ -403,25 +403,43 @@ pub const CLOSED_MARGIN_M: f32 = 0.003;
 /// How many of the best table-top rolls become candidates.
 pub const TABLE_ROLLS_KEPT: usize = 3;
 
-/// For an object resting on the table: the rolls of the hand about the
-/// (horizontal) opposition `axis`, applied after `align`, at which the contact
-/// segments of the hand in `poses` (hand frame) are its lowest points and the
-/// other segments stay above them, best first. Picking a thin object off the
-/// table needs the tips to be the only part of the hand that gets that low.
-fn table_rolls(m: &SkeletonModel, geom: &PinchGeometry, shapes: &[Vec<Pose>], align: Quat, axis: Vec3) -> Vec<Quat> {
+/// Weight of lifting the pinch line above the object's centre in the
+/// table-top roll score (the tips then meet the object further from the
+/// points the pinch was planned for).
+pub const TABLE_LIFT_WEIGHT: f32 = 0.3;
+
+/// For an object resting on the table, `half` its half height: the rolls of
+/// the hand about the (horizontal) opposition `axis`, applied after `align`,
+/// best first, for a hand in `shapes` (hand-frame poses) whose pinch centre is
+/// `centre` (hand frame). A roll is good when, lifted just enough for every
+/// segment to clear the table, the contact segments still reach past the
+/// object's top and the other segments stay above it; least lift first.
+/// Picking a thin object off the table needs the tips to be the only part of
+/// the hand that gets that low.
+fn table_rolls(
+    m: &SkeletonModel,
+    geom: &PinchGeometry,
+    shapes: &[Vec<Pose>],
+    centre: Vec3,
+    half: f32,
+    align: Quat,
+    axis: Vec3,
+) -> Vec<Quat> {
     if axis.y.abs() > 0.3 {
         return Vec::new();
     }
+    let overlap = LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half);
     let contact = |s: usize| s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
     let mut scored: Vec<(f32, Quat)> = (0..TABLE_ROLL_STEPS)
         .map(|k| {
             let a = k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32;
             let rotation = (Quat::from_axis_angle(axis, a) * align).normalize();
             let up = rotation.conjugate() * Vec3::Y;
+            // Heights above the pinch centre, which sits at the object's centre.
             let (mut reach, mut lowest, mut others) = (f32::NEG_INFINITY, f32::INFINITY, f32::INFINITY);
             for (s, seg) in m.segments.iter().enumerate() {
                 for poses in shapes {
-                    let low = seg.shape.support_point(&m.segment_pose(s, poses), -up).dot(up);
+                    let low = (seg.shape.support_point(&m.segment_pose(s, poses), -up) - centre).dot(up);
                     lowest = lowest.min(low);
                     if contact(s) {
                         reach = reach.max(low);
@@ -430,7 +448,10 @@ fn table_rolls(m: &SkeletonModel, geom: &PinchGeometry, shapes: &[Vec<Pose>], al
                     }
                 }
             }
-            let score = (reach - lowest) + (reach + 2.0 * NON_CONTACT_CLEARANCE_M - others).max(0.0);
+            let lift = (TABLE_CLEARANCE_M - half - lowest).max(0.0);
+            let score = (reach + lift - (half - overlap)).max(0.0)
+                + (half + NON_CONTACT_CLEARANCE_M - others - lift).max(0.0)
+                + TABLE_LIFT_WEIGHT * lift;
             (score, rotation)
         })
         .collect();
@@ -454,6 +475,7 @@ pub fn search_pinch_grasp(
     let start = input.setting.start_wrist;
     let pairs = input.setting.pairs();
     let resting = input.setting.resting();
+    let resting_half = half_extent(input.setting.shape, &input.setting.pose, Vec3::Y);
     let depth_limit = hand_depth(m);
     let palm_surface = m.palm_extent(-Vec3::Y);
     let mut poses = vec![Pose::IDENTITY; m.joints.len()];
@@ -552,7 +574,7 @@ pub fn search_pinch_grasp(
                         p
                     })
                     .collect();
-                table_rolls(m, &geom, &shapes, align, axis)
+                table_rolls(m, &geom, &shapes, pinch.centre, resting_half, align, axis)
             } else {
                 Vec::new()
             };

@@ -14,7 +14,7 @@ const CATALOGUE: [(&str, &str, bool); 10] = [
     ("move_glass.ron", "move_glass", true),
     ("lift_large_glass.ron", "lift_large_glass", true),
     ("pick_up_coin.ron", "pick_up_coin", true),
-    ("pick_up_pencil.ron", "pick_up_pencil", false),
+    ("pick_up_pencil.ron", "pick_up_pencil", true),
     ("pick_up_small_cube.ron", "pick_up_small_cube", false),
     ("lift_heavy_box.ron", "lift_heavy_box", true),
     ("turn_key.ron", "turn_key", true),

@@ -236,16 +236,16 @@ fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
     assert_pad_grasp(&sim, h, &["index", "middle", "ring"]);
 }
 
-#[test]
-fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
-    let scene = load("pick_up_coin.ron");
+/// A tip pinch off the table: the fired rule and posture, the pad-grasp
+/// checks, only the distal segments of thumb and index touching, both stopped
+/// by the object, and no part of the hand below the table at any keyframe.
+fn assert_tip_pinch_off_the_table(file: &str) {
+    let scene = load(file);
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
-    assert_eq!(h.rule, "small_thin_object_tip_pinch");
-    assert_eq!(h.posture, "tip_pinch");
+    assert_eq!(h.rule, "small_thin_object_tip_pinch", "{file}");
+    assert_eq!(h.posture, "tip_pinch", "{file}");
     assert_pad_grasp(&sim, h, &["index"]);
-    // The tips do it: only the distal segments of thumb and index touch the
-    // 2.5 mm coin, and no part of the hand goes into the table on the way.
     let touching: Vec<&str> = h
         .contacts
         .iter()
@@ -254,14 +254,26 @@ fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
         .collect();
     assert!(
         touching.iter().all(|s| *s == "thumb_distal" || *s == "index_distal"),
-        "{touching:?}"
+        "{file}: {touching:?}"
     );
     assert!(
         h.min_table_clearance_m >= 0.0,
-        "table clearance {} m",
+        "{file}: table clearance {} m",
         h.min_table_clearance_m
     );
     for d in &h.digits {
-        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{}", d.digit);
+        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{file}: {}", d.digit);
     }
+}
+
+#[test]
+fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
+    // 19 mm across, 2.5 mm thick, flat on the table.
+    assert_tip_pinch_off_the_table("pick_up_coin.ron");
+}
+
+#[test]
+fn a_pencil_lying_on_the_table_is_picked_up_by_a_tip_pinch() {
+    // 7 mm across, lying on its side, turned 20 degrees.
+    assert_tip_pinch_off_the_table("pick_up_pencil.ron");
 }
