@@ -89,8 +89,9 @@ pub mod limits_deg {
     pub const FOREARM_SUPINATION: [f32; 2] = [-20.0, 160.0];
     /// Shoulder: horizontal adduction (toward the midline) positive.
     pub const SHOULDER_YAW: [f32; 2] = [-60.0, 130.0];
-    /// Shoulder elevation: arm raised forward positive, hanging = -90.
-    pub const SHOULDER_PITCH: [f32; 2] = [-90.0, 160.0];
+    /// Shoulder elevation: arm raised forward positive, hanging = -90,
+    /// extension behind the body to -140 (clinical: about 50).
+    pub const SHOULDER_PITCH: [f32; 2] = [-140.0, 160.0];
     /// Humeral rotation, internal positive.
     pub const SHOULDER_ROLL: [f32; 2] = [-90.0, 90.0];
     pub const ELBOW_FLEX: [f32; 2] = [0.0, 150.0];
