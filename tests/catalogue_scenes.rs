@@ -1,30 +1,30 @@
 //! Every catalogue scene end to end: the engine, stepping the schedule, makes
 //! the choice its task goal's expected grasp names (opposition, thumb, VF2,
-//! posture); the scenes whose motion succeeds hold the object without
-//! penetrating it or the table and within the joint limits.
+//! posture), and holds the object without penetrating it or the table and
+//! within the joint limits.
 
 mod common;
 use common::{hand, load, run};
 use grasp::knowledge::{KnowledgeBase, Opposition};
 
-/// (scene, goal, whether the motion is expected to hold the object today).
-const CATALOGUE: [(&str, &str, bool); 10] = [
-    ("lift_steel_cylinder.ron", "lift_steel_cylinder", true),
-    ("drink_from_glass.ron", "drink_from_glass", true),
-    ("move_glass.ron", "move_glass", true),
-    ("lift_large_glass.ron", "lift_large_glass", true),
-    ("pick_up_coin.ron", "pick_up_coin", true),
-    ("pick_up_pencil.ron", "pick_up_pencil", true),
-    ("pick_up_small_cube.ron", "pick_up_small_cube", false),
-    ("lift_heavy_box.ron", "lift_heavy_box", true),
-    ("turn_key.ron", "turn_key", true),
-    ("hold_hammer.ron", "hold_hammer", true),
+/// (scene, goal).
+const CATALOGUE: [(&str, &str); 10] = [
+    ("lift_steel_cylinder.ron", "lift_steel_cylinder"),
+    ("drink_from_glass.ron", "drink_from_glass"),
+    ("move_glass.ron", "move_glass"),
+    ("lift_large_glass.ron", "lift_large_glass"),
+    ("pick_up_coin.ron", "pick_up_coin"),
+    ("pick_up_pencil.ron", "pick_up_pencil"),
+    ("pick_up_small_cube.ron", "pick_up_small_cube"),
+    ("lift_heavy_box.ron", "lift_heavy_box"),
+    ("turn_key.ron", "turn_key"),
+    ("hold_hammer.ron", "hold_hammer"),
 ];
 
 #[test]
-fn every_catalogue_scene_makes_the_expected_choice_and_the_held_ones_are_clean() {
+fn every_catalogue_scene_makes_the_expected_choice_and_holds_cleanly() {
     let kb = KnowledgeBase::default_base();
-    for (file, goal, holds) in CATALOGUE {
+    for (file, goal) in CATALOGUE {
         let scene = load(file);
         assert_eq!(scene.hands[0].goal.as_deref(), Some(goal), "{file}");
         let (_, report) = run(&scene);
@@ -43,12 +43,6 @@ fn every_catalogue_scene_makes_the_expected_choice_and_the_held_ones_are_clean()
             .collect();
         assert_eq!(h.vf2, vf2, "{file}");
         assert!(!h.rule.is_empty(), "{file}: a rule fired");
-        if !holds {
-            // Not yet: the motion fails, and says why.
-            assert_ne!(h.outcome, "grasped", "{file} now holds: move it to the held list");
-            assert!(!h.reason.is_empty(), "{file}: a failure gives its reason");
-            continue;
-        }
         assert_eq!(h.outcome, "grasped", "{file}: {}", h.reason);
         assert!(
             h.max_penetration_m <= 0.0005,
@@ -58,15 +52,25 @@ fn every_catalogue_scene_makes_the_expected_choice_and_the_held_ones_are_clean()
         assert!(h.min_table_clearance_m >= 0.0, "{file}: {} m", h.min_table_clearance_m);
         assert_eq!(h.joint_limit_violations, 0, "{file}");
         if e.opposition != Opposition::Palm {
-            for d in std::iter::once("thumb").chain(e.vf2.iter().map(|d| d.name())) {
-                assert!(
-                    h.contacts
-                        .iter()
-                        .any(|c| c.segment.starts_with(&format!("{d}_")) && c.distance_m <= 0.001),
-                    "{file}: {d} touches: {:?}",
+            // The thumb and exactly the VF2 fingers touch (within 1 mm), the
+            // pinch line within 5 degrees of the opposition vector.
+            let touches = |d: &str| {
+                h.contacts
+                    .iter()
+                    .any(|c| c.segment.starts_with(&format!("{d}_")) && c.distance_m <= 0.001)
+            };
+            assert!(touches("thumb"), "{file}: thumb touches: {:?}", h.contacts);
+            for d in grasp::skeleton::Digit::FINGERS {
+                assert_eq!(
+                    touches(d.name()),
+                    e.vf2.contains(&d),
+                    "{file}: {} touches iff in VF2: {:?}",
+                    d.name(),
                     h.contacts
                 );
             }
+            let align = h.pinch_alignment_deg.expect("pinch alignment");
+            assert!(align <= 5.0, "{file}: pinch alignment {align} deg");
         }
     }
 }

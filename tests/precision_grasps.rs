@@ -236,26 +236,24 @@ fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
     assert_pad_grasp(&sim, h, &["index", "middle", "ring"]);
 }
 
-/// A tip pinch off the table: the fired rule and posture, the pad-grasp
-/// checks, only the distal segments of thumb and index touching, both stopped
-/// by the object, and no part of the hand below the table at any keyframe.
-fn assert_tip_pinch_off_the_table(file: &str) {
+/// A pinch off the table: the fired rule and posture, the pad-grasp checks,
+/// only the distal segments of the thumb and the VF2 fingers touching, each
+/// stopped by the object, and no part of the hand below the table at any
+/// keyframe.
+fn assert_picked_off_the_table(file: &str, rule: &str, posture: &str, vf2: &[&str]) {
     let scene = load(file);
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
-    assert_eq!(h.rule, "small_thin_object_tip_pinch", "{file}");
-    assert_eq!(h.posture, "tip_pinch", "{file}");
-    assert_pad_grasp(&sim, h, &["index"]);
-    let touching: Vec<&str> = h
-        .contacts
-        .iter()
-        .filter(|c| c.distance_m <= TOUCH_M)
-        .map(|c| c.segment.as_str())
+    assert_eq!(h.rule, rule, "{file}");
+    assert_eq!(h.posture, posture, "{file}");
+    assert_pad_grasp(&sim, h, vf2);
+    let tips: Vec<String> = std::iter::once(&"thumb")
+        .chain(vf2)
+        .map(|d| format!("{d}_distal"))
         .collect();
-    assert!(
-        touching.iter().all(|s| *s == "thumb_distal" || *s == "index_distal"),
-        "{file}: {touching:?}"
-    );
+    for c in h.contacts.iter().filter(|c| c.distance_m <= TOUCH_M) {
+        assert!(tips.contains(&c.segment), "{file}: {} touches", c.segment);
+    }
     assert!(
         h.min_table_clearance_m >= 0.0,
         "{file}: table clearance {} m",
@@ -269,11 +267,32 @@ fn assert_tip_pinch_off_the_table(file: &str) {
 #[test]
 fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
     // 19 mm across, 2.5 mm thick, flat on the table.
-    assert_tip_pinch_off_the_table("pick_up_coin.ron");
+    assert_picked_off_the_table(
+        "pick_up_coin.ron",
+        "small_thin_object_tip_pinch",
+        "tip_pinch",
+        &["index"],
+    );
 }
 
 #[test]
 fn a_pencil_lying_on_the_table_is_picked_up_by_a_tip_pinch() {
     // 7 mm across, lying on its side, turned 20 degrees.
-    assert_tip_pinch_off_the_table("pick_up_pencil.ron");
+    assert_picked_off_the_table(
+        "pick_up_pencil.ron",
+        "small_thin_object_tip_pinch",
+        "tip_pinch",
+        &["index"],
+    );
+}
+
+#[test]
+fn a_small_cube_is_picked_off_the_table_by_a_tripod() {
+    // A 25 mm die, turned 15 degrees: VF2 of 2 by the palm-width quarters.
+    assert_picked_off_the_table(
+        "pick_up_small_cube.ron",
+        "cube_pad_by_quarters",
+        "tripod",
+        &["index", "middle"],
+    );
 }

@@ -32,7 +32,12 @@ fn same_scene_same_bytes() {
     }
     assert!(outs[0] == outs[1], "outputs differ between runs");
     // Pad and side grasps (the pinch search, the dry-run closing) too.
-    for name in ["move_glass.ron", "turn_key.ron"] {
+    for name in [
+        "move_glass.ron",
+        "turn_key.ron",
+        "pick_up_coin.ron",
+        "pick_up_small_cube.ron",
+    ] {
         let scene = load(name);
         let runs: Vec<[Vec<u8>; 2]> = (0..2)
             .map(|k| {
