@@ -38,11 +38,18 @@ pub const TABLE_CLEARANCE_M: f32 = 0.0008;
 /// metres, or this fraction of the object's thickness there when it is thinner.
 pub const LIFT_OVERLAP_M: f32 = 0.001;
 pub const LIFT_OVERLAP_OF_THICKNESS: f32 = 0.3;
+
+/// How far the contact segments must reach past the near face of an object
+/// `half` thick (half its extent) along the lift, metres.
+fn lift_overlap(half: f32) -> f32 {
+    LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half)
+}
 /// Steps of that move, metres, and their number.
 pub const LIFT_STEP_M: f32 = 0.0025;
 pub const LIFT_STEPS: usize = 40;
-/// Step of the fine lifts just above the table, metres.
+/// Step of the fine lifts just above the table, metres, and their number.
 pub const FINE_LIFT_STEP_M: f32 = 0.0003;
+pub const FINE_LIFTS: usize = 4;
 
 /// Which surface of VF2 meets the object.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -400,6 +407,9 @@ fn frame_rotation(u: Vec3, z: Vec3, a: Vec3, b: Vec3) -> Quat {
 pub const TABLE_ROLL_STEPS: usize = 360;
 /// How much narrower than the object the table-top roll scan looks, metres.
 pub const CLOSED_MARGIN_M: f32 = 0.003;
+/// An opposition axis with at most this vertical component is level enough
+/// for a pinch off the table.
+pub const LEVEL_AXIS_Y: f32 = 0.3;
 /// How many of the best table-top rolls become candidates.
 pub const TABLE_ROLLS_KEPT: usize = 3;
 
@@ -425,10 +435,10 @@ fn table_rolls(
     align: Quat,
     axis: Vec3,
 ) -> Vec<Quat> {
-    if axis.y.abs() > 0.3 {
+    if axis.y.abs() > LEVEL_AXIS_Y {
         return Vec::new();
     }
-    let overlap = LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half);
+    let overlap = lift_overlap(half);
     let contact = |s: usize| s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
     let mut scored: Vec<(f32, Quat)> = (0..TABLE_ROLL_STEPS)
         .map(|k| {
@@ -552,6 +562,20 @@ pub fn search_pinch_grasp(
             ));
             continue;
         }
+        // For the table-top rolls: the contact shape, the least open one and
+        // one a little narrower than the object, so the tips stay low all the way.
+        let shapes: Vec<Vec<Pose>> = if resting {
+            [s_contact, s_open[s_open.len() - 1], s_closed]
+                .iter()
+                .map(|&s| {
+                    let mut p = vec![Pose::IDENTITY; m.joints.len()];
+                    m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
+                    p
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         // The finger row (hand z) lies along one of the face's principal axes.
         for sign in [1.0, -1.0] {
             let axis = pair.axis * sign;
@@ -564,16 +588,6 @@ pub fn search_pinch_grasp(
                 .into_iter()
                 .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
             let low = if resting {
-                // The contact shape, the least open one and one a little
-                // narrower than the object, so the tips stay low all the way.
-                let shapes: Vec<Vec<Pose>> = [s_contact, s_open[s_open.len() - 1], s_closed]
-                    .iter()
-                    .map(|&s| {
-                        let mut p = vec![Pose::IDENTITY; m.joints.len()];
-                        m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
-                        p
-                    })
-                    .collect();
                 table_rolls(m, &geom, &shapes, pinch.centre, resting_half, align, axis)
             } else {
                 Vec::new()
@@ -631,7 +645,7 @@ pub fn search_pinch_grasp(
         let up = c.lift;
         let half = half_extent(input.setting.shape, &input.setting.pose, up);
         let near_face = input.setting.pose.translation.dot(up) + half;
-        let overlap = LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half);
+        let overlap = lift_overlap(half);
         // The ladder, plus the lifts that just clear the table: for a thin
         // object the window between clearing the table and still reaching
         // past the near face is narrower than a step. Both the contact shape
@@ -646,7 +660,7 @@ pub fn search_pinch_grasp(
                     .fold(f32::INFINITY, f32::min);
                 if lowest < TABLE_CLEARANCE_M {
                     let clear = (TABLE_CLEARANCE_M - lowest) / up.y;
-                    lifts.extend((0..4).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
+                    lifts.extend((0..FINE_LIFTS).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
                 }
             }
             lifts.sort_by(f32::total_cmp);

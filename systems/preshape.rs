@@ -63,17 +63,23 @@ pub fn preshape(
             // planner checked that shape), so the order of its joints' steps
             // cannot leave one of them behind.
             for d in Digit::ALL {
-                let before = q.clone();
-                let mut moved = false;
-                for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i) == Some(d)) {
-                    q[i] = model.dof(i).clamp(goal);
-                    moved |= q[i] != before[i];
+                let goals = || {
+                    plan.preshape
+                        .iter()
+                        .filter(move |(i, _)| model.digit_of_dof(*i) == Some(d))
+                        .map(|&(i, goal)| (i, model.dof(i).clamp(goal)))
+                };
+                // Digits already in shape (every tick of a lateral pinch's approach) cost nothing.
+                if goals().all(|(i, goal)| q[i] == goal) {
+                    continue;
                 }
-                if moved {
-                    let after = digit_clearance(&scene, d, &q, 0).0;
-                    if after <= berth(d) && after < digit_clearance(&scene, d, &before, 0).0 {
-                        q = before;
-                    }
+                let before = q.clone();
+                for (i, goal) in goals() {
+                    q[i] = goal;
+                }
+                let after = digit_clearance(&scene, d, &q, 0).0;
+                if after <= berth(d) && after < digit_clearance(&scene, d, &before, 0).0 {
+                    q = before;
                 }
             }
             for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i).is_none()) {
