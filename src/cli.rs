@@ -4,6 +4,7 @@ use crate::error::{GraspError, write_atomic};
 use crate::knowledge::{KnowledgeBase, ObjectFacts};
 use crate::posture::PostureLibrary;
 use crate::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
+use crate::sequence::{Sample, Sequence};
 use crate::simulation::Simulation;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -70,6 +71,115 @@ pub enum Command {
         #[command(flatten)]
         libs: LibraryArgs,
     },
+    /// Print a sequence's state at a time (interpolated between keyframes).
+    Sample {
+        /// Sequence file (`<hand>.seq.ron`).
+        seq: PathBuf,
+        /// Seconds; clamped to the sequence's span.
+        #[arg(long)]
+        time: f32,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Retime a sequence: scale it to a new duration and/or resample it at a
+    /// new keyframe rate.
+    Stretch {
+        seq: PathBuf,
+        /// New duration, seconds.
+        #[arg(long)]
+        duration: Option<f32>,
+        /// New keyframe rate, keyframes per second.
+        #[arg(long)]
+        fps: Option<f32>,
+        /// Output sequence file.
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+}
+
+/// Reads a sequence file.
+pub fn load_sequence(path: &Path) -> Result<Sequence, GraspError> {
+    let origin = path.display().to_string();
+    let seq = Sequence::from_ron(&read(path)?, &origin)?;
+    if seq.keyframes.is_empty() {
+        return Err(GraspError::invalid(
+            &origin,
+            "keyframes",
+            "must hold at least one keyframe",
+        ));
+    }
+    Ok(seq)
+}
+
+/// A sequence's state at one time, by joint, for people and JSON.
+#[derive(serde::Serialize)]
+struct SampleView<'a> {
+    hand: &'a str,
+    time_s: f32,
+    root_translation_m: [f32; 3],
+    joints: Vec<JointView<'a>>,
+}
+
+#[derive(serde::Serialize)]
+struct DofView<'a> {
+    name: &'a str,
+    rad: f32,
+}
+
+#[derive(serde::Serialize)]
+struct JointView<'a> {
+    name: &'a str,
+    dofs: Vec<DofView<'a>>,
+    /// Local rotation, unit quaternion (x, y, z, w).
+    rotation: [f32; 4],
+}
+
+fn sample_view<'a>(seq: &'a Sequence, s: &Sample) -> SampleView<'a> {
+    SampleView {
+        hand: &seq.hand,
+        time_s: s.time,
+        root_translation_m: s.root_translation.to_array(),
+        joints: seq
+            .skeleton
+            .joints
+            .iter()
+            .zip(&s.rotations)
+            .map(|(j, r)| JointView {
+                name: &j.name,
+                dofs: j
+                    .dofs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| DofView {
+                        name: &d.name,
+                        rad: s.angles[j.first_dof + k],
+                    })
+                    .collect(),
+                rotation: r.to_array(),
+            })
+            .collect(),
+    }
+}
+
+/// Writes `text` to standard output; a reader that stops early (`| head`)
+/// is not an error.
+fn emit(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
+/// A positive, finite number given on the command line, or the rule it breaks.
+fn positive(value: f32, flag: &str) -> Result<f32, GraspError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(GraspError::invalid(
+            "command line",
+            flag,
+            format!("must be a positive number of seconds or frames, got {value}"),
+        ))
+    }
 }
 
 fn read(path: &Path) -> Result<String, GraspError> {
@@ -221,8 +331,83 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             println!("wrote {}", out.join("report.ron").display());
             Ok(0)
         }
+        Command::Sample { seq, time, json } => {
+            let sequence = load_sequence(&seq)?;
+            if !time.is_finite() {
+                return Err(GraspError::invalid(
+                    "command line",
+                    "--time",
+                    format!("must be a number of seconds, got {time}"),
+                ));
+            }
+            let view = sample_view(&sequence, &sequence.sample(time));
+            let text = if json {
+                serde_json::to_string_pretty(&view).expect("sample serialises") + "\n"
+            } else {
+                let [x, y, z] = view.root_translation_m;
+                let mut t = format!(
+                    "{} at t = {:.4} s (of {:.4} s); root ({x:.4}, {y:.4}, {z:.4}) m\n",
+                    view.hand,
+                    view.time_s,
+                    sequence.duration()
+                );
+                for j in &view.joints {
+                    let dofs: Vec<String> = j
+                        .dofs
+                        .iter()
+                        .map(|d| format!("{} {:.2}", d.name, d.rad.to_degrees()))
+                        .collect();
+                    let [qx, qy, qz, qw] = j.rotation;
+                    t += &format!(
+                        "  {:14} {:60} q ({qx:.5}, {qy:.5}, {qz:.5}, {qw:.5})\n",
+                        j.name,
+                        dofs.join(", ")
+                    );
+                }
+                t
+            };
+            emit(&text);
+            Ok(0)
+        }
+        Command::Stretch {
+            seq,
+            duration,
+            fps,
+            out,
+        } => {
+            let mut sequence = load_sequence(&seq)?;
+            if duration.is_none() && fps.is_none() {
+                return Err(GraspError::invalid(
+                    "command line",
+                    "--duration/--fps",
+                    "give a new duration, a new keyframe rate, or both",
+                ));
+            }
+            if let Some(d) = duration {
+                let d = positive(d, "--duration")?;
+                if sequence.duration() <= 0.0 {
+                    return Err(GraspError::invalid(
+                        &seq.display().to_string(),
+                        "keyframes",
+                        "a sequence of no duration cannot be stretched",
+                    ));
+                }
+                sequence = sequence.stretched(d);
+            }
+            if let Some(f) = fps {
+                sequence = sequence.resampled(positive(f, "--fps")?);
+            }
+            write_atomic(&out, sequence.to_ron().as_bytes())?;
+            println!(
+                "wrote {} ({} keyframes over {:.4} s)",
+                out.display(),
+                sequence.keyframes.len(),
+                sequence.duration()
+            );
+            Ok(0)
+        }
         Command::Explain { scene, libs } => {
-            print!("{}", explain(&load_scene_with(&scene, &libs)?));
+            emit(&explain(&load_scene_with(&scene, &libs)?));
             Ok(0)
         }
         Command::Check { scene, libs } => {

@@ -6,11 +6,14 @@ use crate::contact::ContactShape;
 use crate::error::{GraspError, parse_ron};
 use crate::pose::Pose;
 use crate::skeleton::SkeletonModel;
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Format version written by this build.
 pub const SEQUENCE_VERSION: u32 = 1;
+
+/// A resampling grid time this close to the last keyframe merges with it, seconds.
+pub const RESAMPLE_MERGE_S: f32 = 1e-4;
 
 /// One keyframe.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,23 +49,156 @@ pub struct Sequence {
     pub keyframes: Vec<Keyframe>,
 }
 
+/// The state of a sequence at one time.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    /// Seconds, clamped to the sequence's span.
+    pub time: f32,
+    /// Every DOF, radians, linear between the neighbouring keyframes (joint
+    /// ranges are under a turn, so there is no wrap to cross).
+    pub angles: Vec<f32>,
+    /// Each joint's local rotation (its rest rotation, then its DOFs),
+    /// slerped between the neighbouring keyframes' rotations; unit.
+    pub rotations: Vec<Quat>,
+    /// World position of the skeleton root, metres.
+    pub root_translation: Vec3,
+}
+
+/// Line and column (1-based) of the first `field:` in RON `text`.
+fn field_position(text: &str, field: &str) -> (usize, usize) {
+    let mut from = 0;
+    while let Some(k) = text[from..].find(field) {
+        let at = from + k;
+        let before = text[..at].chars().next_back();
+        let after = text[at + field.len()..].trim_start();
+        if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') && after.starts_with(':') {
+            let line = text[..at].matches('\n').count() + 1;
+            let column = at - text[..at].rfind('\n').map_or(0, |n| n + 1) + 1;
+            return (line, column);
+        }
+        from = at + field.len();
+    }
+    (1, 1)
+}
+
 impl Sequence {
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::new().depth_limit(4)).expect("sequence serialises")
     }
 
+    /// Parses a sequence; a malformed file or another version gives file:line:column.
     pub fn from_ron(text: &str, origin: &str) -> Result<Sequence, GraspError> {
-        let seq: Sequence = parse_ron(text, origin)?;
-        if seq.version != SEQUENCE_VERSION {
-            return Err(GraspError::invalid(
-                origin,
-                "version",
-                format!(
-                    "unsupported sequence version {} (this build reads {SEQUENCE_VERSION})",
-                    seq.version
-                ),
-            ));
+        // The version first, so a file of another version is named as such
+        // rather than by the first field this build does not know.
+        #[derive(Deserialize)]
+        struct Head {
+            version: u32,
         }
-        Ok(seq)
+        if let Ok(Head { version }) = crate::error::ron_options().from_str::<Head>(text)
+            && version != SEQUENCE_VERSION
+        {
+            let (line, column) = field_position(text, "version");
+            return Err(GraspError::Syntax {
+                origin: origin.to_string(),
+                line,
+                column,
+                message: format!("unsupported sequence version {version} (this build reads {SEQUENCE_VERSION})"),
+            });
+        }
+        parse_ron(text, origin)
+    }
+
+    /// Seconds from the first keyframe to the last.
+    pub fn duration(&self) -> f32 {
+        self.keyframes.last().map_or(0.0, |k| k.time)
+    }
+
+    /// Each joint's local rotation in keyframe `k`.
+    fn rotations(&self, k: &Keyframe) -> Vec<Quat> {
+        (0..self.skeleton.joints.len())
+            .map(|j| {
+                self.skeleton.joints[j]
+                    .local_pose(self.skeleton.joint_angles(j, &k.angles))
+                    .rotation
+            })
+            .collect()
+    }
+
+    /// The state at time `t`, seconds, clamped to the keyframes' span: at a
+    /// keyframe's time exactly that keyframe; between two, angles and root
+    /// linear and joint rotations slerped. Needs at least one keyframe.
+    pub fn sample(&self, t: f32) -> Sample {
+        let keys = &self.keyframes;
+        let first = &keys[0];
+        let t = t.clamp(first.time, self.duration());
+        // The first keyframe after t (or the last one).
+        let b = keys.partition_point(|k| k.time <= t).min(keys.len() - 1);
+        let a = b.saturating_sub(1);
+        let (ka, kb) = (&keys[a], &keys[b]);
+        if ka.time == t || kb.time == t || a == b || kb.time <= ka.time {
+            let k = if kb.time == t { kb } else { ka };
+            return Sample {
+                time: t,
+                angles: k.angles.clone(),
+                rotations: self.rotations(k),
+                root_translation: k.root_translation,
+            };
+        }
+        let u = (t - ka.time) / (kb.time - ka.time);
+        let (ra, rb) = (self.rotations(ka), self.rotations(kb));
+        Sample {
+            time: t,
+            angles: ka.angles.iter().zip(&kb.angles).map(|(x, y)| x + (y - x) * u).collect(),
+            rotations: ra.iter().zip(&rb).map(|(x, y)| x.slerp(*y, u).normalize()).collect(),
+            root_translation: ka.root_translation.lerp(kb.root_translation, u),
+        }
+    }
+
+    /// The same motion over `duration` seconds: every keyframe time scaled.
+    pub fn stretched(&self, duration: f32) -> Sequence {
+        let scale = duration / self.duration();
+        self.with_keyframes(
+            self.keyframes
+                .iter()
+                .map(|k| Keyframe {
+                    time: k.time * scale,
+                    ..k.clone()
+                })
+                .collect(),
+        )
+    }
+
+    /// The motion sampled at `fps` keyframes per second from the first
+    /// keyframe's time, with the last keyframe kept as it is.
+    pub fn resampled(&self, fps: f32) -> Sequence {
+        let (start, end) = (self.keyframes[0].time, self.duration());
+        let step = 1.0 / fps;
+        let mut keyframes: Vec<Keyframe> = (0..)
+            .map(|k| start + k as f32 * step)
+            .take_while(|&t| t < end - RESAMPLE_MERGE_S)
+            .map(|t| {
+                let s = self.sample(t);
+                Keyframe {
+                    time: t,
+                    angles: s.angles,
+                    root_translation: s.root_translation,
+                }
+            })
+            .collect();
+        keyframes.push(self.keyframes[self.keyframes.len() - 1].clone());
+        self.with_keyframes(keyframes)
+    }
+
+    /// This sequence's skeleton, objects and header with other keyframes.
+    fn with_keyframes(&self, keyframes: Vec<Keyframe>) -> Sequence {
+        Sequence {
+            version: self.version,
+            hand: self.hand.clone(),
+            units: self.units.clone(),
+            base: self.base,
+            skeleton: self.skeleton.clone(),
+            objects: self.objects.clone(),
+            keyframes,
+        }
     }
 }
