@@ -140,6 +140,10 @@ pub struct Inferred {
 pub enum VfRole {
     Vf1,
     Vf2,
+    /// A third virtual finger that does not oppose VF1 directly: in palm
+    /// opposition the thumb, which closes over the object against the
+    /// task's force (MacKenzie & Iberall 1994).
+    Vf3,
 }
 
 /// A hand surface that belongs to a virtual finger.

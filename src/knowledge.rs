@@ -824,6 +824,41 @@ mod tests {
     }
 
     #[test]
+    fn at_equal_priority_the_more_specific_rule_fires_whatever_the_file_order() {
+        let start = DEFAULT_KNOWLEDGE.find("    rules: [").unwrap();
+        let rules = r#"    rules: [
+        (
+            name: "any_cylinder_power",
+            priority: 10,
+            when: (shapes: [Cylinder]),
+            then: (opposition: Palm, grasp: PowerThumbAbducted, vf2: AllFingers, postures: ["power_thumb_abducted"]),
+            source: "test",
+        ),
+        (
+            name: "heavy_steel_cylinder_adducted",
+            priority: 10,
+            when: (shapes: [Cylinder], force: [High], mass_kg: (min: 1.0)),
+            then: (opposition: Palm, grasp: PowerThumbAdducted, vf2: AllFingers, postures: ["power_thumb_adducted"]),
+            source: "test",
+        ),
+    ],
+)
+"#;
+        let text = format!("{}{rules}", &DEFAULT_KNOWLEDGE[..start]);
+        let kb = KnowledgeBase::from_ron(&text, "k.ron").unwrap();
+        let inf = kb.infer(&cylinder(), &query(Level::High, Level::Low), 0.085).unwrap();
+        assert_eq!(inf.rule, "heavy_steel_cylinder_adducted", "3 conditions beat 1");
+        // Fewer conditions met: the general rule, listed first, fires.
+        let light = query(Level::Low, Level::Low);
+        let inf = kb.infer(&cylinder(), &light, 0.085).unwrap();
+        assert_eq!(inf.rule, "any_cylinder_power");
+        // At a higher priority the general rule wins even though less specific.
+        let kb = KnowledgeBase::from_ron(&text.replacen("priority: 10", "priority: 11", 1), "k.ron").unwrap();
+        let inf = kb.infer(&cylinder(), &query(Level::High, Level::Low), 0.085).unwrap();
+        assert_eq!(inf.rule, "any_cylinder_power");
+    }
+
+    #[test]
     fn a_task_no_rule_covers_reports_every_rule_tried() {
         let kb = KnowledgeBase::default_base();
         let huge = ObjectFacts::of(

@@ -155,9 +155,9 @@ pub struct PinchGeometry {
 }
 
 impl PinchGeometry {
-    pub fn new(model: &SkeletonModel, vf2: &[Digit], site: ContactSite) -> PinchGeometry {
+    pub fn new(model: &SkeletonModel, vf1: Digit, vf2: &[Digit], site: ContactSite) -> PinchGeometry {
         PinchGeometry {
-            vf1: contact_surface(model, Digit::Thumb, site),
+            vf1: contact_surface(model, vf1, site),
             vf2: vf2.iter().map(|&d| contact_surface(model, d, site)).collect(),
             site,
         }
@@ -304,6 +304,8 @@ pub struct PinchInput<'a> {
     pub start_state: &'a [f32],
     /// Full state with the library posture's digit angles.
     pub posture_state: &'a [f32],
+    /// VF1's digit (the thumb) and VF2's fingers.
+    pub vf1: Digit,
     pub vf2: &'a [Digit],
     pub site: ContactSite,
 }
@@ -476,9 +478,9 @@ pub fn search_pinch_grasp(
     mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,
 ) -> Result<PinchGrasp, SearchFailure> {
     let m = input.setting.model;
-    let geom = PinchGeometry::new(m, input.vf2, input.site);
+    let geom = PinchGeometry::new(m, input.vf1, input.vf2, input.site);
     let table = PinchTable::build(m, &geom, input.start_state, input.posture_state);
-    let mut contact_digits = vec![Digit::Thumb];
+    let mut contact_digits = vec![input.vf1];
     contact_digits.extend_from_slice(input.vf2);
     let reach = input.setting.arm_reach();
     let shoulder = input.setting.shoulder();
@@ -920,7 +922,7 @@ mod tests {
             let q0 = m.neutral_state();
             let mut poses = vec![Pose::IDENTITY; m.joints.len()];
             for p in lib.postures.values().filter(|p| p.opposition != Opposition::Palm) {
-                let geom = PinchGeometry::new(&m, &p.vf2, ContactSite::of(p.opposition, p.contact));
+                let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, ContactSite::of(p.opposition, p.contact));
                 let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &p.state(&m, &q0));
                 let (first, last) = (table.lengths[0], table.lengths[PINCH_SAMPLES - 1]);
                 assert!(

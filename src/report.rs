@@ -50,6 +50,8 @@ pub struct HandReport {
     /// Members of the virtual fingers: "palm", "thumb", "index", "index_side", ...
     pub vf1: Vec<String>,
     pub vf2: Vec<String>,
+    /// The thumb in palm opposition; empty for pad and side.
+    pub vf3: Vec<String>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub rule_trace: Vec<String>,

@@ -269,6 +269,7 @@ impl Simulation {
             posture: choice.map(|c| c.posture.clone()).unwrap_or_default(),
             vf1: members(VfRole::Vf1),
             vf2: members(VfRole::Vf2),
+            vf3: members(VfRole::Vf3),
             rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
             rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
             opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),

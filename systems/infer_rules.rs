@@ -1,7 +1,8 @@
 //! Stage 1, InferRules: for each hand still planning without a choice, run the
 //! knowledge base's rules on its task and object (inferring what is missing),
 //! record the fired rule, and spawn its virtual fingers as children of the
-//! hand: VF1 (palm or thumb) and VF2 (fingers, or the index's side).
+//! hand: VF1 (palm or thumb), VF2 (fingers, or the index's side) and, for
+//! palm opposition, VF3 (the thumb closing over the object).
 
 use crate::components::{
     FailureKind, GraspChoice, GraspObject, Hand, Inferred, Knowledge, Phase, Skeleton, Task, VfMember, VfRole,
@@ -27,18 +28,23 @@ pub fn infer_rules(
         match kb.0.infer(&object.facts, &task.attributes, skeleton.model.palm_width()) {
             Ok(inf) => {
                 let fingers = inf.vf2.iter().copied();
-                let (vf1, vf2): (Vec<VfMember>, Vec<VfMember>) = match inf.decision.opposition {
-                    Opposition::Palm => (vec![VfMember::Palm], fingers.map(VfMember::Digit).collect()),
-                    Opposition::Pad => (
-                        vec![VfMember::Digit(Digit::Thumb)],
-                        fingers.map(VfMember::Digit).collect(),
-                    ),
-                    Opposition::Side => (
-                        vec![VfMember::Digit(Digit::Thumb)],
-                        fingers.map(VfMember::DigitSide).collect(),
-                    ),
+                let thumb = vec![VfMember::Digit(Digit::Thumb)];
+                let vfs: Vec<(VfRole, Vec<VfMember>)> = match inf.decision.opposition {
+                    Opposition::Palm => vec![
+                        (VfRole::Vf1, vec![VfMember::Palm]),
+                        (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
+                        (VfRole::Vf3, thumb),
+                    ],
+                    Opposition::Pad => vec![
+                        (VfRole::Vf1, thumb),
+                        (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
+                    ],
+                    Opposition::Side => vec![
+                        (VfRole::Vf1, thumb),
+                        (VfRole::Vf2, fingers.map(VfMember::DigitSide).collect()),
+                    ],
                 };
-                for (role, members) in [(VfRole::Vf1, vf1), (VfRole::Vf2, vf2)] {
+                for (role, members) in vfs {
                     commands.spawn((
                         VirtualFinger {
                             hand: entity,

@@ -101,7 +101,7 @@ pub fn search_opposition(
             );
             continue;
         };
-        let vf2 = vf2_of(entity, &vfs);
+        let [vf1, vf2, vf3] = [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3].map(|r| digits_of(entity, r, &vfs));
         let setting = GraspSetting {
             model,
             base: hand.base,
@@ -112,8 +112,6 @@ pub fn search_opposition(
             prefer: choice.prefer_faces,
         };
         let start_q = q.clone();
-        // The arm reaches a wrist pose if the IK converges from the start
-        // posture, or from it with the forearm turned (another solution branch).
         // The arm reaches a grasp pose if the IK converges from the start
         // posture or, failing that, from one of the restart postures.
         let arm_can_reach = |target: &Pose, _approach_dir: Vec3, _approach_distance: f32| {
@@ -122,7 +120,8 @@ pub fn search_opposition(
         };
         let found = match choice.opposition {
             Opposition::Palm => {
-                let preshape = power_preshape(model, posture, &vf2);
+                let moving: Vec<Digit> = vf2.iter().chain(&vf3).copied().collect();
+                let preshape = power_preshape(model, posture, &moving);
                 let mut preshaped = q.clone();
                 for &(i, v) in &preshape {
                     preshaped[i] = v;
@@ -143,6 +142,13 @@ pub fn search_opposition(
                 })
             }
             Opposition::Pad | Opposition::Side => {
+                let &[thumb] = vf1.as_slice() else {
+                    *phase = fail(
+                        FailureKind::NoRule,
+                        format!("pad and side opposition need one digit in VF1, got {vf1:?}"),
+                    );
+                    continue;
+                };
                 let site = ContactSite::of(choice.opposition, posture.contact);
                 let posture_state = posture.state(model, &q);
                 let open_state = posture.open_state(model, &q);
@@ -150,6 +156,7 @@ pub fn search_opposition(
                     setting,
                     start_state: &open_state,
                     posture_state: &posture_state,
+                    vf1: thumb,
                     vf2: &vf2,
                     site,
                 };
@@ -163,7 +170,7 @@ pub fn search_opposition(
                         preshape,
                         approach_m: g.approach_m,
                         pinch: Some(PinchPlan {
-                            geometry: PinchGeometry::new(model, &vf2, site),
+                            geometry: PinchGeometry::new(model, thumb, &vf2, site),
                             axis: g.axis,
                             s_contact: g.s_contact,
                             s_open: g.s_open,
@@ -196,8 +203,13 @@ pub fn search_opposition(
                 continue;
             }
         };
-        let mut closing = vec![Digit::Thumb];
-        closing.extend(vf2.iter().copied());
+        // Every digit of the virtual fingers closes.
+        let mut closing: Vec<Digit> = Vec::new();
+        for d in vf1.iter().chain(&vf2).chain(&vf3) {
+            if !closing.contains(d) {
+                closing.push(*d);
+            }
+        }
         let site = ContactSite::of(choice.opposition, posture.contact);
         let mode = |d: Digit| match (found.pinch.is_some(), d, choice.grasp.thumb()) {
             (true, _, _) => closing_mode(d, site),
@@ -228,23 +240,19 @@ pub fn search_opposition(
     }
 }
 
-/// Real fingers of a hand's VF2 entity.
-fn vf2_of(hand: Entity, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
+/// Real digits of a hand's virtual finger `role` (none for the palm).
+fn digits_of(hand: Entity, role: VfRole, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
     vfs.iter()
-        .filter(|v| v.hand == hand && v.role == VfRole::Vf2)
+        .filter(|v| v.hand == hand && v.role == role)
         .flat_map(|v| v.members.iter())
         .filter_map(|m| VfMember::digit(*m))
         .collect()
 }
 
 /// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
-/// for the thumb and the VF2 fingers; the other fingers stay extended.
-pub fn power_preshape(model: &SkeletonModel, posture: &Posture, vf2: &[Digit]) -> Vec<(usize, f32)> {
-    let moving = |i: usize| {
-        model
-            .digit_of_dof(i)
-            .is_some_and(|d| d == Digit::Thumb || vf2.contains(&d))
-    };
+/// for the closing digits (VF2's fingers and VF3's thumb); the others stay extended.
+pub fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]) -> Vec<(usize, f32)> {
+    let moving = |i: usize| model.digit_of_dof(i).is_some_and(|d| digits.contains(&d));
     posture
         .angles
         .iter()

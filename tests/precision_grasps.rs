@@ -3,10 +3,12 @@
 //! alignment, and the task deciding between power and precision for one glass.
 
 mod common;
+use bevy_ecs::system::RunSystemOnce;
 use common::{hand, load, load_text, run, scene_path, sequence};
-use grasp::components::{VfMember, VfRole, VirtualFinger};
+use grasp::components::{GraspPlan, Skeleton, VfMember, VfRole, VirtualFinger};
 use grasp::report::HandReport;
 use grasp::simulation::Simulation;
+use grasp::skeleton::{Digit, SkeletonModel};
 
 /// Within this of the object a segment touches it, metres.
 const TOUCH_M: f32 = 0.001;
@@ -88,17 +90,13 @@ fn the_virtual_fingers_are_entities_the_later_systems_read() {
     sim.step();
     let mut q = sim.world.query::<&VirtualFinger>();
     let vfs: Vec<VirtualFinger> = q.iter(&sim.world).cloned().collect();
-    assert_eq!(vfs.len(), 2, "VF1 and VF2");
+    assert_eq!(vfs.len(), 2, "VF1 and VF2 (no VF3 in pad opposition)");
     let vf1 = vfs.iter().find(|v| v.role == VfRole::Vf1).unwrap();
     let vf2 = vfs.iter().find(|v| v.role == VfRole::Vf2).unwrap();
-    assert_eq!(vf1.members, [VfMember::Digit(grasp::skeleton::Digit::Thumb)]);
+    assert_eq!(vf1.members, [VfMember::Digit(Digit::Thumb)]);
     assert_eq!(vf2.members.len(), 2);
     // The plan closes exactly the VF members.
-    let plan = sim
-        .world
-        .query::<&grasp::components::GraspPlan>()
-        .single(&sim.world)
-        .unwrap();
+    let plan = sim.world.query::<&GraspPlan>().single(&sim.world).unwrap();
     let members: Vec<_> = vf1
         .members
         .iter()
@@ -107,6 +105,58 @@ fn the_virtual_fingers_are_entities_the_later_systems_read() {
         .collect();
     assert_eq!(plan.closing, members);
     assert!(plan.pinch.is_some(), "pad opposition plans a pinch");
+}
+
+/// Runs InferRules alone, lets `edit` change the virtual fingers it spawned,
+/// then steps the schedule once: what SearchOpposition planned, and the hand's skeleton.
+fn plan_after_editing_vfs(file: &str, edit: impl Fn(&mut VirtualFinger)) -> (GraspPlan, SkeletonModel) {
+    let scene = load(file);
+    let mut sim = Simulation::new(&scene);
+    sim.world
+        .run_system_once(grasp::systems::infer_rules::infer_rules)
+        .unwrap();
+    for mut vf in sim.world.query::<&mut VirtualFinger>().iter_mut(&mut sim.world) {
+        edit(&mut vf);
+    }
+    sim.step();
+    let (plan, skel) = sim.world.query::<(&GraspPlan, &Skeleton)>().single(&sim.world).unwrap();
+    (plan.clone(), (*skel.model).clone())
+}
+
+#[test]
+fn editing_a_virtual_finger_changes_what_the_hand_closes() {
+    // Pad: VF2 cut down to the index alone; the pinch and the closing follow.
+    let (plan, _) = plan_after_editing_vfs("move_glass.ron", |vf| {
+        if vf.role == VfRole::Vf2 {
+            vf.members.retain(|m| *m == VfMember::Digit(Digit::Index));
+        }
+    });
+    assert_eq!(plan.closing, [Digit::Thumb, Digit::Index]);
+    let geometry = &plan.pinch.as_ref().unwrap().geometry;
+    assert_eq!(geometry.vf2.len(), 1);
+    assert_eq!(geometry.vf2[0].digit, Digit::Index);
+    // Palm: VF3 is the thumb; emptied, the thumb neither shapes nor closes.
+    let (plan, model) = plan_after_editing_vfs("lift_steel_cylinder.ron", |_| {});
+    assert_eq!(
+        plan.closing[..],
+        [Digit::Index, Digit::Middle, Digit::Ring, Digit::Little, Digit::Thumb]
+    );
+    let thumb_shapes = |plan: &GraspPlan| {
+        plan.preshape
+            .iter()
+            .any(|&(i, _)| model.digit_of_dof(i) == Some(Digit::Thumb))
+    };
+    assert!(thumb_shapes(&plan));
+    let (plan, _) = plan_after_editing_vfs("lift_steel_cylinder.ron", |vf| {
+        if vf.role == VfRole::Vf3 {
+            vf.members.clear();
+        }
+    });
+    assert_eq!(
+        plan.closing[..],
+        [Digit::Index, Digit::Middle, Digit::Ring, Digit::Little]
+    );
+    assert!(!thumb_shapes(&plan));
 }
 
 #[test]
@@ -294,5 +344,23 @@ fn a_small_cube_is_picked_off_the_table_by_a_tripod() {
         "cube_pad_by_quarters",
         "tripod",
         &["index", "middle"],
+    );
+}
+
+#[test]
+fn a_glass_wider_than_the_pinch_can_open_fails_too_wide_and_says_why() {
+    // 100 mm across: the rules still choose a pad grasp (precision, under
+    // 0.10 m), but no posture's pinch path opens that wide.
+    let text = std::fs::read_to_string(common::scene_path("move_glass.ron"))
+        .unwrap()
+        .replace("radius_m: 0.021", "radius_m: 0.05");
+    let (_, report) = run(&load_text(&text));
+    let h = hand(&report, "right");
+    assert_eq!(h.opposition, "pad");
+    assert_eq!(h.outcome, "too_wide", "{}", h.reason);
+    assert!(h.reason.contains("widest pinch"), "{}", h.reason);
+    assert!(
+        h.contacts.iter().all(|c| c.distance_m > TOUCH_M),
+        "nothing closed on it"
     );
 }

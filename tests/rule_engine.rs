@@ -4,7 +4,9 @@
 //! rejected with file:line:column or the field, from the command line too.
 
 use grasp::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
-use grasp::knowledge::{KnowledgeBase, Level, ObjectFacts, ShapeSpec, TaskQuery, VfMapping, vf2_fingers};
+use grasp::knowledge::{
+    KnowledgeBase, Level, ObjectFacts, Opposition, ShapeSpec, TaskQuery, ThumbPosture, VfMapping, vf2_fingers,
+};
 use grasp::posture::PostureLibrary;
 use grasp::skeleton::{Digit, Side};
 use std::process::Command;
@@ -58,6 +60,100 @@ fn every_catalogue_task_gives_its_expected_grasp() {
         assert_eq!(inf.posture, e.posture, "{name}: posture ({})", inf.rule);
         assert!(inf.assumptions.is_empty(), "{name}: nothing to assume");
         assert!(!goal.source.is_empty(), "{name}: expected grasp has a source");
+    }
+}
+
+/// The grasps the sources give for the catalogue (thesis, MacKenzie &
+/// Iberall, Feix et al., Cutkosky), written here independently of the
+/// knowledge base's own `expected` entries: (task, opposition, thumb, VF2, posture).
+const SOURCES: [(&str, Opposition, ThumbPosture, &[Digit], &str); 10] = [
+    (
+        "lift_steel_cylinder",
+        Opposition::Palm,
+        ThumbPosture::Abducted,
+        &Digit::FINGERS,
+        "power_thumb_abducted",
+    ),
+    (
+        "drink_from_glass",
+        Opposition::Palm,
+        ThumbPosture::Abducted,
+        &Digit::FINGERS,
+        "power_thumb_abducted",
+    ),
+    (
+        "move_glass",
+        Opposition::Pad,
+        ThumbPosture::Abducted,
+        &[Digit::Index, Digit::Middle],
+        "prismatic_3",
+    ),
+    (
+        "lift_large_glass",
+        Opposition::Pad,
+        ThumbPosture::Abducted,
+        &[Digit::Index, Digit::Middle, Digit::Ring],
+        "prismatic_4",
+    ),
+    (
+        "pick_up_coin",
+        Opposition::Pad,
+        ThumbPosture::Abducted,
+        &[Digit::Index],
+        "tip_pinch",
+    ),
+    (
+        "pick_up_pencil",
+        Opposition::Pad,
+        ThumbPosture::Abducted,
+        &[Digit::Index],
+        "tip_pinch",
+    ),
+    (
+        "pick_up_small_cube",
+        Opposition::Pad,
+        ThumbPosture::Abducted,
+        &[Digit::Index, Digit::Middle],
+        "tripod",
+    ),
+    (
+        "lift_heavy_box",
+        Opposition::Palm,
+        ThumbPosture::Abducted,
+        &Digit::FINGERS,
+        "power_thumb_abducted",
+    ),
+    (
+        "turn_key",
+        Opposition::Side,
+        ThumbPosture::Adducted,
+        &[Digit::Index],
+        "lateral_pinch",
+    ),
+    (
+        "hold_hammer",
+        Opposition::Palm,
+        ThumbPosture::Adducted,
+        &Digit::FINGERS,
+        "power_thumb_adducted",
+    ),
+];
+
+#[test]
+fn the_rules_give_what_the_sources_say_for_each_catalogue_task() {
+    let kb = KnowledgeBase::default_base();
+    for (name, opposition, thumb, vf2, posture) in SOURCES {
+        let goal = kb.task(name).unwrap_or_else(|| panic!("{name} missing"));
+        let facts = ObjectFacts::of(&goal.object.shape, goal.object.mass_kg, goal.object.material.clone());
+        let task = TaskQuery {
+            force: Some(goal.force),
+            precision: Some(goal.precision),
+        };
+        let inf = kb.infer(&facts, &task, palm_width()).unwrap();
+        assert_eq!(inf.decision.opposition, opposition, "{name}");
+        assert_eq!(inf.decision.grasp.thumb(), thumb, "{name}");
+        assert_eq!(inf.vf2, vf2, "{name}");
+        assert_eq!(inf.posture, posture, "{name}");
     }
 }
 
