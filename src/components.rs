@@ -27,6 +27,8 @@ pub struct Hand {
     pub object: Entity,
     /// Start wrist pose, world: palm down on the table (thesis section 3.3).
     pub start: Pose,
+    /// Control points of an edited reach path, world (empty: the parabola).
+    pub path: Vec<Vec3>,
 }
 
 /// The hand's kinematic description and its spawned entities, by model index.

@@ -42,6 +42,9 @@ pub enum TaskSpec {
     Attributes(TaskQuery),
 }
 
+/// Most control points an edited reach path may have.
+pub const MAX_PATH_POINTS: usize = 32;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandSpec {
@@ -66,6 +69,11 @@ pub struct HandSpec {
     /// Heading of the fingers in the start posture, degrees about +y from +x.
     #[serde(default)]
     pub start_yaw_deg: f32,
+    /// Control points of the reach path (world, metres; the thesis's spline
+    /// editor): the wrist goes from its start through each in turn to the
+    /// pre-grasp point, then straight in. Empty: the default parabola.
+    #[serde(default)]
+    pub path_m: Vec<(f32, f32, f32)>,
     /// Name of the object to grasp.
     pub object: String,
     pub task: TaskSpec,
@@ -130,6 +138,8 @@ pub struct SceneHand {
     pub start_xz: (f32, f32),
     /// Start heading, radians about +y.
     pub start_yaw: f32,
+    /// Control points of an edited reach path, world (empty: the parabola).
+    pub path: Vec<Vec3>,
     /// Index into `Scene::objects`.
     pub object: usize,
     pub task: TaskQuery,
@@ -380,6 +390,24 @@ impl Scene {
             c.finite(&f("facing_deg"), &[h.facing_deg])?;
             c.finite(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
             c.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
+            if h.path_m.len() > MAX_PATH_POINTS {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("path_m"),
+                    format!("at most {MAX_PATH_POINTS} control points, got {}", h.path_m.len()),
+                ));
+            }
+            for (k, &(x, y, z)) in h.path_m.iter().enumerate() {
+                let field = f(&format!("path_m[{k}]"));
+                c.finite(&field, &[x, y, z])?;
+                if y <= 0.0 {
+                    return Err(GraspError::invalid(
+                        origin,
+                        field,
+                        format!("a control point must be above the table top (y > 0), got y = {y}"),
+                    ));
+                }
+            }
             let object = objects.iter().position(|o| o.name == h.object).ok_or_else(|| {
                 GraspError::invalid(
                     origin,
@@ -415,6 +443,7 @@ impl Scene {
                 base: Pose::new(Vec3::new(sx, sy, sz), Quat::from_rotation_y(h.facing_deg.to_radians())),
                 start_xz: h.start_m,
                 start_yaw: h.start_yaw_deg.to_radians(),
+                path: h.path_m.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect(),
                 object,
                 task,
                 goal,

@@ -10,7 +10,7 @@ use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Format version written by this build.
-pub const SEQUENCE_VERSION: u32 = 1;
+pub const SEQUENCE_VERSION: u32 = 2;
 
 /// A resampling grid time this close to the last keyframe merges with it, seconds.
 pub const RESAMPLE_MERGE_S: f32 = 1e-4;
@@ -46,6 +46,9 @@ pub struct Sequence {
     pub base: Pose,
     pub skeleton: SkeletonModel,
     pub objects: Vec<SequenceObject>,
+    /// Control points of an edited reach path, world, metres (empty: the
+    /// default parabola).
+    pub path: Vec<Vec3>,
     pub keyframes: Vec<Keyframe>,
 }
 
@@ -198,6 +201,7 @@ impl Sequence {
             base: self.base,
             skeleton: self.skeleton.clone(),
             objects: self.objects.clone(),
+            path: self.path.clone(),
             keyframes,
         }
     }

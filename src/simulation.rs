@@ -88,6 +88,7 @@ impl Simulation {
                             base: h.base,
                             object: objects[h.object],
                             start,
+                            path: h.path.clone(),
                         },
                         Task {
                             attributes: h.task,
@@ -321,6 +322,7 @@ impl Simulation {
                             shape: object.shape,
                             pose: opose.0,
                         }],
+                        path: hand.path.clone(),
                         keyframes: rec.keyframes.clone(),
                     },
                 ))

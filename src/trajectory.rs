@@ -143,46 +143,61 @@ impl Trajectory {
                 tangent: d_du / s_p,
             }
         };
-        let mut knots: Vec<Knot> = [0.0, 0.5 * u_star, u_star, 0.5 * (u_star + 1.0), 1.0]
+        let knots: Vec<Knot> = [0.0, 0.5 * u_star, u_star, 0.5 * (u_star + 1.0), 1.0]
             .into_iter()
             .map(at)
             .collect();
+        Ok(Trajectory::then_approach(knots, s_p, spec, h))
+    }
+
+    /// The thesis's spline editor: from `start` through each of `controls`
+    /// to the pre-grasp point (a Catmull-Rom spline, s by chord length), then
+    /// the straight approach.
+    pub fn edited(spec: &ReachSpec, controls: &[Vec3]) -> Trajectory {
+        let p1 = spec.end.translation - spec.approach_dir * spec.approach_distance;
+        let mut points = vec![spec.start.translation];
+        points.extend_from_slice(controls);
+        points.push(p1);
+        let chord: f32 = points.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+        let s_p = chord / (chord + spec.approach_distance);
+        let knots = Spline::through_points(&points)
+            .knots
+            .into_iter()
+            .map(|k| Knot {
+                s: k.s * s_p,
+                position: k.position,
+                tangent: k.tangent / s_p,
+            })
+            .collect();
+        let apex = points.iter().fold(f32::MIN, |m, p| m.max(p.y));
+        Trajectory::then_approach(knots, s_p, spec, apex)
+    }
+
+    /// A path whose `knots` cover s in [0, s_p], then the straight approach.
+    fn then_approach(mut knots: Vec<Knot>, s_p: f32, spec: &ReachSpec, apex_height: f32) -> Trajectory {
         if spec.approach_distance > 1e-6 {
             let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
             // The hand comes to rest at the pre-grasp point (the low-velocity
-            // phase before the grasp): with a zero tangent there, the parabola
-            // stays in its vertical plane and the approach leg is a straight
+            // phase before the grasp): with a zero tangent there, the path
+            // before it keeps its shape and the approach leg is a straight
             // line along the approach, neither bulging nor dipping below it.
             if let Some(last) = knots.last_mut() {
                 last.tangent = Vec3::ZERO;
             }
             knots.push(Knot {
                 s: 1.0,
-                position: p_end,
+                position: spec.end.translation,
                 tangent: dir,
             });
         }
-        Ok(Trajectory {
+        Trajectory {
             spline: Spline { knots },
             start_rotation: spec.start.rotation,
             end_rotation: spec.end.rotation,
             rotation_done_s: s_p * 0.85,
             approach_s: if spec.approach_distance > 1e-6 { s_p } else { 1.0 },
             duration: spec.duration,
-            apex_height: h,
-        })
-    }
-
-    /// A path through user-edited control points (the thesis's spline editor).
-    pub fn through(points: &[Vec3], start_rotation: Quat, end_rotation: Quat, duration: f32) -> Trajectory {
-        Trajectory {
-            spline: Spline::through_points(points),
-            start_rotation,
-            end_rotation,
-            rotation_done_s: 0.85,
-            approach_s: 1.0,
-            duration,
-            apex_height: points.iter().fold(f32::MIN, |m, p| m.max(p.y)),
+            apex_height,
         }
     }
 

@@ -196,12 +196,16 @@ pub fn search_opposition(
             approach_dir: -found.face_normal,
             duration: clock.reach_s,
         };
-        let trajectory = match Trajectory::reach(&spec) {
-            Ok(t) => t,
-            Err(e) => {
-                *phase = fail(FailureKind::Unreachable, format!("reach path: {e}"));
-                continue;
+        let trajectory = if hand.path.is_empty() {
+            match Trajectory::reach(&spec) {
+                Ok(t) => t,
+                Err(e) => {
+                    *phase = fail(FailureKind::Unreachable, format!("reach path: {e}"));
+                    continue;
+                }
             }
+        } else {
+            Trajectory::edited(&spec, &hand.path)
         };
         // Every digit of the virtual fingers closes.
         let mut closing: Vec<Digit> = Vec::new();

@@ -175,7 +175,8 @@ fn the_cli_samples_and_stretches_sequence_files() {
 #[test]
 fn a_sequence_of_another_version_or_malformed_names_file_line_and_column() {
     let text = demo_sequence().to_ron();
-    let other = text.replacen("version: 1,", "version: 9,", 1);
+    let current = format!("version: {},", grasp::sequence::SEQUENCE_VERSION);
+    let other = text.replacen(&current, "version: 9,", 1);
     assert_ne!(other, text);
     let err = Sequence::from_ron(&other, "old.seq.ron").unwrap_err().to_string();
     let line = other.lines().position(|l| l.contains("version: 9")).unwrap() + 1;
