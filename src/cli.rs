@@ -55,6 +55,9 @@ pub enum Command {
         /// Also write report.json.
         #[arg(long)]
         json: bool,
+        /// Also write DIR/scene.glb: every hand and object, animated (glTF 2.0).
+        #[arg(long)]
+        gltf: bool,
         #[command(flatten)]
         libs: LibraryArgs,
     },
@@ -70,6 +73,16 @@ pub enum Command {
         scene: PathBuf,
         #[command(flatten)]
         libs: LibraryArgs,
+    },
+    /// Export sequences for other tools: FILE.glb (glTF 2.0 binary: meshes,
+    /// joint hierarchy, one animation; several sequences share one scene).
+    Export {
+        /// Sequence files (`<hand>.seq.ron`).
+        #[arg(required = true)]
+        seqs: Vec<PathBuf>,
+        /// Output file; its extension picks the format.
+        #[arg(short, long)]
+        out: PathBuf,
     },
     /// Print a sequence's state at a time (interpolated between keyframes).
     Sample {
@@ -299,13 +312,19 @@ pub fn explain(scene: &Scene) -> String {
     out
 }
 
-/// Runs a scene and writes DIR/report.ron (+ .json) and DIR/<hand>.seq.ron.
-pub fn run_scene(scene: &Scene, out: &Path, json: bool) -> Result<crate::report::Report, GraspError> {
+/// Runs a scene and writes DIR/report.ron (+ .json), DIR/<hand>.seq.ron
+/// (+ DIR/scene.glb).
+pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<crate::report::Report, GraspError> {
     let mut sim = Simulation::new(scene);
     sim.run();
     let report = sim.report();
-    for (name, seq) in sim.sequences() {
+    let sequences = sim.sequences();
+    for (name, seq) in &sequences {
         write_atomic(&out.join(format!("{name}.seq.ron")), seq.to_ron().as_bytes())?;
+    }
+    if gltf && !sequences.is_empty() {
+        let all: Vec<&Sequence> = sequences.iter().map(|(_, s)| s).collect();
+        write_atomic(&out.join("scene.glb"), &crate::export::to_glb(&all))?;
     }
     if json {
         write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
@@ -317,7 +336,13 @@ pub fn run_scene(scene: &Scene, out: &Path, json: bool) -> Result<crate::report:
 /// Entry point; returns the process exit code.
 pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
     match cli.command {
-        Command::Run { scene, out, json, libs } => {
+        Command::Run {
+            scene,
+            out,
+            json,
+            gltf,
+            libs,
+        } => {
             let scene = match scene {
                 Some(p) => load_scene_with(&p, &libs)?,
                 None => {
@@ -326,9 +351,26 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                     Scene::from_ron(DEMO_SCENE, DEMO_SCENE_NAME, l)?
                 }
             };
-            let report = run_scene(&scene, &out, json)?;
+            let report = run_scene(&scene, &out, json, gltf)?;
             print!("{}", report.table());
             println!("wrote {}", out.join("report.ron").display());
+            Ok(0)
+        }
+        Command::Export { seqs, out } => {
+            let sequences = seqs.iter().map(|p| load_sequence(p)).collect::<Result<Vec<_>, _>>()?;
+            let all: Vec<&Sequence> = sequences.iter().collect();
+            let bytes = match out.extension().and_then(|e| e.to_str()) {
+                Some("glb") => crate::export::to_glb(&all),
+                _ => {
+                    return Err(GraspError::invalid(
+                        "command line",
+                        "--out",
+                        format!("{}: the extension must be .glb", out.display()),
+                    ));
+                }
+            };
+            write_atomic(&out, &bytes)?;
+            println!("wrote {} ({} bytes)", out.display(), bytes.len());
             Ok(0)
         }
         Command::Sample { seq, time, json } => {

@@ -5,6 +5,7 @@ pub mod anthropometry;
 pub mod components;
 pub mod contact;
 pub mod error;
+pub mod export;
 pub mod hand_model;
 pub mod ik;
 pub mod knowledge;

@@ -21,13 +21,14 @@ fn same_scene_same_bytes() {
     let mut outs = Vec::new();
     for k in 0..2 {
         let out = dir.join(format!("run{k}"));
-        grasp::cli::run_scene(&scene, &out, true).unwrap();
+        grasp::cli::run_scene(&scene, &out, true, true).unwrap();
         let read = |f: &str| std::fs::read(out.join(f)).unwrap();
         outs.push([
             read("report.ron"),
             read("report.json"),
             read("right.seq.ron"),
             read("left_small.seq.ron"),
+            read("scene.glb"),
         ]);
     }
     assert!(outs[0] == outs[1], "outputs differ between runs");
@@ -42,7 +43,7 @@ fn same_scene_same_bytes() {
         let runs: Vec<[Vec<u8>; 2]> = (0..2)
             .map(|k| {
                 let out = dir.join(format!("{name}-{k}"));
-                grasp::cli::run_scene(&scene, &out, false).unwrap();
+                grasp::cli::run_scene(&scene, &out, false, false).unwrap();
                 [
                     std::fs::read(out.join("report.ron")).unwrap(),
                     std::fs::read(out.join("right.seq.ron")).unwrap(),
