@@ -75,7 +75,8 @@ pub enum Command {
         libs: LibraryArgs,
     },
     /// Export sequences for other tools: FILE.glb (glTF 2.0 binary: meshes,
-    /// joint hierarchy, one animation; several sequences share one scene).
+    /// joint hierarchy, one animation; several sequences share one scene) or
+    /// FILE.bvh (motion capture; one sequence).
     Export {
         /// Sequence files (`<hand>.seq.ron`).
         #[arg(required = true)]
@@ -359,13 +360,21 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
         Command::Export { seqs, out } => {
             let sequences = seqs.iter().map(|p| load_sequence(p)).collect::<Result<Vec<_>, _>>()?;
             let all: Vec<&Sequence> = sequences.iter().collect();
-            let bytes = match out.extension().and_then(|e| e.to_str()) {
-                Some("glb") => crate::export::to_glb(&all),
+            let bytes = match (out.extension().and_then(|e| e.to_str()), all.as_slice()) {
+                (Some("glb"), _) => crate::export::to_glb(&all),
+                (Some("bvh"), [one]) => crate::export::to_bvh(one).into_bytes(),
+                (Some("bvh"), _) => {
+                    return Err(GraspError::invalid(
+                        "command line",
+                        "SEQ",
+                        "a BVH file holds one skeleton: give one sequence",
+                    ));
+                }
                 _ => {
                     return Err(GraspError::invalid(
                         "command line",
                         "--out",
-                        format!("{}: the extension must be .glb", out.display()),
+                        format!("{}: the extension must be .glb or .bvh", out.display()),
                     ));
                 }
             };

@@ -170,29 +170,88 @@ fn the_glb_passes_the_khronos_validator_and_ends_where_the_engine_does() {
 #[test]
 fn the_cli_exports_a_sequence_and_run_writes_the_scene_glb() {
     let dir = temp_dir("cli");
-    let bin = env!("CARGO_BIN_EXE_grasp");
-    let out = Command::new(bin)
-        .args(["run", "-o", dir.to_str().unwrap(), "--gltf"])
-        .output()
-        .unwrap();
+    let grasp = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_grasp")).args(args).output().unwrap();
+    let out = grasp(&["run", "-o", dir.to_str().unwrap(), "--gltf"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let scene_glb = std::fs::read(dir.join("scene.glb")).unwrap();
     assert_eq!(&scene_glb[..4], b"glTF");
     let seq = dir.join("right.seq.ron");
     let exported = dir.join("right.glb");
-    let out = Command::new(bin)
-        .args(["export", seq.to_str().unwrap(), "-o", exported.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = grasp(&["export", seq.to_str().unwrap(), "-o", exported.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read(&exported).unwrap(), scene_glb, "one hand: the same file");
+    let bvh = dir.join("right.bvh");
+    let out = grasp(&["export", seq.to_str().unwrap(), "-o", bvh.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        std::fs::read_to_string(&bvh)
+            .unwrap()
+            .starts_with("HIERARCHY\nROOT right")
+    );
+    // Two skeletons do not fit one BVH file.
+    let two = dir.join("two.bvh");
+    let out = grasp(&[
+        "export",
+        seq.to_str().unwrap(),
+        seq.to_str().unwrap(),
+        "-o",
+        two.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!two.exists());
     // An unknown format is refused by name and nothing is written.
     let bad = dir.join("right.fbx");
-    let out = Command::new(bin)
-        .args(["export", seq.to_str().unwrap(), "-o", bad.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = grasp(&["export", seq.to_str().unwrap(), "-o", bad.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
     assert!(!bad.exists());
+}
+
+#[test]
+fn the_bvh_parses_back_with_the_same_joints_frames_and_end_pose() {
+    for file in ["lift_steel_cylinder.ron", "turn_key.ron"] {
+        let (sim, _) = run(&load(file));
+        let (_, seq) = sim.sequences().into_iter().next().unwrap();
+        let text = grasp::export::to_bvh(&seq);
+        let bvh = bvh_anim::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let m = &seq.skeleton;
+        assert_eq!(
+            bvh.joints().count(),
+            m.joints.len() + 1,
+            "{file}: the root and every joint"
+        );
+        assert_eq!(
+            bvh.frames().count(),
+            seq.keyframes.len(),
+            "{file}: a frame per keyframe"
+        );
+        let dt = seq.keyframes[1].time - seq.keyframes[0].time;
+        assert!((bvh.frame_time().as_secs_f32() - dt).abs() < 1e-5);
+        // The last frame's rotations are the last keyframe's, within 0.1 degree.
+        let last = seq.keyframes.last().unwrap();
+        let frame = bvh.frames().last().unwrap();
+        for joint in bvh.joints().skip(1) {
+            let name = joint.data().name().to_string();
+            let j = m
+                .joint_index(&name)
+                .unwrap_or_else(|| panic!("{file}: unknown joint {name}"));
+            let ch = joint.data().channels();
+            assert_eq!(ch.len(), 3);
+            let deg = |k: usize| frame.get(&ch[k]).unwrap().to_radians();
+            let got = Quat::from_euler(glam::EulerRot::ZXY, deg(0), deg(1), deg(2));
+            let want = m.joints[j].local_pose(m.joint_angles(j, &last.angles)).rotation;
+            let off = got.angle_between(want).to_degrees();
+            assert!(off <= 0.1, "{file} {name}: {off} degrees off");
+            // Offsets as in the skeleton.
+            let o = joint.data().offset();
+            assert!((Vec3::new(o.x, o.y, o.z) - m.joints[j].offset).length() < 1e-5);
+        }
+        // The root carries the shoulder position.
+        let root = bvh.joints().next().unwrap();
+        let p: Vec<f32> = root.data().channels()[..3]
+            .iter()
+            .map(|c| *frame.get(c).unwrap())
+            .collect();
+        assert!((Vec3::from_slice(&p) - last.root_translation).length() < 1e-5);
+    }
 }
