@@ -85,6 +85,26 @@ pub enum Command {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Draw a sequence as a PNG: front, side and top views at one time
+    /// (default: the end) or a strip of frames spread over the whole sequence.
+    Render {
+        seq: PathBuf,
+        /// Output PNG file.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// The time to draw, seconds (clamped to the sequence).
+        #[arg(long, conflicts_with = "strip")]
+        time: Option<f32>,
+        /// Draw N frames, evenly spaced from the start to the end.
+        #[arg(long)]
+        strip: Option<usize>,
+        /// Picture width, pixels (default 600 per frame).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Picture height, pixels (default 1200: front, side and top views, one above the other).
+        #[arg(long)]
+        height: Option<u32>,
+    },
     /// Print a sequence's state at a time (interpolated between keyframes).
     Sample {
         /// Sequence file (`<hand>.seq.ron`).
@@ -380,6 +400,49 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             };
             write_atomic(&out, &bytes)?;
             println!("wrote {} ({} bytes)", out.display(), bytes.len());
+            Ok(0)
+        }
+        Command::Render {
+            seq,
+            out,
+            time,
+            strip,
+            width,
+            height,
+        } => {
+            let sequence = load_sequence(&seq)?;
+            let times: Vec<f32> = match (time, strip) {
+                (Some(t), _) if !t.is_finite() => {
+                    return Err(GraspError::invalid(
+                        "command line",
+                        "--time",
+                        format!("must be a number of seconds, got {t}"),
+                    ));
+                }
+                (Some(t), _) => vec![t],
+                (None, Some(n)) => {
+                    let (start, end) = (sequence.keyframes[0].time, sequence.duration());
+                    (0..n)
+                        .map(|k| {
+                            if n > 1 {
+                                start + (end - start) * k as f32 / (n - 1) as f32
+                            } else {
+                                end
+                            }
+                        })
+                        .collect()
+                }
+                (None, None) => vec![sequence.duration()],
+            };
+            let opts = crate::render::RenderOptions {
+                width: width.unwrap_or(600 * times.len() as u32),
+                height: height.unwrap_or(1200),
+                times,
+            };
+            let picture = crate::render::render(&sequence, &opts)
+                .map_err(|e| GraspError::invalid("command line", "--strip/--width/--height", e.to_string()))?;
+            write_atomic(&out, &picture.png())?;
+            println!("wrote {} ({} x {})", out.display(), opts.width, opts.height);
             Ok(0)
         }
         Command::Sample { seq, time, json } => {

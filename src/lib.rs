@@ -13,6 +13,7 @@ pub mod opposition;
 pub mod pose;
 pub mod posture;
 pub mod precision;
+pub mod render;
 pub mod report;
 pub mod scene;
 pub mod sequence;
