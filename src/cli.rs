@@ -55,7 +55,7 @@ pub enum Command {
         /// Also write report.json.
         #[arg(long)]
         json: bool,
-        /// Also write DIR/scene.glb: every hand and object, animated (glTF 2.0).
+        /// Also write DIR/scene.glb: every hand that moved and every object, animated (glTF 2.0).
         #[arg(long)]
         gltf: bool,
         #[command(flatten)]
@@ -93,7 +93,7 @@ pub enum Command {
         #[arg(short, long)]
         out: PathBuf,
         /// The time to draw, seconds (clamped to the sequence).
-        #[arg(long, conflicts_with = "strip")]
+        #[arg(long, conflicts_with = "strip", allow_negative_numbers = true)]
         time: Option<f32>,
         /// Draw N frames, evenly spaced from the start to the end.
         #[arg(long)]
@@ -110,7 +110,7 @@ pub enum Command {
         /// Sequence file (`<hand>.seq.ron`).
         seq: PathBuf,
         /// Seconds; clamped to the sequence's span.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         time: f32,
         /// Print JSON instead of a table.
         #[arg(long)]
@@ -135,15 +135,7 @@ pub enum Command {
 /// Reads a sequence file.
 pub fn load_sequence(path: &Path) -> Result<Sequence, GraspError> {
     let origin = path.display().to_string();
-    let seq = Sequence::from_ron(&read(path)?, &origin)?;
-    if seq.keyframes.is_empty() {
-        return Err(GraspError::invalid(
-            &origin,
-            "keyframes",
-            "must hold at least one keyframe",
-        ));
-    }
-    Ok(seq)
+    Sequence::from_ron(&read(path)?, &origin)
 }
 
 /// A sequence's state at one time, by joint, for people and JSON.
@@ -420,6 +412,13 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                     ));
                 }
                 (Some(t), _) => vec![t],
+                (None, Some(n)) if n == 0 || n > crate::render::MAX_FRAMES => {
+                    return Err(GraspError::invalid(
+                        "command line",
+                        "--strip",
+                        format!("must be 1 to {} frames, got {n}", crate::render::MAX_FRAMES),
+                    ));
+                }
                 (None, Some(n)) => {
                     let (start, end) = (sequence.keyframes[0].time, sequence.duration());
                     (0..n)
@@ -440,7 +439,7 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                 times,
             };
             let picture = crate::render::render(&sequence, &opts)
-                .map_err(|e| GraspError::invalid("command line", "--strip/--width/--height", e.to_string()))?;
+                .map_err(|e| GraspError::invalid("command line", "--width/--height", e.to_string()))?;
             write_atomic(&out, &picture.png())?;
             println!("wrote {} ({} x {})", out.display(), opts.width, opts.height);
             Ok(0)

@@ -250,6 +250,9 @@ pub struct Recording {
     pub min_table_clearance_m: f32,
     /// DOFs outside their limits, summed over keyframes.
     pub joint_limit_violations: usize,
+    /// For an edited reach path: the closest the wrist came to each control
+    /// point at any tick, metres.
+    pub path_miss_m: Vec<f32>,
 }
 
 impl Default for Recording {
@@ -259,6 +262,7 @@ impl Default for Recording {
             max_penetration_m: 0.0,
             min_table_clearance_m: f32::INFINITY,
             joint_limit_violations: 0,
+            path_miss_m: Vec::new(),
         }
     }
 }

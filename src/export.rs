@@ -469,8 +469,8 @@ pub const BVH_DEFAULT_FPS: f32 = 30.0;
 /// The sequence as BVH: a ROOT at the shoulder frame (position and rotation
 /// channels) and a JOINT per skeleton joint with its offset and Z, X, Y
 /// rotation channels (degrees; the joint's whole local rotation, rest and
-/// DOFs), an End Site at each fingertip; frames at the sequence's keyframe
-/// interval, the last one at its end. Metres.
+/// DOFs), an End Site at each fingertip; evenly spaced frames about the
+/// sequence's keyframe interval, the first and last at its ends. Metres.
 pub fn to_bvh(seq: &Sequence) -> String {
     use std::fmt::Write;
     let m = &seq.skeleton;
@@ -516,12 +516,15 @@ pub fn to_bvh(seq: &Sequence) -> String {
     }
     out.push_str("}\n");
 
-    let frame_time = match seq.keyframes.get(1) {
+    // BVH frames are evenly spaced: about the first keyframe interval, set
+    // so the last frame falls exactly on the sequence's end.
+    let step = match seq.keyframes.get(1) {
         Some(k) if k.time > first.time => k.time - first.time,
         _ => 1.0 / BVH_DEFAULT_FPS,
     };
     let span = seq.duration() - first.time;
-    let frames = (span / frame_time).round() as usize + 1;
+    let frames = (span / step).round().max(1.0) as usize + 1;
+    let frame_time = if span > 0.0 { span / (frames - 1) as f32 } else { step };
     let _ = writeln!(out, "MOTION\nFrames: {frames}\nFrame Time: {frame_time:.6}");
     let zxy = |q: Quat| {
         let (z, x, y) = q.to_euler(glam::EulerRot::ZXY);

@@ -28,6 +28,10 @@ pub const UPPER_ARM_RADIUS_M: f32 = 0.04;
 pub const FOREARM_RADIUS_M: f32 = 0.03;
 /// Share of each panel left as margin around the drawing.
 pub const MARGIN: f32 = 0.08;
+/// Most frames in a strip, smallest panel side and largest picture side, pixels.
+pub const MAX_FRAMES: usize = 64;
+pub const MIN_PANEL_PX: u32 = 16;
+pub const MAX_SIDE_PX: u32 = 8192;
 
 /// Which way a panel looks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,15 +105,6 @@ pub struct Picture {
 impl Picture {
     pub fn png(&self) -> Vec<u8> {
         self.pixmap.encode_png().expect("PNG encodes in memory")
-    }
-
-    /// The colour (RGB) at an image pixel, or None outside the image.
-    pub fn rgb(&self, p: Vec2) -> Option<[u8; 3]> {
-        if p.x < 0.0 || p.y < 0.0 {
-            return None;
-        }
-        let c = self.pixmap.pixel(p.x as u32, p.y as u32)?.demultiply();
-        Some([c.red(), c.green(), c.blue()])
     }
 }
 
@@ -225,10 +220,7 @@ fn convex_hull(mut pts: Vec<Vec2>) -> Vec<Vec2> {
 /// The hand, arm and objects of a sequence at time `t`.
 fn solids(seq: &Sequence, t: f32, sphere: &[Vec3]) -> Vec<Solid> {
     let m = &seq.skeleton;
-    let s = seq.sample(t);
-    let base = Pose::new(s.root_translation, seq.base.rotation);
-    let mut poses = Vec::with_capacity(m.joints.len());
-    m.joint_poses(&base, &s.angles, &mut poses);
+    let poses = seq.joint_poses_at(t);
     let mut out: Vec<Solid> = seq
         .objects
         .iter()
@@ -262,9 +254,16 @@ fn solids(seq: &Sequence, t: f32, sphere: &[Vec3]) -> Vec<Solid> {
 /// Why a picture cannot be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RenderError {
-    #[error("the picture must be 1 to 8192 pixels each way, got {width} x {height}")]
-    Size { width: u32, height: u32 },
-    #[error("a strip needs 1 to 64 frames, got {0}")]
+    #[error(
+        "the picture must be {min_width} to {MAX_SIDE_PX} pixels wide and {min_height} to {MAX_SIDE_PX} high ({MIN_PANEL_PX} per panel), got {width} x {height}"
+    )]
+    Size {
+        width: u32,
+        height: u32,
+        min_width: u32,
+        min_height: u32,
+    },
+    #[error("a strip needs 1 to {MAX_FRAMES} frames, got {0}")]
     Frames(usize),
     #[error("the sequence has no keyframes")]
     Empty,
@@ -279,17 +278,23 @@ fn rgb(c: [u8; 3]) -> Color {
 /// everything drawn).
 pub fn render(seq: &Sequence, opts: &RenderOptions) -> Result<Picture, RenderError> {
     let (w, h) = (opts.width, opts.height);
-    if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
-        return Err(RenderError::Size { width: w, height: h });
-    }
     let n = opts.times.len();
-    if !(1..=64).contains(&n) {
+    if !(1..=MAX_FRAMES).contains(&n) {
         return Err(RenderError::Frames(n));
+    }
+    let rows = View::ALL.len() as u32;
+    if !(MIN_PANEL_PX * n as u32..=MAX_SIDE_PX).contains(&w) || !(MIN_PANEL_PX * rows..=MAX_SIDE_PX).contains(&h) {
+        return Err(RenderError::Size {
+            width: w,
+            height: h,
+            min_width: MIN_PANEL_PX * n as u32,
+            min_height: MIN_PANEL_PX * rows,
+        });
     }
     if seq.keyframes.is_empty() {
         return Err(RenderError::Empty);
     }
-    let mut pixmap = Pixmap::new(w, h).ok_or(RenderError::Size { width: w, height: h })?;
+    let mut pixmap = Pixmap::new(w, h).expect("a picture within the checked size");
     pixmap.fill(rgb(BACKGROUND_RGB));
     let sphere = unit_sphere_points();
     let frames: Vec<Vec<Solid>> = opts.times.iter().map(|&t| solids(seq, t, &sphere)).collect();

@@ -52,6 +52,9 @@ pub struct HandReport {
     pub vf2: Vec<String>,
     /// The thumb in palm opposition; empty for pad and side.
     pub vf3: Vec<String>,
+    /// For an edited reach path: the farthest any control point was from the
+    /// wrist's closest pass, metres (None for the default parabola).
+    pub path_miss_m: Option<f32>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub rule_trace: Vec<String>,

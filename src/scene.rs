@@ -407,6 +407,17 @@ impl Scene {
                         format!("a control point must be above the table top (y > 0), got y = {y}"),
                     ));
                 }
+                let reach = arm.upper_arm + arm.forearm;
+                let from_shoulder = (Vec3::new(x, y, z) - Vec3::new(sx, sy, sz)).length();
+                if from_shoulder > reach {
+                    return Err(GraspError::invalid(
+                        origin,
+                        field,
+                        format!(
+                            "({x}, {y}, {z}) is {from_shoulder:.3} m from the shoulder, beyond the arm's reach {reach:.3} m"
+                        ),
+                    ));
+                }
             }
             let object = objects.iter().position(|o| o.name == h.object).ok_or_else(|| {
                 GraspError::invalid(

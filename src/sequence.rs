@@ -108,7 +108,59 @@ impl Sequence {
                 message: format!("unsupported sequence version {version} (this build reads {SEQUENCE_VERSION})"),
             });
         }
-        parse_ron(text, origin)
+        let seq: Sequence = parse_ron(text, origin)?;
+        seq.check(origin)?;
+        Ok(seq)
+    }
+
+    /// What a loaded sequence must be for sampling and export: keyframes with
+    /// a full, finite state each, at finite, increasing times.
+    pub fn check(&self, origin: &str) -> Result<(), GraspError> {
+        let n = self.skeleton.dof_count;
+        if self.keyframes.is_empty() {
+            return Err(GraspError::invalid(
+                origin,
+                "keyframes",
+                "must hold at least one keyframe",
+            ));
+        }
+        if self.skeleton.joints.iter().map(|j| j.dofs.len()).sum::<usize>() != n {
+            return Err(GraspError::invalid(
+                origin,
+                "skeleton.dof_count",
+                "must equal the number of DOFs of the joints",
+            ));
+        }
+        let mut last = f32::NEG_INFINITY;
+        for (i, k) in self.keyframes.iter().enumerate() {
+            let f = |name: &str| format!("keyframes[{i}].{name}");
+            if k.angles.len() != n {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("angles"),
+                    format!("must hold the skeleton's {n} DOFs, got {}", k.angles.len()),
+                ));
+            }
+            if !k.angles.iter().all(|a| a.is_finite()) || !k.root_translation.is_finite() {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("angles"),
+                    "angles and root_translation must be finite",
+                ));
+            }
+            if !k.time.is_finite() || k.time <= last {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("time"),
+                    format!(
+                        "must be finite and after the keyframe before ({last} s), got {} s",
+                        k.time
+                    ),
+                ));
+            }
+            last = k.time;
+        }
+        Ok(())
     }
 
     /// Seconds from the first keyframe to the last.
@@ -155,6 +207,18 @@ impl Sequence {
             rotations: ra.iter().zip(&rb).map(|(x, y)| x.slerp(*y, u).normalize()).collect(),
             root_translation: ka.root_translation.lerp(kb.root_translation, u),
         }
+    }
+
+    /// World poses of the joints at time `t`, from the slerped joint rotations.
+    pub fn joint_poses_at(&self, t: f32) -> Vec<Pose> {
+        let s = self.sample(t);
+        let base = Pose::new(s.root_translation, self.base.rotation);
+        let mut out: Vec<Pose> = Vec::with_capacity(self.skeleton.joints.len());
+        for (j, def) in self.skeleton.joints.iter().enumerate() {
+            let parent = def.parent.map_or(base, |p| out[p]);
+            out.push(parent.mul(&Pose::new(def.offset, s.rotations[j])));
+        }
+        out
     }
 
     /// The same motion over `duration` seconds: every keyframe time scaled.

@@ -28,6 +28,8 @@ pub struct Simulation {
     pub scene_name: String,
     /// Hand root entities in scene order.
     pub hands: Vec<Entity>,
+    /// Object entities in scene order.
+    pub objects: Vec<Entity>,
     /// Ticks in the whole run (inclusive of tick 0).
     pub total_ticks: u64,
 }
@@ -144,6 +146,7 @@ impl Simulation {
             schedule: build_schedule(),
             scene_name: scene.name.clone(),
             hands,
+            objects,
             total_ticks: (scene.duration_s * scene.tick_hz).round() as u64 + 1,
         }
     }
@@ -271,6 +274,7 @@ impl Simulation {
             vf1: members(VfRole::Vf1),
             vf2: members(VfRole::Vf2),
             vf3: members(VfRole::Vf3),
+            path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
             rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
             rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
             opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),
@@ -295,9 +299,18 @@ impl Simulation {
         }
     }
 
-    /// The recorded sequence of every hand that moved, by hand name.
+    /// The recorded sequence of every hand that moved, by hand name; each
+    /// carries every object of the scene, its own first.
     pub fn sequences(&self) -> Vec<(String, Sequence)> {
         let w = &self.world;
+        let object = |e: Entity| {
+            let o = w.get::<GraspObject>(e)?;
+            Some(SequenceObject {
+                name: o.name.clone(),
+                shape: o.shape,
+                pose: w.get::<GlobalPose>(e)?.0,
+            })
+        };
         self.hands
             .iter()
             .filter_map(|&e| {
@@ -307,8 +320,10 @@ impl Simulation {
                     return None;
                 }
                 let skel = w.get::<Skeleton>(e)?;
-                let object = w.get::<GraspObject>(hand.object)?;
-                let opose = w.get::<GlobalPose>(hand.object)?;
+                let objects = std::iter::once(hand.object)
+                    .chain(self.objects.iter().copied().filter(|&o| o != hand.object))
+                    .filter_map(object)
+                    .collect();
                 Some((
                     hand.name.clone(),
                     Sequence {
@@ -317,11 +332,7 @@ impl Simulation {
                         units: "metres, seconds, radians".into(),
                         base: hand.base,
                         skeleton: (*skel.model).clone(),
-                        objects: vec![SequenceObject {
-                            name: object.name.clone(),
-                            shape: object.shape,
-                            pose: opose.0,
-                        }],
+                        objects,
                         path: hand.path.clone(),
                         keyframes: rec.keyframes.clone(),
                     },

@@ -44,12 +44,11 @@ impl Spline {
     /// Catmull-Rom spline through the given points (tangents from neighbours),
     /// with s proportional to chord length. Used for user-edited control points.
     pub fn through_points(points: &[Vec3]) -> Spline {
-        let mut acc = vec![0.0f32];
-        for w in points.windows(2) {
-            acc.push(acc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length().max(1e-9));
-        }
-        let total = *acc.last().unwrap_or(&1.0);
-        let s: Vec<f32> = acc.iter().map(|a| a / total).collect();
+        Spline::through_points_at(points, &chord_parameters(points))
+    }
+
+    /// Catmull-Rom spline through `points` at the given increasing parameters `s`.
+    pub fn through_points_at(points: &[Vec3], s: &[f32]) -> Spline {
         let n = points.len();
         let knots = (0..n)
             .map(|i| {
@@ -64,6 +63,30 @@ impl Spline {
             .collect();
         Spline { knots }
     }
+}
+
+/// Parameters in [0, 1] proportional to the chord length along `points`.
+fn chord_parameters(points: &[Vec3]) -> Vec<f32> {
+    let mut acc = vec![0.0f32];
+    for w in points.windows(2) {
+        acc.push(acc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length().max(1e-9));
+    }
+    let total = *acc.last().unwrap_or(&1.0);
+    acc.iter().map(|a| a / total).collect()
+}
+
+/// The time fraction at which the minimum-jerk profile reaches `s` (bisection).
+pub fn minimum_jerk_inverse(s: f32) -> f32 {
+    let (mut lo, mut hi) = (0.0f32, 1.0f32);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if minimum_jerk(mid) < s {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// Inputs of the default reach path.
@@ -152,15 +175,23 @@ impl Trajectory {
 
     /// The thesis's spline editor: from `start` through each of `controls`
     /// to the pre-grasp point (a Catmull-Rom spline, s by chord length), then
-    /// the straight approach.
-    pub fn edited(spec: &ReachSpec, controls: &[Vec3]) -> Trajectory {
+    /// the straight approach. Each control point's parameter is moved to the
+    /// nearest tick of length `tick_s`, so the wrist target is exactly on it
+    /// at that tick.
+    pub fn edited(spec: &ReachSpec, controls: &[Vec3], tick_s: f32) -> Trajectory {
         let p1 = spec.end.translation - spec.approach_dir * spec.approach_distance;
         let mut points = vec![spec.start.translation];
         points.extend_from_slice(controls);
         points.push(p1);
         let chord: f32 = points.windows(2).map(|w| (w[1] - w[0]).length()).sum();
         let s_p = chord / (chord + spec.approach_distance);
-        let knots = Spline::through_points(&points)
+        let mut s = chord_parameters(&points);
+        let ticks = (spec.duration / tick_s).round().max(1.0);
+        for k in 1..points.len() - 1 {
+            let tick = (minimum_jerk_inverse(s[k] * s_p) * ticks).round() / ticks;
+            s[k] = (minimum_jerk(tick) / s_p).clamp(s[k - 1] + 1e-4, 1.0 - 1e-4);
+        }
+        let knots = Spline::through_points_at(&points, &s)
             .knots
             .into_iter()
             .map(|k| Knot {

@@ -1,6 +1,8 @@
 //! Stage 8, CaptureKeyframe: at constant intervals record each moving hand's
 //! state vector and root translation, and measure what the keyframe shows:
 //! penetration into the object and the table, and joint-limit violations.
+//! Every tick, for a hand on an edited reach path, how close its wrist comes
+//! to each control point.
 
 use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SimClock, Skeleton};
 use crate::contact::{height_above_table, signed_distance};
@@ -17,7 +19,22 @@ pub fn capture_keyframe(
     joints: Query<&mut Joint>,
     segments: Query<(&Segment, &GlobalPose)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
+    poses: Query<&GlobalPose>,
 ) {
+    for (hand, skel, phase, mut rec) in &mut hands {
+        if hand.path.is_empty() || *phase != Phase::Reaching {
+            continue;
+        }
+        let Ok(wrist) = poses.get(skel.joints[skel.model.wrist]) else {
+            continue;
+        };
+        if rec.path_miss_m.len() != hand.path.len() {
+            rec.path_miss_m = vec![f32::INFINITY; hand.path.len()];
+        }
+        for (miss, p) in rec.path_miss_m.iter_mut().zip(&hand.path) {
+            *miss = miss.min((wrist.0.translation - *p).length());
+        }
+    }
     if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
         return;
     }

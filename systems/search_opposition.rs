@@ -205,7 +205,7 @@ pub fn search_opposition(
                 }
             }
         } else {
-            Trajectory::edited(&spec, &hand.path)
+            Trajectory::edited(&spec, &hand.path, clock.dt)
         };
         // Every digit of the virtual fingers closes.
         let mut closing: Vec<Digit> = Vec::new();

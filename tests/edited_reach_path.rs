@@ -2,25 +2,15 @@
 //! default parabola; the wrist passes through each and the sequence records them.
 
 mod common;
-use common::{hand, load, scene_path, sequence};
+use common::{hand, load, load_text, scene_path, sequence};
 use glam::Vec3;
 use grasp::components::{GlobalPose, SimClock, Skeleton};
+use grasp::scene::{Libraries, Scene};
 use grasp::simulation::Simulation;
 
-/// Distance from `p` to the segment a-b, metres.
-fn to_segment(p: Vec3, a: Vec3, b: Vec3) -> f32 {
-    let d = b - a;
-    let u = if d.length_squared() > 0.0 {
-        ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * u - p).length()
-}
-
 /// Runs a scene; the simulation and its first hand's wrist position at every tick.
-fn wrist_track(file: &str) -> (Simulation, Vec<Vec3>) {
-    let mut sim = Simulation::new(&load(file));
+fn wrist_track(scene: &Scene) -> (Simulation, Vec<Vec3>) {
+    let mut sim = Simulation::new(scene);
     let mut wrist = Vec::new();
     while sim.world.resource::<SimClock>().tick < sim.total_ticks {
         sim.step();
@@ -31,48 +21,72 @@ fn wrist_track(file: &str) -> (Simulation, Vec<Vec3>) {
     (sim, wrist)
 }
 
-/// How close a track of positions comes to `p`, metres.
+/// How close a track of tick positions comes to `p`, metres.
 fn closest(track: &[Vec3], p: Vec3) -> f32 {
-    track
-        .windows(2)
-        .map(|s| to_segment(p, s[0], s[1]))
-        .fold(f32::INFINITY, f32::min)
+    track.iter().map(|q| (*q - p).length()).fold(f32::INFINITY, f32::min)
+}
+
+/// The shipped scene with other control points.
+fn with_path(points: &str) -> Scene {
+    let text = std::fs::read_to_string(scene_path("edited_reach_path.ron")).unwrap();
+    let start = text.find("path_m: [").unwrap();
+    let end = start + text[start..].find(']').unwrap() + 1;
+    load_text(&format!("{}path_m: [{points}]{}", &text[..start], &text[end..]))
 }
 
 #[test]
 fn the_wrist_passes_within_a_millimetre_of_each_control_point() {
-    let (sim, wrist) = wrist_track("edited_reach_path.ron");
-    let points = load("edited_reach_path.ron").hands[0].path.clone();
-    assert_eq!(points.len(), 3);
-    for p in &points {
-        let d = closest(&wrist, *p);
-        assert!(d <= 0.001, "control point {p}: the wrist passes {} mm away", d * 1e3);
+    let shipped = load("edited_reach_path.ron");
+    let other = with_path("(0.24, 0.30, 0.34), (0.46, 0.34, 0.12)");
+    let tight = with_path("(0.30, 0.12, 0.30), (0.32, 0.22, 0.26), (0.40, 0.20, 0.12), (0.44, 0.22, 0.06)");
+    for (name, scene) in [("shipped", &shipped), ("other", &other), ("tight", &tight)] {
+        let points = scene.hands[0].path.clone();
+        let (sim, wrist) = wrist_track(scene);
+        for p in &points {
+            let d = closest(&wrist, *p);
+            assert!(
+                d <= 0.001,
+                "{name}: control point {p}: the wrist passes {} mm away",
+                d * 1e3
+            );
+        }
+        let report = sim.report();
+        let h = hand(&report, "right");
+        assert_eq!(h.outcome, "grasped", "{name}: {}", h.reason);
+        let miss = h.path_miss_m.expect("an edited path reports its miss");
+        assert!(miss <= 0.001, "{name}: reported miss {miss} m");
+        assert_eq!(
+            sequence(&sim, "right").path,
+            points,
+            "{name}: the sequence records the control points"
+        );
     }
-    let report = sim.report();
-    assert_eq!(hand(&report, "right").outcome, "grasped");
-    assert_eq!(
-        sequence(&sim, "right").path,
-        points,
-        "the sequence records the control points"
-    );
     // The same scene without them takes the parabola, far from the points.
-    let (plain, parabola) = wrist_track("lift_steel_cylinder.ron");
+    let (plain, parabola) = wrist_track(&load("lift_steel_cylinder.ron"));
     assert!(sequence(&plain, "right").path.is_empty());
-    for p in &points {
+    assert_eq!(hand(&plain.report(), "right").path_miss_m, None);
+    for p in &shipped.hands[0].path {
         assert!(closest(&parabola, *p) > 0.02, "the default path misses {p}");
     }
 }
 
 #[test]
-fn a_control_point_below_the_table_is_rejected_with_its_field() {
-    let text = std::fs::read_to_string(scene_path("edited_reach_path.ron"))
-        .unwrap()
-        .replace("(0.36, 0.30, 0.24)", "(0.36, -0.02, 0.24)");
-    let err = grasp::scene::Scene::from_ron(&text, "s.ron", grasp::scene::Libraries::embedded())
-        .unwrap_err()
-        .to_string();
+fn control_points_below_the_table_or_out_of_reach_are_rejected_with_their_field() {
+    let text = std::fs::read_to_string(scene_path("edited_reach_path.ron")).unwrap();
+    let load_err = |t: &str| {
+        Scene::from_ron(t, "s.ron", Libraries::embedded())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let err = load_err(&text.replace("(0.36, 0.30, 0.24)", "(0.36, -0.02, 0.24)"));
     assert!(
         err.contains("hands[0].path_m[1]") && err.contains("above the table"),
+        "{err}"
+    );
+    let err = load_err(&text.replace("(0.40, 0.26, 0.14)", "(2.0, 1.0, 2.0)"));
+    assert!(
+        err.contains("hands[0].path_m[2]") && err.contains("beyond the arm's reach"),
         "{err}"
     );
 }

@@ -149,6 +149,16 @@ fn the_glb_passes_the_khronos_validator_and_ends_where_the_engine_does() {
                 "{file} {name}: glTF {got} vs engine {want}"
             );
         }
+        // Every object of the scene is in it, also ones no moving hand grasps.
+        let doc = gltf::Gltf::from_slice(&glb).unwrap();
+        for o in &load(file).objects {
+            assert!(
+                doc.nodes()
+                    .any(|n| n.name() == Some(o.name.as_str()) && n.mesh().is_some()),
+                "{file}: object {} is in the scene",
+                o.name
+            );
+        }
         // ... and as three.js plays it.
         let three = node_script("three_load.mjs", &path);
         assert!(three["meshes"].as_u64().unwrap() >= 16, "{file}: {three}");
@@ -246,6 +256,58 @@ fn the_bvh_parses_back_with_the_same_joints_frames_and_end_pose() {
             let o = joint.data().offset();
             assert!((Vec3::new(o.x, o.y, o.z) - m.joints[j].offset).length() < 1e-5);
         }
+        // Forward kinematics over the file with BVH's own convention (each
+        // joint turned by Rz * Rx * Ry of its channels, in degrees, offsets in
+        // the parent's frame) puts the End Sites on the engine's fingertips.
+        let mut world: Vec<(glam::Mat3, Vec3)> = Vec::new();
+        let mut tips = Vec::new();
+        for joint in bvh.joints() {
+            let d = joint.data();
+            let ch = d.channels();
+            let val = |k: usize| frame.get(&ch[k]).unwrap().to_radians();
+            let (rot_at, pos) = if d.is_root() {
+                let p = Vec3::new(
+                    *frame.get(&ch[0]).unwrap(),
+                    *frame.get(&ch[1]).unwrap(),
+                    *frame.get(&ch[2]).unwrap(),
+                );
+                (3, p)
+            } else {
+                (0, Vec3::ZERO)
+            };
+            let local = glam::Mat3::from_rotation_z(val(rot_at))
+                * glam::Mat3::from_rotation_x(val(rot_at + 1))
+                * glam::Mat3::from_rotation_y(val(rot_at + 2));
+            let o = d.offset();
+            let offset = Vec3::new(o.x, o.y, o.z);
+            let (r, p) = match d.parent_index() {
+                Some(parent) => {
+                    let (pr, pp) = world[parent];
+                    (pr * local, pp + pr * offset)
+                }
+                None => (local, pos + offset),
+            };
+            world.push((r, p));
+            if let Some(e) = d.end_site() {
+                tips.push(p + r * Vec3::new(e.x, e.y, e.z));
+            }
+        }
+        let mut poses = Vec::new();
+        m.joint_poses(
+            &Pose::new(last.root_translation, seq.base.rotation),
+            &last.angles,
+            &mut poses,
+        );
+        assert_eq!(tips.len(), 5, "{file}: an End Site per fingertip");
+        for c in &m.digits {
+            let want = m.tip_position(c.digit, &poses);
+            let d = tips.iter().map(|t| (*t - want).length()).fold(f32::INFINITY, f32::min);
+            assert!(
+                d < 1e-4,
+                "{file}: the {} tip {want} is {d} m from every End Site",
+                c.digit.name()
+            );
+        }
         // The root carries the shoulder position.
         let root = bvh.joints().next().unwrap();
         let p: Vec<f32> = root.data().channels()[..3]
@@ -254,4 +316,20 @@ fn the_bvh_parses_back_with_the_same_joints_frames_and_end_pose() {
             .collect();
         assert!((Vec3::from_slice(&p) - last.root_translation).length() < 1e-5);
     }
+}
+
+#[test]
+fn a_bvh_of_an_uneven_sequence_has_even_frames_ending_at_its_end() {
+    let (sim, _) = run(&load("lift_steel_cylinder.ron"));
+    let (_, seq) = sim.sequences().into_iter().next().unwrap();
+    // 2.04 s at 10 keyframes per second: the last interval is short.
+    let uneven = seq.stretched(2.04).resampled(10.0);
+    let bvh = bvh_anim::from_str(&grasp::export::to_bvh(&uneven)).unwrap();
+    let frames = bvh.frames().count();
+    let dt = bvh.frame_time().as_secs_f32();
+    assert!(
+        ((frames - 1) as f32 * dt - uneven.duration()).abs() < 1e-4,
+        "{frames} frames of {dt} s for {} s",
+        uneven.duration()
+    );
 }

@@ -41,10 +41,15 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
                 distal.transform_point(chain.tip)
             })
             .collect();
+        // Pixels of the PNG as written, decoded.
+        let rgb = |p: glam::Vec2| {
+            let c = back.pixel(p.x as u32, p.y as u32).unwrap().demultiply();
+            [c.red(), c.green(), c.blue()]
+        };
         let shows = |p: Vec3, colour: fn([u8; 3]) -> bool| {
             pic.panels
                 .iter()
-                .filter(|panel| colour(pic.rgb(panel.camera.project(p)).unwrap_or([255; 3])))
+                .filter(|panel| colour(rgb(panel.camera.project(p))))
                 .count()
         };
         for (d, tip) in Digit::ALL.iter().zip(&tips) {
@@ -62,7 +67,7 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
         // And the picture is not all one colour: the background shows in each panel.
         for panel in &pic.panels {
             let corner = glam::Vec2::new(panel.rect.0 as f32 + 2.0, panel.rect.1 as f32 + 2.0);
-            assert_eq!(pic.rgb(corner), Some(grasp::render::BACKGROUND_RGB), "{file}");
+            assert_eq!(rgb(corner), grasp::render::BACKGROUND_RGB, "{file}");
         }
     }
 }

@@ -47,7 +47,30 @@ fn sampling_returns_keyframes_at_their_times_and_stays_between_them() {
             assert!((r.length() - 1.0).abs() < 1e-5, "rotation {r} not unit at t = {t}");
         }
     }
-    // A one-DOF joint's slerped rotation is its interpolated angle's rotation.
+    // A three-DOF joint's rotation is the slerp of its neighbours' rotations
+    // (which per-angle interpolation is not), a one-DOF joint's is its
+    // interpolated angle's rotation.
+    let shoulder = seq.skeleton.joint_index("shoulder").unwrap();
+    let mut differ = 0;
+    for w in seq.keyframes.windows(2) {
+        let t = 0.5 * (w[0].time + w[1].time);
+        let s = seq.sample(t);
+        let j = &seq.skeleton.joints[shoulder];
+        let (qa, qb) = (
+            j.local_pose(seq.skeleton.joint_angles(shoulder, &w[0].angles)).rotation,
+            j.local_pose(seq.skeleton.joint_angles(shoulder, &w[1].angles)).rotation,
+        );
+        let near = |a: glam::Quat, b: glam::Quat| (a - b).length().min((a + b).length()) < 1e-5;
+        assert!(near(s.rotations[shoulder], qa.slerp(qb, 0.5)), "t = {t}");
+        let per_angle = j.local_pose(seq.skeleton.joint_angles(shoulder, &s.angles)).rotation;
+        if !near(per_angle, qa.slerp(qb, 0.5)) {
+            differ += 1;
+        }
+    }
+    assert!(
+        differ > 0,
+        "somewhere slerp and per-angle interpolation differ, and sample slerps"
+    );
     let m = &seq.skeleton;
     let elbow = m.joint_index("elbow").unwrap();
     let w = &seq.keyframes[20..22];
@@ -109,6 +132,12 @@ fn the_cli_samples_and_stretches_sequence_files() {
     let file = dir.join("right.seq.ron");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(&file, seq.to_ron()).unwrap();
+    // Negative times are times (clamped to the start), not flags.
+    let out = grasp_bin()
+        .args(["sample", file.to_str().unwrap(), "--time", "-1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let t = seq.keyframes[17].time;
     let out = grasp_bin()
         .args(["sample", file.to_str().unwrap(), "--time", &t.to_string(), "--json"])
@@ -186,6 +215,25 @@ fn a_sequence_of_another_version_or_malformed_names_file_line_and_column() {
     let newer = other.replacen("hand:", "colour: \"red\",\n    hand:", 1);
     let err = Sequence::from_ron(&newer, "new.seq.ron").unwrap_err().to_string();
     assert!(err.contains("version 9"), "{err}");
+    // Keyframes that parse but cannot be played name their field.
+    let mut bad = demo_sequence();
+    bad.keyframes[3].angles.pop();
+    let err = Sequence::from_ron(&bad.to_ron(), "short.seq.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("keyframes[3].angles") && err.contains("DOFs"), "{err}");
+    let mut bad = demo_sequence();
+    bad.keyframes[5].time = bad.keyframes[4].time;
+    let err = Sequence::from_ron(&bad.to_ron(), "order.seq.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("keyframes[5].time"), "{err}");
+    let mut bad = demo_sequence();
+    bad.keyframes[2].angles[0] = f32::NAN;
+    let err = Sequence::from_ron(&bad.to_ron(), "nan.seq.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("keyframes[2].angles") && err.contains("finite"), "{err}");
     let broken = text.replacen("keyframes: [", "keyframes: [(", 1);
     let err = Sequence::from_ron(&broken, "broken.seq.ron").unwrap_err().to_string();
     let line = broken.lines().position(|l| l.contains("keyframes: [(")).unwrap() + 1;
