@@ -105,6 +105,31 @@ pub enum Command {
         #[arg(long)]
         height: Option<u32>,
     },
+    /// Run a batch of hands (a population drawn per hand from seed and id):
+    /// DIR/hands.jsonl (a report per hand, by id) and DIR/summary.json.
+    Batch {
+        spec: PathBuf,
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Take the hands with id mod n = i ("i/n"). Without it: from
+        /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX
+        /// with --shards, else all hands.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Shard count for JOB_COMPLETION_INDEX (Kubernetes Indexed Jobs).
+        #[arg(long)]
+        shards: Option<u32>,
+        /// Worker threads, each stepping its own World (default: the cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Join batch shard outputs (DIR/hands.jsonl + DIR/summary.json each) into one.
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(short, long)]
+        out: PathBuf,
+    },
     /// Print a sequence's state at a time (interpolated between keyframes).
     Sample {
         /// Sequence file (`<hand>.seq.ron`).
@@ -193,6 +218,34 @@ fn sample_view<'a>(seq: &'a Sequence, s: &Sample) -> SampleView<'a> {
 fn emit(text: &str) {
     use std::io::Write;
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
+/// The shard to run: `--shard i/n`, else Slurm's array task id and count,
+/// else Kubernetes' JOB_COMPLETION_INDEX with `--shards n`, else all hands.
+pub fn shard_from(
+    flag: Option<&str>,
+    shards: Option<u32>,
+    env: impl Fn(&str) -> Option<String>,
+) -> Result<crate::batch::Shard, GraspError> {
+    use crate::batch::Shard;
+    let parse = |text: &str, field: &str| Shard::parse(text).map_err(|e| GraspError::invalid("command line", field, e));
+    if let Some(f) = flag {
+        return parse(f, "--shard");
+    }
+    if let (Some(i), Some(n)) = (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT")) {
+        return parse(&format!("{i}/{n}"), "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT");
+    }
+    if let Some(i) = env("JOB_COMPLETION_INDEX") {
+        let Some(n) = shards else {
+            return Err(GraspError::invalid(
+                "command line",
+                "--shards",
+                "JOB_COMPLETION_INDEX is set: give the shard count with --shards",
+            ));
+        };
+        return parse(&format!("{i}/{n}"), "JOB_COMPLETION_INDEX/--shards");
+    }
+    Ok(Shard::ALL)
 }
 
 /// A positive, finite number given on the command line, or the rule it breaks.
@@ -442,6 +495,52 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                 .map_err(|e| GraspError::invalid("command line", "--width/--height", e.to_string()))?;
             write_atomic(&out, &picture.png())?;
             println!("wrote {} ({} x {})", out.display(), opts.width, opts.height);
+            Ok(0)
+        }
+        Command::Batch {
+            spec,
+            out,
+            shard,
+            shards,
+            threads,
+        } => {
+            let origin = spec.display().to_string();
+            let batch = crate::batch::BatchSpec::from_ron(&read(&spec)?, &origin)?;
+            let shard = shard_from(shard.as_deref(), shards, |k| std::env::var(k).ok())?;
+            let summary_path = out.join("summary.json");
+            if let Ok(done) = std::fs::read_to_string(&summary_path)
+                && let Ok(s) = serde_json::from_str::<crate::batch::BatchSummary>(&done)
+                && s.name == batch.name
+                && s.seed == batch.seed
+                && s.shard == shard
+                && out.join("hands.jsonl").exists()
+            {
+                println!("{}: shard {}/{} already done", out.display(), shard.index, shard.count);
+                return Ok(0);
+            }
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+                .max(1);
+            let (hands, summary) = crate::batch::run(&batch, shard, threads)?;
+            write_atomic(&out.join("hands.jsonl"), crate::batch::to_jsonl(&hands).as_bytes())?;
+            write_atomic(
+                &summary_path,
+                serde_json::to_string_pretty(&summary)
+                    .expect("summary serialises")
+                    .as_bytes(),
+            )?;
+            println!(
+                "{}: {} hands, {:?}, {:.0} hand-ticks/s",
+                out.display(),
+                summary.hands,
+                summary.outcomes,
+                summary.hand_ticks_per_second
+            );
+            Ok(0)
+        }
+        Command::Merge { dirs, out } => {
+            let summary = crate::batch::merge(&dirs, &out)?;
+            println!("{}: {} hands from {} shards", out.display(), summary.hands, dirs.len());
             Ok(0)
         }
         Command::Sample { seq, time, json } => {

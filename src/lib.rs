@@ -2,6 +2,7 @@
 //! arm reaching for and grasping objects, after Teo (1994).
 
 pub mod anthropometry;
+pub mod batch;
 pub mod components;
 pub mod contact;
 pub mod error;
