@@ -13,6 +13,7 @@ use crate::simulation::Simulation;
 use crate::skeleton::Side;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Batch spec format version this build reads.
 pub const BATCH_VERSION: u32 = 1;
@@ -356,6 +357,24 @@ pub struct BatchSummary {
 /// (hands never meet, so the split changes nothing but the speed); the hands
 /// come back in id order.
 pub fn run(spec: &BatchSpec, shard: Shard, threads: usize) -> Result<(Vec<BatchHand>, BatchSummary), GraspError> {
+    run_counting(spec, shard, threads, &AtomicU64::new(0))
+}
+
+/// Hand-ticks a run of `spec`'s `shard` steps in all.
+pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
+    let t = &spec.timing;
+    let ticks = (t.duration_s * t.tick_rate_hz).round() as u64 + 1;
+    ticks * shard.ids(spec.count).count() as u64
+}
+
+/// As `run`, adding every hand-tick stepped to `done` as it goes (for a
+/// progress bar).
+pub fn run_counting(
+    spec: &BatchSpec,
+    shard: Shard,
+    threads: usize,
+    done: &AtomicU64,
+) -> Result<(Vec<BatchHand>, BatchSummary), GraspError> {
     let started = std::time::Instant::now();
     let ids: Vec<u32> = shard.ids(spec.count).collect();
     let threads = threads.clamp(1, ids.len().max(1));
@@ -367,7 +386,9 @@ pub fn run(spec: &BatchSpec, shard: Shard, threads: usize) -> Result<(Vec<BatchH
                 s.spawn(move || {
                     let scene = spec.scene(part)?;
                     let mut sim = Simulation::new(&scene);
-                    sim.run();
+                    sim.run_with(|| {
+                        done.fetch_add(part.len() as u64, Ordering::Relaxed);
+                    });
                     let report = sim.report();
                     let hands = part
                         .iter()

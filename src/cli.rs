@@ -220,6 +220,38 @@ fn emit(text: &str) {
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }
 
+/// Runs `work`, showing its progress in hand-ticks on a bar when standard
+/// error is a terminal (quiet otherwise: logs and CI stay clean).
+fn with_progress<T>(total: u64, work: impl FnOnce(&std::sync::atomic::AtomicU64) -> T + Send) -> T
+where
+    T: Send,
+{
+    use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    let done = AtomicU64::new(0);
+    if !std::io::stderr().is_terminal() {
+        return work(&done);
+    }
+    let finished = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} hand-ticks, {per_sec}, eta {eta}")
+                    .expect("a valid progress template"),
+            );
+            while !finished.load(Ordering::Relaxed) {
+                bar.set_position(done.load(Ordering::Relaxed));
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+            bar.finish_and_clear();
+        });
+        let out = work(&done);
+        finished.store(true, Ordering::Relaxed);
+        out
+    })
+}
+
 /// The shard to run: `--shard i/n`, else Slurm's array task id and count,
 /// else Kubernetes' JOB_COMPLETION_INDEX with `--shards n`, else all hands.
 pub fn shard_from(
@@ -521,7 +553,9 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
-            let (hands, summary) = crate::batch::run(&batch, shard, threads)?;
+            let (hands, summary) = with_progress(crate::batch::hand_ticks(&batch, shard), |done| {
+                crate::batch::run_counting(&batch, shard, threads, done)
+            })?;
             write_atomic(&out.join("hands.jsonl"), crate::batch::to_jsonl(&hands).as_bytes())?;
             write_atomic(
                 &summary_path,

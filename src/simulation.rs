@@ -159,8 +159,14 @@ impl Simulation {
 
     /// Runs the whole scene; hands still closing at the end fail as "not_closed".
     pub fn run(&mut self) {
+        self.run_with(|| {});
+    }
+
+    /// As `run`, calling `each_tick` after every tick.
+    pub fn run_with(&mut self, mut each_tick: impl FnMut()) {
         while self.world.resource::<SimClock>().tick < self.total_ticks {
             self.step();
+            each_tick();
         }
         let mut q = self.world.query::<&mut Phase>();
         for mut phase in q.iter_mut(&mut self.world) {

@@ -1,0 +1,63 @@
+//! Speed of the engine (`cargo bench --bench engine`): hand-ticks per second
+//! with 1 to 10,000 hands in one World, in the reach phase and in the wrap
+//! phase, and the latency of one complete grasp (plan, 2 s at 60 Hz, write
+//! the sequence). Hands come from `scenes/grasp_study.batch.ron` (power grasps
+//! of bars and boxes).
+
+use grasp::batch::BatchSpec;
+use grasp::components::SimClock;
+use grasp::simulation::Simulation;
+
+fn main() {
+    divan::main();
+}
+
+fn study(count: u32) -> BatchSpec {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/grasp_study.batch.ron");
+    let mut spec = BatchSpec::from_ron(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    spec.count = count;
+    spec
+}
+
+/// A World of `n` hands stepped to `tick` (planning is tick 0; the reach
+/// runs to tick 72 of 121).
+fn world_at(n: u32, tick: u64) -> Simulation {
+    let ids: Vec<u32> = (0..n).collect();
+    let mut sim = Simulation::new(&study(n).scene(&ids).unwrap());
+    while sim.world.resource::<SimClock>().tick < tick {
+        sim.step();
+    }
+    sim
+}
+
+/// One tick of `n` hands while they reach (counter: hands = hand-ticks).
+#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 10, sample_size = 5)]
+fn reach_tick(bencher: divan::Bencher, n: u32) {
+    let mut sim = world_at(n, 5);
+    bencher
+        .counter(divan::counter::ItemsCount::new(n))
+        .bench_local(|| sim.step());
+}
+
+/// One tick of `n` hands while they close and hold.
+#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 8, sample_size = 5)]
+fn wrap_tick(bencher: divan::Bencher, n: u32) {
+    let mut sim = world_at(n, 74);
+    bencher
+        .counter(divan::counter::ItemsCount::new(n))
+        .bench_local(|| sim.step());
+}
+
+/// One complete grasp: plan, 2 s at 60 Hz, the sequence written to RON.
+#[divan::bench(sample_count = 20, sample_size = 1)]
+fn complete_grasp() -> usize {
+    let scene = grasp::scene::Scene::from_ron(
+        grasp::scene::DEMO_SCENE,
+        grasp::scene::DEMO_SCENE_NAME,
+        grasp::scene::Libraries::embedded(),
+    )
+    .unwrap();
+    let mut sim = Simulation::new(&scene);
+    sim.run();
+    sim.sequences()[0].1.to_ron().len()
+}
