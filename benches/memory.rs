@@ -46,6 +46,9 @@ fn main() {
             .map(|r| r.keyframes.iter().map(|k| k.angles.capacity() * 4 + 48).sum::<usize>())
             .sum();
         let per_hand = (after - before - keyframes as isize) as f64 / f64::from(n);
-        println!("memory: {n} hands, {:.1} KiB per hand besides keyframes", per_hand / 1024.0);
+        println!(
+            "memory: {n} hands, {:.1} KiB per hand besides keyframes",
+            per_hand / 1024.0
+        );
     }
 }
