@@ -188,11 +188,18 @@ pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) 
         }
         let seg = &m.segments[chain.segments[k]];
         let sp = pose.mul(&seg.local);
-        let d_obj = signed_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
-        let d_tab = height_above_table(&seg.shape, &sp);
-        if d_obj < best.0 {
-            best = (d_obj, k, StopCause::Object);
+        // The bounding spheres' gap is a lower bound on the distance: a
+        // segment that cannot come nearer than the best so far needs no query.
+        let gap = (sp.translation - scene.object_pose.translation).length()
+            - seg.shape.bounding_radius()
+            - scene.object.bounding_radius();
+        if gap < best.0 {
+            let d_obj = signed_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
+            if d_obj < best.0 {
+                best = (d_obj, k, StopCause::Object);
+            }
         }
+        let d_tab = height_above_table(&seg.shape, &sp);
         if d_tab < best.0 {
             best = (d_tab, k, StopCause::Table);
         }

@@ -49,11 +49,18 @@ pub fn capture_keyframe(
         gather_state(skel, &joints, &mut q);
         let mut deepest = 0f32;
         let mut lowest = f32::INFINITY;
+        let object_radius = object.shape.bounding_radius();
         for &e in &skel.segments {
             if let Ok((seg, pose)) = segments.get(e) {
-                let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose.0);
+                // Only a segment whose bounding sphere meets the object's can
+                // be in it; the others cost no distance query.
+                let apart = (pose.0.translation - opose.0.translation).length();
+                if apart <= seg.def.shape.bounding_radius() + object_radius {
+                    let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose.0);
+                    deepest = deepest.max(-d);
+                }
                 let h = height_above_table(&seg.def.shape, &pose.0);
-                deepest = deepest.max(-d).max(-h);
+                deepest = deepest.max(-h);
                 lowest = lowest.min(h);
             }
         }

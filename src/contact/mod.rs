@@ -89,6 +89,17 @@ impl ContactShape {
         }
     }
 
+    /// Radius of a sphere about the shape's centre that holds all of it, metres.
+    pub fn bounding_radius(&self) -> f32 {
+        match *self {
+            ContactShape::Ellipsoid { semi_axes } => semi_axes.abs().max_element(),
+            ContactShape::RoundBox { half_extents, radius } => half_extents.length() + radius.abs(),
+            ContactShape::Cylinder { radius, half_height } => radius.hypot(half_height),
+            ContactShape::Cuboid { half_extents } => half_extents.length(),
+            ContactShape::Sphere { radius } => radius.abs(),
+        }
+    }
+
     /// Largest absolute dimension (metres), used to choose a safe scale; NaN/inf propagate.
     fn max_dimension(&self) -> f32 {
         match *self {
