@@ -13,6 +13,11 @@ use serde::Serialize;
 pub const CONTACT_GAP_M: f32 = 0.0005;
 /// Bisection aims the final gap of a touching segment at this, metres.
 pub const TARGET_GAP_M: f32 = 0.00025;
+/// Halvings of a closing step when a digit meets something: 0.1 rad / 2^14
+/// is 6 microradians, well under a micrometre at a fingertip.
+pub const BISECTION_STEPS: usize = 14;
+/// Longest state vector a digit step copies on the stack.
+const MAX_STATE: usize = 64;
 
 /// How a digit closes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -145,24 +150,26 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
         return;
     }
     let f_hi = (step / remaining).min(1.0);
-    let mut trial = q.to_vec();
-    toward(scene, w.digit, q, f_hi, &mut trial);
-    if digit_clearance(scene, w.digit, &trial, 0).0 > CONTACT_GAP_M {
-        q.copy_from_slice(&trial);
+    let mut buf = [0f32; MAX_STATE];
+    let trial = &mut buf[..q.len()];
+    trial.copy_from_slice(q);
+    toward(scene, w.digit, q, f_hi, trial);
+    if digit_clearance(scene, w.digit, trial, 0).0 > CONTACT_GAP_M {
+        q.copy_from_slice(trial);
         return;
     }
     let (mut a, mut b) = (0.0, f_hi);
-    for _ in 0..24 {
+    for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (a + b);
-        toward(scene, w.digit, q, mid, &mut trial);
-        if digit_clearance(scene, w.digit, &trial, 0).0 > TARGET_GAP_M {
+        toward(scene, w.digit, q, mid, trial);
+        if digit_clearance(scene, w.digit, trial, 0).0 > TARGET_GAP_M {
             a = mid;
         } else {
             b = mid;
         }
     }
-    toward(scene, w.digit, q, a, &mut trial);
-    q.copy_from_slice(&trial);
+    toward(scene, w.digit, q, a, trial);
+    q.copy_from_slice(trial);
     let (_, _, cause) = digit_clearance(scene, w.digit, q, 0);
     w.stage = 3;
     w.stopped_by = Some(cause);
@@ -276,28 +283,30 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         return;
     }
     let hi = (lo + step).min(dof.max);
-    let mut trial = q.to_vec();
-    set_stage_angle(m, w, &mut trial, k, hi);
-    let (g_hi, _, _) = digit_clearance(scene, w.digit, &trial, k);
+    let mut buf = [0f32; MAX_STATE];
+    let trial = &mut buf[..q.len()];
+    trial.copy_from_slice(q);
+    set_stage_angle(m, w, trial, k, hi);
+    let (g_hi, _, _) = digit_clearance(scene, w.digit, trial, k);
     if g_hi > CONTACT_GAP_M {
-        q.copy_from_slice(&trial);
+        q.copy_from_slice(trial);
         return;
     }
     // Bisect for the angle where the nearest moving segment is TARGET_GAP_M away.
     let (mut a, mut b) = (lo, hi);
-    for _ in 0..24 {
+    for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (a + b);
         trial.copy_from_slice(q);
-        set_stage_angle(m, w, &mut trial, k, mid);
-        if digit_clearance(scene, w.digit, &trial, k).0 > TARGET_GAP_M {
+        set_stage_angle(m, w, trial, k, mid);
+        if digit_clearance(scene, w.digit, trial, k).0 > TARGET_GAP_M {
             a = mid;
         } else {
             b = mid;
         }
     }
     trial.copy_from_slice(q);
-    set_stage_angle(m, w, &mut trial, k, a);
-    q.copy_from_slice(&trial);
+    set_stage_angle(m, w, trial, k, a);
+    q.copy_from_slice(trial);
     let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
     on_contact(w, touched, cause);
 }
