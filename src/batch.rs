@@ -300,7 +300,13 @@ impl BatchSpec {
 
     /// One scene with the given hands, each with its own object.
     pub fn scene(&self, ids: &[u32]) -> Result<Scene, GraspError> {
-        let (hands, objects): (Vec<HandSpec>, Vec<ObjectSpec>) = ids.iter().map(|&id| self.draw(id)).unzip();
+        let drawn: Vec<(HandSpec, ObjectSpec)> = ids.iter().map(|&id| self.draw(id)).collect();
+        self.scene_of(&drawn)
+    }
+
+    /// One scene of hands already drawn.
+    fn scene_of(&self, drawn: &[(HandSpec, ObjectSpec)]) -> Result<Scene, GraspError> {
+        let (hands, objects): (Vec<HandSpec>, Vec<ObjectSpec>) = drawn.iter().cloned().unzip();
         let t = &self.timing;
         let spec = SceneSpec {
             name: self.name.clone(),
@@ -362,9 +368,7 @@ pub fn run(spec: &BatchSpec, shard: Shard, threads: usize) -> Result<(Vec<BatchH
 
 /// Hand-ticks a run of `spec`'s `shard` steps in all.
 pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
-    let t = &spec.timing;
-    let ticks = (t.duration_s * t.tick_rate_hz).round() as u64 + 1;
-    ticks * shard.ids(spec.count).count() as u64
+    crate::scene::tick_count(spec.timing.duration_s, spec.timing.tick_rate_hz) * shard.ids(spec.count).count() as u64
 }
 
 /// As `run`, adding every hand-tick stepped to `done` as it goes (for a
@@ -384,7 +388,8 @@ pub fn run_counting(
             .chunks(chunk)
             .map(|part| {
                 s.spawn(move || {
-                    let scene = spec.scene(part)?;
+                    let drawn: Vec<(HandSpec, ObjectSpec)> = part.iter().map(|&id| spec.draw(id)).collect();
+                    let scene = spec.scene_of(&drawn)?;
                     let mut sim = Simulation::new(&scene);
                     sim.run_with(|| {
                         done.fetch_add(part.len() as u64, Ordering::Relaxed);
@@ -392,24 +397,22 @@ pub fn run_counting(
                     let report = sim.report();
                     let hands = part
                         .iter()
+                        .zip(drawn)
                         .zip(report.hands)
-                        .map(|(&id, r)| {
-                            let (h, o) = spec.draw(id);
-                            BatchHand {
-                                id,
-                                side: h.side,
-                                hand: HandDimensions {
-                                    length: h.hand_length_m,
-                                    breadth: h.hand_breadth_m,
-                                },
-                                object: o.shape,
-                                object_position_m: o.position_m,
-                                task: match h.task {
-                                    TaskSpec::Goal(g) => g,
-                                    TaskSpec::Attributes(_) => String::new(),
-                                },
-                                report: r,
-                            }
+                        .map(|((&id, (h, o)), r)| BatchHand {
+                            id,
+                            side: h.side,
+                            hand: HandDimensions {
+                                length: h.hand_length_m,
+                                breadth: h.hand_breadth_m,
+                            },
+                            object: o.shape,
+                            object_position_m: o.position_m,
+                            task: match h.task {
+                                TaskSpec::Goal(g) => g,
+                                TaskSpec::Attributes(_) => String::new(),
+                            },
+                            report: r,
                         })
                         .collect();
                     Ok((hands, sim.total_ticks * part.len() as u64))

@@ -280,6 +280,19 @@ pub fn shard_from(
     Ok(Shard::ALL)
 }
 
+/// A `--time` given on the command line: any finite number of seconds.
+fn seconds(t: f32) -> Result<f32, GraspError> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(GraspError::invalid(
+            "command line",
+            "--time",
+            format!("must be a number of seconds, got {t}"),
+        ))
+    }
+}
+
 /// A positive, finite number given on the command line, or the rule it breaks.
 fn positive(value: f32, flag: &str) -> Result<f32, GraspError> {
     if value.is_finite() && value > 0.0 {
@@ -489,14 +502,7 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
         } => {
             let sequence = load_sequence(&seq)?;
             let times: Vec<f32> = match (time, strip) {
-                (Some(t), _) if !t.is_finite() => {
-                    return Err(GraspError::invalid(
-                        "command line",
-                        "--time",
-                        format!("must be a number of seconds, got {t}"),
-                    ));
-                }
-                (Some(t), _) => vec![t],
+                (Some(t), _) => vec![seconds(t)?],
                 (None, Some(n)) if n == 0 || n > crate::render::MAX_FRAMES => {
                     return Err(GraspError::invalid(
                         "command line",
@@ -579,14 +585,7 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
         }
         Command::Sample { seq, time, json } => {
             let sequence = load_sequence(&seq)?;
-            if !time.is_finite() {
-                return Err(GraspError::invalid(
-                    "command line",
-                    "--time",
-                    format!("must be a number of seconds, got {time}"),
-                ));
-            }
-            let view = sample_view(&sequence, &sequence.sample(time));
+            let view = sample_view(&sequence, &sequence.sample(seconds(time)?));
             let text = if json {
                 serde_json::to_string_pretty(&view).expect("sample serialises") + "\n"
             } else {

@@ -330,14 +330,12 @@ pub fn to_glb(sequences: &[&Sequence]) -> Vec<u8> {
             let pose = def.local_pose(m.joint_angles(j, &first.angles));
             joint_nodes.push(b.node(&name(&def.name), &pose, None, None));
         }
-        let mut children: Vec<Vec<json::Index<json::Node>>> = vec![Vec::new(); m.joints.len()];
-        let mut root_children = Vec::new();
-        for (j, def) in m.joints.iter().enumerate() {
-            match def.parent {
-                Some(p) => children[p].push(joint_nodes[j]),
-                None => root_children.push(joint_nodes[j]),
-            }
-        }
+        let (tree, roots) = m.joint_tree();
+        let mut children: Vec<Vec<json::Index<json::Node>>> = tree
+            .iter()
+            .map(|c| c.iter().map(|&k| joint_nodes[k]).collect())
+            .collect();
+        let root_children = roots.iter().map(|&k| joint_nodes[k]).collect();
         for seg in &m.segments {
             let (shape, scale) = mesh_for(&seg.shape);
             let m = mesh(&mut b, 0, shape);
@@ -474,14 +472,7 @@ pub const BVH_DEFAULT_FPS: f32 = 30.0;
 pub fn to_bvh(seq: &Sequence) -> String {
     use std::fmt::Write;
     let m = &seq.skeleton;
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); m.joints.len()];
-    let mut roots = Vec::new();
-    for (j, def) in m.joints.iter().enumerate() {
-        match def.parent {
-            Some(p) => children[p].push(j),
-            None => roots.push(j),
-        }
-    }
+    let (children, roots) = m.joint_tree();
     let tip_of = |j: usize| m.digits.iter().find(|c| c.joints[2] == j).map(|c| c.tip);
     let mut out = String::from("HIERARCHY\n");
     let v = |p: Vec3| format!("{:.6} {:.6} {:.6}", p.x, p.y, p.z);

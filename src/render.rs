@@ -150,35 +150,25 @@ fn unit_sphere_points() -> Vec<Vec3> {
     out
 }
 
+/// The eight corners of a box of half extents `h` about the origin.
+fn box_corners(h: Vec3) -> impl Iterator<Item = Vec3> {
+    (0..8).map(move |k| h * Vec3::new(sign(k & 1), sign(k & 2), sign(k & 4)))
+}
+
+fn sign(bit: usize) -> f32 {
+    if bit == 0 { -1.0 } else { 1.0 }
+}
+
 /// World points on the surface of a shape at `pose`.
 fn surface_points(shape: &ContactShape, pose: &Pose, sphere: &[Vec3]) -> Vec<Vec3> {
     let local: Vec<Vec3> = match *shape {
         ContactShape::Ellipsoid { semi_axes } => sphere.iter().map(|p| *p * semi_axes).collect(),
         ContactShape::Sphere { radius } => sphere.iter().map(|p| *p * radius).collect(),
-        ContactShape::RoundBox { half_extents, radius } => {
-            // The inner box's corners, each with the rounding sphere around it.
-            let mut out = Vec::new();
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let c = half_extents * Vec3::new(sx, sy, sz);
-                        out.extend(sphere.iter().map(|p| c + *p * radius));
-                    }
-                }
-            }
-            out
-        }
-        ContactShape::Cuboid { half_extents } => {
-            let mut out = Vec::new();
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        out.push(half_extents * Vec3::new(sx, sy, sz));
-                    }
-                }
-            }
-            out
-        }
+        // The inner box's corners, each with the rounding sphere around it.
+        ContactShape::RoundBox { half_extents, radius } => box_corners(half_extents)
+            .flat_map(|c| sphere.iter().map(move |p| c + *p * radius))
+            .collect(),
+        ContactShape::Cuboid { half_extents } => box_corners(half_extents).collect(),
         ContactShape::Cylinder { radius, half_height } => (0..32)
             .flat_map(|k| {
                 let t = std::f32::consts::TAU * k as f32 / 32.0;

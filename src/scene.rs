@@ -218,6 +218,11 @@ impl Check<'_> {
     }
 }
 
+/// Ticks a run of `duration_s` at `tick_hz` steps, tick 0 included.
+pub fn tick_count(duration_s: f32, tick_hz: f32) -> u64 {
+    (duration_s * tick_hz).round() as u64 + 1
+}
+
 impl Scene {
     /// Parses and validates a scene. `origin` names the file in messages;
     /// `load_knowledge` reads a knowledge file named by the scene.

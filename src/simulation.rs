@@ -147,7 +147,7 @@ impl Simulation {
             scene_name: scene.name.clone(),
             hands,
             objects,
-            total_ticks: (scene.duration_s * scene.tick_hz).round() as u64 + 1,
+            total_ticks: crate::scene::tick_count(scene.duration_s, scene.tick_hz),
         }
     }
 

@@ -242,6 +242,19 @@ impl SkeletonModel {
         self.palm_extent(Vec3::Z) + self.palm_extent(-Vec3::Z)
     }
 
+    /// The joint tree: each joint's children and the root joints, in joint order.
+    pub fn joint_tree(&self) -> (Vec<Vec<usize>>, Vec<usize>) {
+        let mut children = vec![Vec::new(); self.joints.len()];
+        let mut roots = Vec::new();
+        for (j, def) in self.joints.iter().enumerate() {
+            match def.parent {
+                Some(p) => children[p].push(j),
+                None => roots.push(j),
+            }
+        }
+        (children, roots)
+    }
+
     /// State indices of the arm DOFs (shoulder, elbow, wrist): `0..n`.
     pub fn arm_dofs(&self) -> std::ops::Range<usize> {
         let w = &self.joints[self.wrist];

@@ -174,8 +174,7 @@ fn the_shard_comes_from_the_flag_slurm_or_kubernetes() {
 #[test]
 fn the_cli_writes_the_outputs_and_a_rerun_skips_a_finished_shard() {
     let dir = temp_dir("cli");
-    let bin = env!("CARGO_BIN_EXE_grasp");
-    let grasp = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    let grasp = common::grasp_cli;
     let spec = scene_path("grasp_study.batch.ron");
     let out = grasp(&[
         "batch",

@@ -180,7 +180,7 @@ fn the_glb_passes_the_khronos_validator_and_ends_where_the_engine_does() {
 #[test]
 fn the_cli_exports_a_sequence_and_run_writes_the_scene_glb() {
     let dir = temp_dir("cli");
-    let grasp = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_grasp")).args(args).output().unwrap();
+    let grasp = common::grasp_cli;
     let out = grasp(&["run", "-o", dir.to_str().unwrap(), "--gltf"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let scene_glb = std::fs::read(dir.join("scene.glb")).unwrap();

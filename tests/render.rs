@@ -75,8 +75,7 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
 #[test]
 fn the_cli_draws_a_strip_of_the_requested_size_and_refuses_a_bad_one() {
     let dir = std::env::temp_dir().join(format!("grasp-render-{}", std::process::id()));
-    let bin = env!("CARGO_BIN_EXE_grasp");
-    let grasp = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    let grasp = common::grasp_cli;
     let out = grasp(&["run", "scenes/move_glass.ron", "-o", dir.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let seq = dir.join("right.seq.ron");

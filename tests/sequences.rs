@@ -2,17 +2,12 @@
 //! keyframes, retiming and resampling, and bad sequence files.
 
 mod common;
-use common::{load, run, sequence};
+use common::{grasp_cli, load, run, sequence};
 use grasp::sequence::Sequence;
-use std::process::Command;
 
 fn demo_sequence() -> Sequence {
     let (sim, _) = run(&load("lift_steel_cylinder.ron"));
     sequence(&sim, "right")
-}
-
-fn grasp_bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_grasp"))
 }
 
 #[test]
@@ -133,16 +128,10 @@ fn the_cli_samples_and_stretches_sequence_files() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(&file, seq.to_ron()).unwrap();
     // Negative times are times (clamped to the start), not flags.
-    let out = grasp_bin()
-        .args(["sample", file.to_str().unwrap(), "--time", "-1"])
-        .output()
-        .unwrap();
+    let out = grasp_cli(&["sample", file.to_str().unwrap(), "--time", "-1"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let t = seq.keyframes[17].time;
-    let out = grasp_bin()
-        .args(["sample", file.to_str().unwrap(), "--time", &t.to_string(), "--json"])
-        .output()
-        .unwrap();
+    let out = grasp_cli(&["sample", file.to_str().unwrap(), "--time", &t.to_string(), "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["hand"], "right");
@@ -157,19 +146,16 @@ fn the_cli_samples_and_stretches_sequence_files() {
     assert!((rad - seq.keyframes[17].angles[i]).abs() < 1e-6);
 
     let stretched = dir.join("slow.seq.ron");
-    let out = grasp_bin()
-        .args([
-            "stretch",
-            file.to_str().unwrap(),
-            "--duration",
-            "6",
-            "--fps",
-            "24",
-            "-o",
-            stretched.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let out = grasp_cli(&[
+        "stretch",
+        file.to_str().unwrap(),
+        "--duration",
+        "6",
+        "--fps",
+        "24",
+        "-o",
+        stretched.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let back = Sequence::from_ron(&std::fs::read_to_string(&stretched).unwrap(), "slow.seq.ron").unwrap();
     assert!((back.duration() - 6.0).abs() < 1e-5);
@@ -181,16 +167,13 @@ fn the_cli_samples_and_stretches_sequence_files() {
 
     // Bad values name the flag; nothing is written.
     let bad = dir.join("bad.seq.ron");
-    let out = grasp_bin()
-        .args([
-            "stretch",
-            file.to_str().unwrap(),
-            "--duration=-1",
-            "-o",
-            bad.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let out = grasp_cli(&[
+        "stretch",
+        file.to_str().unwrap(),
+        "--duration=-1",
+        "-o",
+        bad.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("--duration"),

@@ -7,6 +7,14 @@ use grasp::sequence::Sequence;
 use grasp::simulation::Simulation;
 use std::path::Path;
 
+/// Runs the `grasp` binary with `args`; its exit status and output.
+pub fn grasp_cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_grasp"))
+        .args(args)
+        .output()
+        .expect("the grasp binary runs")
+}
+
 pub fn scene_path(name: &str) -> String {
     format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
 }
