@@ -40,6 +40,10 @@ pub struct ArmIk {
     /// ... and the orientation error is below this, radians.
     pub angle_tolerance: f32,
     pub max_iterations: u32,
+    /// Gives up early when the weighted error has not fallen by
+    /// [`STALL_RATIO`] over this many iterations (a target the arm cannot
+    /// meet: the solve has settled in its nearest posture).
+    pub stall_iterations: u32,
     /// Damping lambda of the DLS step, metres.
     pub damping: f32,
     /// Metres per radian when mixing orientation error with position error.
@@ -54,6 +58,7 @@ impl Default for ArmIk {
             position_tolerance: 2e-5,
             angle_tolerance: 2e-4,
             max_iterations: 200,
+            stall_iterations: 16,
             damping: 0.01,
             orientation_weight: 0.1,
             max_step: 0.2,
@@ -101,6 +106,10 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
     let (axis, angle) = d.to_axis_angle();
     if angle.is_finite() { axis * angle } else { Vec3::ZERO }
 }
+
+/// Fraction of the weighted error a stalled solve keeps over
+/// [`ArmIk::stall_iterations`] iterations.
+pub const STALL_RATIO: f32 = 0.99;
 
 /// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
 const MAX_ARM_DOFS: usize = 8;
@@ -189,6 +198,8 @@ impl ArmIk {
         let mut jac = [[0f32; 6]; MAX_ARM_DOFS];
         let mut free = [true; MAX_ARM_DOFS];
         let mut iterations = 0;
+        // Weighted error at the start of the current stall window.
+        let mut window_err = f32::INFINITY;
         loop {
             // Forward kinematics with the world axis and pivot of every DOF.
             let mut pose = *base;
@@ -216,7 +227,13 @@ impl ArmIk {
                     iterations,
                 });
             }
-            if iterations >= self.max_iterations {
+            let err = pos_err + self.orientation_weight * ang_err;
+            let stalled = self.stall_iterations > 0 && iterations % self.stall_iterations == 0 && {
+                let stalled = err > STALL_RATIO * window_err;
+                window_err = err;
+                stalled
+            };
+            if iterations >= self.max_iterations || stalled {
                 return Err(IkError::NotConverged {
                     position_error_m: pos_err,
                     angle_error_deg: ang_err.to_degrees(),

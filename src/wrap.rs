@@ -4,9 +4,9 @@
 //! proximal to it ("proximal stiffening"). Pure functions over a state vector.
 
 use crate::anthropometry::DIP_PER_PIP;
-use crate::contact::{ContactShape, height_above_table, signed_distance};
+use crate::contact::{ContactShape, farther_than, height_above_table, signed_distance};
 use crate::pose::Pose;
-use crate::skeleton::{Digit, SkeletonModel};
+use crate::skeleton::{Digit, SegmentDef, SkeletonModel};
 use serde::Serialize;
 
 /// A contact is declared when a moving segment comes this close, metres.
@@ -130,10 +130,9 @@ fn toward(scene: &WrapScene, digit: Digit, from: &[f32], f: f32, out: &mut [f32]
 /// One closing step of a `TowardPosture` digit: at most `step` radians on any
 /// joint; on a contact, bisection for the fraction where the gap is TARGET_GAP_M.
 fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
-    let (gap, _, cause) = digit_clearance(scene, w.digit, q, 0);
-    if gap <= CONTACT_GAP_M {
+    if !digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M) {
         w.stage = 3;
-        w.stopped_by = Some(cause);
+        w.stopped_by = Some(digit_clearance(scene, w.digit, q, 0).2);
         return;
     }
     let dofs = scene.model.digit_dofs(w.digit);
@@ -154,7 +153,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
     let trial = &mut buf[..q.len()];
     trial.copy_from_slice(q);
     toward(scene, w.digit, q, f_hi, trial);
-    if digit_clearance(scene, w.digit, trial, 0).0 > CONTACT_GAP_M {
+    if digit_clear_of(scene, w.digit, trial, 0, CONTACT_GAP_M) {
         q.copy_from_slice(trial);
         return;
     }
@@ -162,7 +161,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
     for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (a + b);
         toward(scene, w.digit, q, mid, trial);
-        if digit_clearance(scene, w.digit, trial, 0).0 > TARGET_GAP_M {
+        if digit_clear_of(scene, w.digit, trial, 0, TARGET_GAP_M) {
             a = mid;
         } else {
             b = mid;
@@ -181,26 +180,39 @@ pub fn flex_dof(model: &SkeletonModel, digit: Digit, k: usize) -> usize {
     j.first_dof + j.dofs.len() - 1
 }
 
-/// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2, cause).
-pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
+/// World poses of segments `from..3` of a digit in state `q`, with their
+/// chain index and the gap between their bounding sphere and the object's (a
+/// lower bound on their distance to the object).
+fn digit_segments<'s>(
+    scene: &'s WrapScene,
+    digit: Digit,
+    q: &'s [f32],
+    from: usize,
+) -> impl Iterator<Item = (usize, &'s SegmentDef, Pose, f32)> + 's {
     let m = scene.model;
     let chain = &m.digits[digit.row()];
     let mut pose = scene.wrist;
-    let mut best = (f32::INFINITY, from, StopCause::Object);
-    for k in 0..3 {
+    (0..3).filter_map(move |k| {
         let j = chain.joints[k];
         pose = pose.mul(&m.joints[j].local_pose(m.joint_angles(j, q)));
         if k < from {
-            continue;
+            return None;
         }
         let seg = &m.segments[chain.segments[k]];
         let sp = pose.mul(&seg.local);
-        // The bounding spheres' gap is a lower bound on the distance: a
-        // segment that cannot come nearer than the best so far needs no query.
-        let gap = (sp.translation - scene.object_pose.translation).length()
+        let spheres_gap = (sp.translation - scene.object_pose.translation).length()
             - seg.shape.bounding_radius()
             - scene.object.bounding_radius();
-        if gap < best.0 {
+        Some((k, seg, sp, spheres_gap))
+    })
+}
+
+/// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2, cause).
+pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
+    let mut best = (f32::INFINITY, from, StopCause::Object);
+    for (k, seg, sp, spheres_gap) in digit_segments(scene, digit, q, from) {
+        // A segment that cannot come nearer than the best so far needs no query.
+        if spheres_gap < best.0 {
             let d_obj = signed_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
             if d_obj < best.0 {
                 best = (d_obj, k, StopCause::Object);
@@ -212,6 +224,16 @@ pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) 
         }
     }
     best
+}
+
+/// Whether segments k..3 of a digit are all more than `gap` metres from the
+/// object and the table: [`digit_clearance`] > `gap`, decided by threshold
+/// queries ([`farther_than`]) that stop as soon as the answer is certain.
+pub fn digit_clear_of(scene: &WrapScene, digit: Digit, q: &[f32], from: usize, gap: f32) -> bool {
+    digit_segments(scene, digit, q, from).all(|(_, seg, sp, spheres_gap)| {
+        height_above_table(&seg.shape, &sp) > gap
+            && (spheres_gap > gap || farther_than(&seg.shape, &sp, scene.object, &scene.object_pose, gap))
+    })
 }
 
 /// Sets the flexion of stage `k` to `angle`, moving a coupled DIP along.
@@ -250,12 +272,11 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     match w.mode {
         WrapMode::TowardPosture => return toward_posture_tick(scene, q, w, step),
         WrapMode::Hold => {
-            let (gap, _, cause) = digit_clearance(scene, w.digit, q, 0);
             w.stage = 3;
-            w.stopped_by = Some(if gap <= CONTACT_GAP_M {
-                cause
-            } else {
+            w.stopped_by = Some(if digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M) {
                 StopCause::Nothing
+            } else {
+                digit_clearance(scene, w.digit, q, 0).2
             });
             return;
         }
@@ -263,8 +284,8 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     }
     let m = scene.model;
     let k = w.stage as usize;
-    let (gap, touched, cause) = digit_clearance(scene, w.digit, q, k);
-    if gap <= CONTACT_GAP_M {
+    if !digit_clear_of(scene, w.digit, q, k, CONTACT_GAP_M) {
+        let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
         on_contact(w, touched, cause);
         return;
     }
@@ -287,8 +308,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     let trial = &mut buf[..q.len()];
     trial.copy_from_slice(q);
     set_stage_angle(m, w, trial, k, hi);
-    let (g_hi, _, _) = digit_clearance(scene, w.digit, trial, k);
-    if g_hi > CONTACT_GAP_M {
+    if digit_clear_of(scene, w.digit, trial, k, CONTACT_GAP_M) {
         q.copy_from_slice(trial);
         return;
     }
@@ -298,7 +318,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         let mid = 0.5 * (a + b);
         trial.copy_from_slice(q);
         set_stage_angle(m, w, trial, k, mid);
-        if digit_clearance(scene, w.digit, trial, k).0 > TARGET_GAP_M {
+        if digit_clear_of(scene, w.digit, trial, k, TARGET_GAP_M) {
             a = mid;
         } else {
             b = mid;

@@ -5,7 +5,7 @@
 //! to each control point.
 
 use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SimClock, Skeleton};
-use crate::contact::{height_above_table, signed_distance};
+use crate::contact::{height_above_table, penetration_depth};
 use crate::sequence::Keyframe;
 use crate::systems::gather_state;
 use bevy_ecs::prelude::*;
@@ -56,8 +56,7 @@ pub fn capture_keyframe(
                 // be in it; the others cost no distance query.
                 let apart = (pose.0.translation - opose.0.translation).length();
                 if apart <= seg.def.shape.bounding_radius() + object_radius {
-                    let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose.0);
-                    deepest = deepest.max(-d);
+                    deepest = deepest.max(penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0));
                 }
                 let h = height_above_table(&seg.def.shape, &pose.0);
                 deepest = deepest.max(-h);

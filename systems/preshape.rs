@@ -8,7 +8,7 @@ use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, 
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
-use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clearance};
+use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
 
 /// Size of one shaping step, radians (thesis: 0.1 rad).
@@ -77,8 +77,9 @@ pub fn preshape(
                 for (i, goal) in goals() {
                     q[i] = goal;
                 }
-                let after = digit_clearance(&scene, d, &q, 0).0;
-                if after <= berth(d) && after < digit_clearance(&scene, d, &before, 0).0 {
+                if !digit_clear_of(&scene, d, &q, 0, berth(d))
+                    && digit_clearance(&scene, d, &q, 0).0 < digit_clearance(&scene, d, &before, 0).0
+                {
                     q = before;
                 }
             }
@@ -101,9 +102,9 @@ pub fn preshape(
                 continue;
             };
             q[i] = model.dof(i).clamp(old + step);
-            let after = digit_clearance(&scene, d, &q, 0).0;
-            if after <= berth(d) {
+            if !digit_clear_of(&scene, d, &q, 0, berth(d)) {
                 // Too close: keep the step only if it backs away.
+                let after = digit_clearance(&scene, d, &q, 0).0;
                 let new = q[i];
                 q[i] = old;
                 if after >= digit_clearance(&scene, d, &q, 0).0 {

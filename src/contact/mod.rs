@@ -137,41 +137,113 @@ pub fn signed_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b
 /// to ~1e-5 m); when overlapping they are the contact points on each surface along the
 /// penetration normal, `point_b - point_a` being about minus the depth times that normal.
 pub fn proximity(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> Proximity {
-    let nan = Proximity {
-        distance: f32::NAN,
-        point_a: Vec3::NAN,
-        point_b: Vec3::NAN,
+    let Some(pair) = ScaledPair::new(a, pose_a, b, pose_b) else {
+        return Proximity {
+            distance: f32::NAN,
+            point_a: Vec3::NAN,
+            point_b: Vec3::NAN,
+        };
     };
-    if !(a.is_finite() && b.is_finite()) {
-        return nan;
-    }
-    // Relative pose of b in a's frame, metres.
-    let rel = pose_a.inverse().mul(pose_b);
-    if !(rel.translation.is_finite() && rel.rotation.is_finite()) {
-        return nan;
-    }
-    let extent = a
-        .max_dimension()
-        .max(b.max_dimension())
-        .max(rel.translation.abs().max_element());
-    if !extent.is_finite() {
-        return nan;
-    }
-    let scale = if extent * MM_PER_M > MAX_SCALED {
-        MAX_SCALED / extent
-    } else {
-        MM_PER_M
-    };
-
-    let pos12 = ParryPose::from_parts(rel.translation * scale, rel.rotation);
-    let ga = ScaledShape::new(a, scale);
-    let gb = ScaledShape::new(b, scale);
-    let local = closest_points_scaled(&pos12, &ga, &gb, scale);
-
+    let local = closest_points_scaled(&pair.pos12, &pair.a, &pair.b, pair.scale);
     Proximity {
-        distance: local.distance / scale,
-        point_a: pose_a.transform_point(local.point_a / scale),
-        point_b: pose_a.transform_point(local.point_b / scale),
+        distance: local.distance / pair.scale,
+        point_a: pose_a.transform_point(local.point_a / pair.scale),
+        point_b: pose_a.transform_point(local.point_b / pair.scale),
+    }
+}
+
+/// Whether the shapes are more than `gap` metres apart, i.e. whether
+/// [`signed_distance`] exceeds `gap`, decided with as little work as it takes:
+/// the separation along the centre line, then one GJK run that stops as soon as
+/// a separating axis proves the gap wider or a pair of surface points proves it
+/// narrower. Only a pair GJK cannot classify (within its tolerance of `gap`, or
+/// overlapping when `gap` is below [`GJK_TOUCHING_M`]) costs a full
+/// [`signed_distance`]. False for non-finite input.
+pub fn farther_than(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, gap: f32) -> bool {
+    match decide_farther(a, pose_a, b, pose_b, gap) {
+        Some(farther) => farther,
+        None => signed_distance(a, pose_a, b, pose_b) > gap,
+    }
+}
+
+/// How deep the shapes overlap, metres (0 when apart): minus [`signed_distance`]
+/// when they overlap, at the cost of one GJK run when they are apart.
+pub fn penetration_depth(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
+    match decide_farther(a, pose_a, b, pose_b, 0.0) {
+        Some(true) => 0.0,
+        _ => (-signed_distance(a, pose_a, b, pose_b)).max(0.0),
+    }
+}
+
+/// Below this gap (metres) parry's GJK may call separated shapes intersecting
+/// (it reports gaps under about 0.05 mm as touching).
+pub const GJK_TOUCHING_M: f32 = 1.0e-4;
+
+/// The certified part of [`farther_than`]: `Some(answer)` when the centre-line
+/// separation or one GJK run proves it, `None` when it takes a full query.
+fn decide_farther(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, gap: f32) -> Option<bool> {
+    let pair = ScaledPair::new(a, pose_a, b, pose_b)?;
+    let (pos12, ga, gb) = (&pair.pos12, &pair.a, &pair.b);
+    let t = gap * pair.scale;
+    let init_dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
+    // Any axis's separation is a lower bound on the distance.
+    if separation(pos12, ga, gb, init_dir).0 > t {
+        return Some(true);
+    }
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(pos12, ga, gb, init_dir));
+    match gjk::closest_points(pos12, ga, gb, t.max(0.0), false, &mut simplex) {
+        // GJK's lower bound along `dir` is that axis's separation; it is
+        // re-checked because GJK also returns this after its iteration cap.
+        GJKResult::NoIntersection(dir) => (separation(pos12, ga, gb, dir).0 > t).then_some(true),
+        GJKResult::Intersection => (gap >= GJK_TOUCHING_M).then_some(false),
+        // Either converged near `gap` or proven within it: the simplex's pair
+        // of points (one in each shape) bounds the distance from above.
+        GJKResult::Proximity(_) | GJKResult::ClosestPoints(..) => {
+            let (pa, pb) = (simplex.dimension() < 3).then(|| simplex_witnesses(&simplex))?;
+            ((pb - pa).length() <= t).then_some(false)
+        }
+    }
+}
+
+/// Two shapes in parry's units: B's pose in A's frame, both scaled by `scale`
+/// parry units per metre (millimetres unless the input is huge).
+struct ScaledPair {
+    pos12: ParryPose,
+    a: ScaledShape,
+    b: ScaledShape,
+    scale: f32,
+}
+
+impl ScaledPair {
+    /// None when a dimension or the relative pose is not finite.
+    fn new(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> Option<ScaledPair> {
+        if !(a.is_finite() && b.is_finite()) {
+            return None;
+        }
+        // Relative pose of b in a's frame, metres.
+        let rel = pose_a.inverse().mul(pose_b);
+        if !(rel.translation.is_finite() && rel.rotation.is_finite()) {
+            return None;
+        }
+        let extent = a
+            .max_dimension()
+            .max(b.max_dimension())
+            .max(rel.translation.abs().max_element());
+        if !extent.is_finite() {
+            return None;
+        }
+        let scale = if extent * MM_PER_M > MAX_SCALED {
+            MAX_SCALED / extent
+        } else {
+            MM_PER_M
+        };
+        Some(ScaledPair {
+            pos12: ParryPose::from_parts(rel.translation * scale, rel.rotation),
+            a: ScaledShape::new(a, scale),
+            b: ScaledShape::new(b, scale),
+            scale,
+        })
     }
 }
 

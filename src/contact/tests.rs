@@ -844,3 +844,42 @@ fn contact_shape_serde_round_trip() {
     let json = serde_json::to_string(&s).unwrap();
     assert_eq!(serde_json::from_str::<ContactShape>(&json).unwrap(), s);
 }
+
+/// `farther_than` is `signed_distance > gap` wherever the distance is more than
+/// 1e-5 m from `gap`, and `penetration_depth` is minus the signed distance (or
+/// 0) within 1e-5 m: random pairs of every kind from 1 mm deep to 30 mm apart,
+/// against the thresholds the engine uses (0, 0.25 mm, 0.5 mm) and random ones.
+#[test]
+fn threshold_queries_agree_with_the_signed_distance() {
+    let mut rng = Rng(0x007e_570f_9a95);
+    let mut decided = 0;
+    for i in 0..300 {
+        let a = random_shape(&mut rng, i / 5);
+        let b = random_shape(&mut rng, i);
+        let pa = random_world_pose(&mut rng);
+        let target = rng.range(-0.001, 0.03);
+        let pb = pose_at_distance(&mut rng, &a, &pa, &b, target);
+        let d = signed_distance(&a, &pa, &b, &pb);
+        for gap in [0.0, 0.00025, 0.0005, rng.range(0.0, 0.03), d + 2e-5, d - 2e-5] {
+            if (d - gap).abs() > 1e-5 {
+                decided += 1;
+                assert_eq!(
+                    farther_than(&a, &pa, &b, &pb, gap),
+                    d > gap,
+                    "pair {i} ({a:?} vs {b:?}) at {d} m against gap {gap}"
+                );
+                assert_eq!(farther_than(&b, &pb, &a, &pa, gap), d > gap, "pair {i} reversed");
+            }
+        }
+        assert_close(
+            penetration_depth(&a, &pa, &b, &pb),
+            (-d).max(0.0),
+            TOL,
+            &format!("depth {i}"),
+        );
+    }
+    assert!(decided > 1500, "{decided} decisions checked");
+    let nan = Pose::from_translation(Vec3::NAN);
+    let s = ContactShape::Sphere { radius: 0.01 };
+    assert!(!farther_than(&s, &nan, &s, &Pose::IDENTITY, 0.0));
+}
