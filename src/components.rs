@@ -232,6 +232,8 @@ pub struct IkStatus {
     pub angle_error_rad: f32,
     /// Residual when the wrist arrived at the grasp pose.
     pub arrival: Option<(f32, f32)>,
+    /// Consecutive ticks whose solve has not met the target.
+    pub missed_ticks: u32,
 }
 
 /// Per-digit progress of the wrap (WrapContact).
@@ -253,6 +255,10 @@ pub struct Recording {
     /// For an edited reach path: the closest the wrist came to each control
     /// point at any tick, metres.
     pub path_miss_m: Vec<f32>,
+    /// The hand base and object poses at the last keyframe, and that
+    /// keyframe's limit violations: a keyframe whose state, base and object
+    /// are all unchanged (a hand holding still) measures the same again.
+    pub last_measured: Option<(Pose, Pose, usize)>,
 }
 
 impl Default for Recording {
@@ -263,6 +269,7 @@ impl Default for Recording {
             min_table_clearance_m: f32::INFINITY,
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),
+            last_measured: None,
         }
     }
 }

@@ -116,7 +116,8 @@ const MAX_ARM_DOFS: usize = 8;
 
 impl ArmIk {
     /// Like [`ArmIk::solve`], warm-started from `q`; when that does not
-    /// converge, restarts from each of [`RESTARTS_DEG`] and keeps the converged
+    /// converge, restarts from each of `restarts` (normally [`RESTARTS_DEG`];
+    /// none makes it a plain warm-started solve) and keeps the converged
     /// solution nearest the warm start (in joint space), so the arm changes
     /// branch only when it must. The hand DOFs of `q` are kept. Runs every
     /// tick per hand, so the copies live on the stack.
@@ -126,6 +127,7 @@ impl ArmIk {
         base: &Pose,
         q: &mut [f32],
         target: &Pose,
+        restarts: &[&[(&str, f32)]],
     ) -> Result<IkResidual, IkError> {
         let n = model.arm_dofs().end;
         let mut warm = [0f32; MAX_ARM_DOFS];
@@ -137,7 +139,7 @@ impl ArmIk {
         let mut failed = [0f32; MAX_ARM_DOFS];
         failed[..n].copy_from_slice(&q[..n]);
         let mut best: Option<(f32, [f32; MAX_ARM_DOFS], IkResidual)> = None;
-        for restart in RESTARTS_DEG {
+        for restart in restarts {
             q[..n].fill(0.0);
             for (name, deg) in restart.iter() {
                 if let Some(i) = model.dof_index(name) {

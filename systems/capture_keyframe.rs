@@ -47,25 +47,37 @@ pub fn capture_keyframe(
             continue;
         };
         gather_state(skel, &joints, &mut q);
-        let mut deepest = 0f32;
-        let mut lowest = f32::INFINITY;
-        let object_radius = object.shape.bounding_radius();
-        for &e in &skel.segments {
-            if let Ok((seg, pose)) = segments.get(e) {
-                // Only a segment whose bounding sphere meets the object's can
-                // be in it; the others cost no distance query.
-                let apart = (pose.0.translation - opose.0.translation).length();
-                if apart <= seg.def.shape.bounding_radius() + object_radius {
-                    deepest = deepest.max(penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0));
+        let still = rec.keyframes.last().is_some_and(|k| k.angles == q)
+            && rec
+                .last_measured
+                .is_some_and(|(base, object, _)| base == hand.base && object == opose.0);
+        if still {
+            // Same state, base and object: the same penetration, clearance
+            // and violations as the last keyframe.
+            rec.joint_limit_violations += rec.last_measured.map_or(0, |m| m.2);
+        } else {
+            let mut deepest = 0f32;
+            let mut lowest = f32::INFINITY;
+            let object_radius = object.shape.bounding_radius();
+            for &e in &skel.segments {
+                if let Ok((seg, pose)) = segments.get(e) {
+                    // Only a segment whose bounding sphere meets the object's can
+                    // be in it; the others cost no distance query.
+                    let apart = (pose.0.translation - opose.0.translation).length();
+                    if apart <= seg.def.shape.bounding_radius() + object_radius {
+                        deepest = deepest.max(penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0));
+                    }
+                    let h = height_above_table(&seg.def.shape, &pose.0);
+                    deepest = deepest.max(-h);
+                    lowest = lowest.min(h);
                 }
-                let h = height_above_table(&seg.def.shape, &pose.0);
-                deepest = deepest.max(-h);
-                lowest = lowest.min(h);
             }
+            rec.max_penetration_m = rec.max_penetration_m.max(deepest);
+            rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
+            let violations = skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
+            rec.joint_limit_violations += violations;
+            rec.last_measured = Some((hand.base, opose.0, violations));
         }
-        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
-        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
-        rec.joint_limit_violations += skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
         rec.keyframes.push(Keyframe {
             time: clock.time(),
             angles: q.clone(),

@@ -9,7 +9,7 @@ use crate::components::{
     FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, IkStatus, Joint, Phase, PinchPlan, Postures,
     SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
 };
-use crate::ik::ArmIk;
+use crate::ik::{ArmIk, RESTARTS_DEG};
 use crate::knowledge::{Opposition, ThumbPosture};
 use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
 use crate::pose::Pose;
@@ -116,7 +116,8 @@ pub fn search_opposition(
         // posture or, failing that, from one of the restart postures.
         let arm_can_reach = |target: &Pose, _approach_dir: Vec3, _approach_distance: f32| {
             let mut trial = start_q.clone();
-            ik.solve_with_restarts(model, &hand.base, &mut trial, target).is_ok()
+            ik.solve_with_restarts(model, &hand.base, &mut trial, target, &RESTARTS_DEG)
+                .is_ok()
         };
         let found = match choice.opposition {
             Opposition::Palm => {

@@ -1,11 +1,20 @@
 //! Stage 4, SolveIk: arm angles for each hand's desired wrist pose (position and
 //! orientation), warm-started from the last tick; the residual is recorded, and
 //! kept as the arrival residual when the reach ends.
+//!
+//! A warm start that misses the target restarts from the other arm branches
+//! ([`RESTARTS_DEG`]) on the first tick it misses and then every
+//! [`RESTART_EVERY_TICKS`] ticks while it keeps missing: in between, the arm
+//! follows the nearest posture it has, and stays on its branch.
 
 use crate::components::{GraspPlan, Hand, IkStatus, Joint, Phase, Skeleton, WristTarget};
-use crate::ik::{ArmIk, IkError};
+use crate::ik::{ArmIk, IkError, RESTARTS_DEG};
 use crate::systems::{gather_state, scatter_state};
 use bevy_ecs::prelude::*;
+
+/// While the target stays out of the arm's reach, the restarts are retried
+/// once in this many ticks.
+pub const RESTART_EVERY_TICKS: u32 = 8;
 
 pub fn solve_ik(
     mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &WristTarget, &Phase, &mut IkStatus)>,
@@ -18,7 +27,14 @@ pub fn solve_ik(
             continue;
         }
         gather_state(skel, &joints, &mut q);
-        let (pos, ang) = match ik.solve_with_restarts(&skel.model, &hand.base, &mut q, &target.pose) {
+        let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
+            &RESTARTS_DEG
+        } else {
+            &[]
+        };
+        let solved = ik.solve_with_restarts(&skel.model, &hand.base, &mut q, &target.pose, restarts);
+        status.missed_ticks = if solved.is_ok() { 0 } else { status.missed_ticks + 1 };
+        let (pos, ang) = match solved {
             Ok(r) => (r.position_error_m, r.angle_error_rad),
             Err(IkError::NotConverged {
                 position_error_m,
