@@ -3,7 +3,7 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::contact::{ContactShape, signed_distance};
+use crate::contact::{ContactShape, approximate_distance};
 use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
@@ -240,7 +240,7 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
     // Touch exactly: slide along n until the palm's gap is PALM_GAP_M.
     for _ in 0..3 {
         let palm_pose = wrist.mul(&palm.local);
-        let d = signed_distance(&palm.shape, &palm_pose, input.setting.shape, &input.setting.pose);
+        let d = approximate_distance(&palm.shape, &palm_pose, input.setting.shape, &input.setting.pose);
         wrist.translation -= n * (d - PALM_GAP_M);
     }
     // A short object on the table: slide the hand up along the face until the

@@ -4,7 +4,7 @@
 //! proximal to it ("proximal stiffening"). Pure functions over a state vector.
 
 use crate::anthropometry::DIP_PER_PIP;
-use crate::contact::{ContactShape, farther_than, height_above_table, signed_distance};
+use crate::contact::{ContactShape, approximate_distance, farther_than, height_above_table};
 use crate::pose::Pose;
 use crate::skeleton::{Digit, SegmentDef, SkeletonModel};
 use serde::Serialize;
@@ -207,13 +207,15 @@ fn digit_segments<'s>(
     })
 }
 
-/// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2, cause).
+/// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2,
+/// cause). The clearance is [`approximate_distance`]'s: within 0.2% (a
+/// micrometre at the contact gap).
 pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
     let mut best = (f32::INFINITY, from, StopCause::Object);
     for (k, seg, sp, spheres_gap) in digit_segments(scene, digit, q, from) {
         // A segment that cannot come nearer than the best so far needs no query.
         if spheres_gap < best.0 {
-            let d_obj = signed_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
+            let d_obj = approximate_distance(&seg.shape, &sp, scene.object, &scene.object_pose);
             if d_obj < best.0 {
                 best = (d_obj, k, StopCause::Object);
             }

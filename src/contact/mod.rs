@@ -144,7 +144,7 @@ pub fn proximity(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pos
             point_b: Vec3::NAN,
         };
     };
-    let local = closest_points_scaled(&pair.pos12, &pair.a, &pair.b, pair.scale);
+    let local = pair.closest_points(POLISH_TOL_M);
     Proximity {
         distance: local.distance / pair.scale,
         point_a: pose_a.transform_point(local.point_a / pair.scale),
@@ -174,6 +174,21 @@ pub fn penetration_depth(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose
         _ => (-signed_distance(a, pose_a, b, pose_b)).max(0.0),
     }
 }
+
+/// The signed distance to within twice [`APPROXIMATE_TOL_M`], for less work than
+/// [`signed_distance`]: the same GJK and polishing passes, stopped once the
+/// certified interval around the distance is that narrow instead of 1e-7 m,
+/// so close pairs seldom need the final local search.
+pub fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
+    match ScaledPair::new(a, pose_a, b, pose_b) {
+        Some(pair) => pair.closest_points(APPROXIMATE_TOL_M).distance / pair.scale,
+        None => f32::NAN,
+    }
+}
+
+/// Polishing tolerance of [`approximate_distance`], metres: its answer on a
+/// pair apart is within twice this of the distance.
+pub const APPROXIMATE_TOL_M: f32 = 1e-6;
 
 /// Below this gap (metres) parry's GJK may call separated shapes intersecting
 /// (it reports gaps under about 0.05 mm as touching).
@@ -216,6 +231,11 @@ struct ScaledPair {
 }
 
 impl ScaledPair {
+    /// [`closest_points_scaled`] polished to `tol_m` metres.
+    fn closest_points(&self, tol_m: f32) -> ScaledResult {
+        closest_points_scaled(&self.pos12, &self.a, &self.b, self.scale, tol_m * self.scale)
+    }
+
     /// None when a dimension or the relative pose is not finite.
     fn new(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> Option<ScaledPair> {
         if !(a.is_finite() && b.is_finite()) {
@@ -274,7 +294,8 @@ const POLISH_TOL_M: f32 = 1.0e-7;
 const POLISH_ITERS: usize = 4;
 
 /// Signed-distance query on shapes already scaled to parry units; `pos12` is the pose of shape
-/// B in shape A's frame (same units), `scale` the parry units per metre. Witnesses in A's frame.
+/// B in shape A's frame (same units), `scale` the parry units per metre, `tol` the polishing
+/// tolerance in parry units ([`POLISH_TOL_M`] for [`signed_distance`]). Witnesses in A's frame.
 ///
 /// Parry alone is not accurate enough: its GJK stops at a *relative* tolerance of 1.1e-3
 /// (0.03 mm at a 30 mm gap, in any units), calls gaps below ~0.05 mm touching or overlapping,
@@ -294,9 +315,14 @@ const POLISH_ITERS: usize = 4;
 /// 4. Far apart (lower bound >= margin): the tightest upper bound. Close but proven apart
 ///    (lower bound > 0): the middle of [lower, upper]. Otherwise the best lower bound, i.e.
 ///    minus the smallest overlap found.
-fn closest_points_scaled<A: SupportMap, B: SupportMap>(pos12: &ParryPose, ga: &A, gb: &B, scale: f32) -> ScaledResult {
+fn closest_points_scaled<A: SupportMap, B: SupportMap>(
+    pos12: &ParryPose,
+    ga: &A,
+    gb: &B,
+    scale: f32,
+    tol: f32,
+) -> ScaledResult {
     let margin = POLISH_MARGIN_M * scale;
-    let tol = POLISH_TOL_M * scale;
     let init_dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
     let mut simplex = VoronoiSimplex::new();
 

@@ -883,3 +883,31 @@ fn threshold_queries_agree_with_the_signed_distance() {
     let s = ContactShape::Sphere { radius: 0.01 };
     assert!(!farther_than(&s, &nan, &s, &Pose::IDENTITY, 0.0));
 }
+
+/// `approximate_distance` is the signed distance to within 2e-6 m on pairs
+/// apart (and equal to it in overlap, to 1e-5 m): random pairs of every kind
+/// from 1 mm deep to 30 mm apart, both argument orders.
+#[test]
+fn approximate_distance_is_within_its_stated_tolerance() {
+    let mut rng = Rng(0x00a9_9a0c_1d57);
+    let mut worst = 0f32;
+    for i in 0..600 {
+        let a = random_shape(&mut rng, i / 5);
+        let b = random_shape(&mut rng, i);
+        let pa = random_world_pose(&mut rng);
+        let target = rng.range(-0.001, 0.03);
+        let pb = pose_at_distance(&mut rng, &a, &pa, &b, target);
+        let d = signed_distance(&a, &pa, &b, &pb);
+        let tol = if d > 0.0 { 2.0 * APPROXIMATE_TOL_M + 2e-7 } else { TOL };
+        for (got, what) in [
+            (approximate_distance(&a, &pa, &b, &pb), "pair"),
+            (approximate_distance(&b, &pb, &a, &pa), "reversed pair"),
+        ] {
+            assert_close(got, d, tol, &format!("{what} {i} {a:?} vs {b:?}"));
+            if d > 0.0 {
+                worst = worst.max((got - d).abs());
+            }
+        }
+    }
+    println!("approximate distance: worst error {worst:e} m on pairs apart");
+}
