@@ -845,6 +845,18 @@ fn contact_shape_serde_round_trip() {
     assert_eq!(serde_json::from_str::<ContactShape>(&json).unwrap(), s);
 }
 
+/// Pair `i` of a random set of every kind, from 1 mm deep to 30 mm apart:
+/// (a, pose of a, b, pose of b, their signed distance).
+fn random_pair_near_contact(rng: &mut Rng, i: usize) -> (ContactShape, Pose, ContactShape, Pose, f32) {
+    let a = random_shape(rng, i / 5);
+    let b = random_shape(rng, i);
+    let pa = random_world_pose(rng);
+    let target = rng.range(-0.001, 0.03);
+    let pb = pose_at_distance(rng, &a, &pa, &b, target);
+    let d = signed_distance(&a, &pa, &b, &pb);
+    (a, pa, b, pb, d)
+}
+
 /// `farther_than` is `signed_distance > gap` wherever the distance is more than
 /// 1e-5 m from `gap`, and `penetration_depth` is minus the signed distance (or
 /// 0) within 1e-5 m: random pairs of every kind from 1 mm deep to 30 mm apart,
@@ -854,12 +866,7 @@ fn threshold_queries_agree_with_the_signed_distance() {
     let mut rng = Rng(0x007e_570f_9a95);
     let mut decided = 0;
     for i in 0..300 {
-        let a = random_shape(&mut rng, i / 5);
-        let b = random_shape(&mut rng, i);
-        let pa = random_world_pose(&mut rng);
-        let target = rng.range(-0.001, 0.03);
-        let pb = pose_at_distance(&mut rng, &a, &pa, &b, target);
-        let d = signed_distance(&a, &pa, &b, &pb);
+        let (a, pa, b, pb, d) = random_pair_near_contact(&mut rng, i);
         for gap in [0.0, 0.00025, 0.0005, rng.range(0.0, 0.03), d + 2e-5, d - 2e-5] {
             if (d - gap).abs() > 1e-5 {
                 decided += 1;
@@ -892,12 +899,7 @@ fn approximate_distance_is_within_its_stated_tolerance() {
     let mut rng = Rng(0x00a9_9a0c_1d57);
     let mut worst = 0f32;
     for i in 0..600 {
-        let a = random_shape(&mut rng, i / 5);
-        let b = random_shape(&mut rng, i);
-        let pa = random_world_pose(&mut rng);
-        let target = rng.range(-0.001, 0.03);
-        let pb = pose_at_distance(&mut rng, &a, &pa, &b, target);
-        let d = signed_distance(&a, &pa, &b, &pb);
+        let (a, pa, b, pb, d) = random_pair_near_contact(&mut rng, i);
         let tol = if d > 0.0 { 2.0 * APPROXIMATE_TOL_M + 2e-7 } else { TOL };
         for (got, what) in [
             (approximate_distance(&a, &pa, &b, &pb), "pair"),
