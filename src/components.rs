@@ -1,7 +1,7 @@
 //! ECS components and resources: small plain data. Hands, joints, segments,
 //! objects and virtual fingers are entities; the logic lives in systems/.
 
-use crate::contact::ContactShape;
+use crate::contact::{ContactShape, SeparatingAxis};
 use crate::knowledge::{
     FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, ShapeKind, TaskAttributes, TaskQuery,
 };
@@ -259,6 +259,8 @@ pub struct Recording {
     /// keyframe's limit violations: a keyframe whose state, base and object
     /// are all unchanged (a hand holding still) measures the same again.
     pub last_measured: Option<(Pose, Pose, usize)>,
+    /// Each segment's last separating axis from the object (by segment order).
+    pub separating_axes: Vec<SeparatingAxis>,
 }
 
 impl Default for Recording {
@@ -270,6 +272,7 @@ impl Default for Recording {
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),
             last_measured: None,
+            separating_axes: Vec::new(),
         }
     }
 }

@@ -40,9 +40,9 @@ pub struct ArmIk {
     /// ... and the orientation error is below this, radians.
     pub angle_tolerance: f32,
     pub max_iterations: u32,
-    /// Gives up early when the weighted error has not fallen by
-    /// [`STALL_RATIO`] over this many iterations (a target the arm cannot
-    /// meet: the solve has settled in its nearest posture).
+    /// Gives up early when the weighted error has not fallen below
+    /// [`STALL_RATIO`] of its best for this many iterations (a target the arm
+    /// cannot meet: the solve has settled in its nearest posture).
     pub stall_iterations: u32,
     /// Damping lambda of the DLS step, metres.
     pub damping: f32,
@@ -58,7 +58,7 @@ impl Default for ArmIk {
             position_tolerance: 2e-5,
             angle_tolerance: 2e-4,
             max_iterations: 200,
-            stall_iterations: 16,
+            stall_iterations: 8,
             damping: 0.01,
             orientation_weight: 0.1,
             max_step: 0.2,
@@ -107,8 +107,8 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
     if angle.is_finite() { axis * angle } else { Vec3::ZERO }
 }
 
-/// Fraction of the weighted error a stalled solve keeps over
-/// [`ArmIk::stall_iterations`] iterations.
+/// A solve progresses while its weighted error falls below this fraction of
+/// the best so far at least once in [`ArmIk::stall_iterations`] iterations.
 pub const STALL_RATIO: f32 = 0.99;
 
 /// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
@@ -200,8 +200,8 @@ impl ArmIk {
         let mut jac = [[0f32; 6]; MAX_ARM_DOFS];
         let mut free = [true; MAX_ARM_DOFS];
         let mut iterations = 0;
-        // Weighted error at the start of the current stall window.
-        let mut window_err = f32::INFINITY;
+        // Best weighted error that counted as progress, and when it was reached.
+        let (mut progress_err, mut progress_at) = (f32::INFINITY, 0);
         loop {
             // Forward kinematics with the world axis and pivot of every DOF.
             let mut pose = *base;
@@ -230,11 +230,10 @@ impl ArmIk {
                 });
             }
             let err = pos_err + self.orientation_weight * ang_err;
-            let stalled = self.stall_iterations > 0 && iterations % self.stall_iterations == 0 && {
-                let stalled = err > STALL_RATIO * window_err;
-                window_err = err;
-                stalled
-            };
+            if err < STALL_RATIO * progress_err {
+                (progress_err, progress_at) = (err, iterations);
+            }
+            let stalled = self.stall_iterations > 0 && iterations - progress_at >= self.stall_iterations;
             if iterations >= self.max_iterations || stalled {
                 return Err(IkError::NotConverged {
                     position_error_m: pos_err,
@@ -253,11 +252,17 @@ impl ArmIk {
                 };
             }
             // (J J^T + lambda^2 I) y = e ; step = J^T y
+            // Lower triangle only: the Cholesky factorisation reads no more.
             let mut a = [[0f64; 6]; 6];
-            for (r, row) in a.iter_mut().enumerate() {
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = jac[..n].iter().map(|j| j[r] as f64 * j[c] as f64).sum();
+            for j in &jac[..n] {
+                let j = j.map(f64::from);
+                for r in 0..6 {
+                    for c in 0..=r {
+                        a[r][c] += j[r] * j[c];
+                    }
                 }
+            }
+            for (r, row) in a.iter_mut().enumerate() {
                 row[r] += (self.damping as f64).powi(2);
             }
             let y = solve_spd6(a, e.map(f64::from));
@@ -286,7 +291,8 @@ impl ArmIk {
     }
 }
 
-/// Solves a 6x6 symmetric positive-definite system by Cholesky factorisation.
+/// Solves a 6x6 symmetric positive-definite system by Cholesky factorisation,
+/// reading only the lower triangle of `a`.
 #[allow(clippy::needless_range_loop)]
 fn solve_spd6(a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
     // Lower factor L with A = L L^T.

@@ -3,7 +3,7 @@
 //! keyframe sequences.
 
 use crate::components::*;
-use crate::contact::{farther_than, signed_distance};
+use crate::contact::{SeparatingAxis, farther_than, signed_distance};
 use crate::hand_model::build_skeleton;
 use crate::pose::Pose;
 use crate::precision::pinch_alignment_deg;
@@ -214,7 +214,15 @@ impl Simulation {
                 .filter_map(|&s| {
                     let seg = w.get::<Segment>(s)?;
                     let pose = w.get::<GlobalPose>(s)?;
-                    if farther_than(&seg.def.shape, &pose.0, &object.shape, &opose, CONTACT_REPORT_M) {
+                    let mut axis = SeparatingAxis::default();
+                    if farther_than(
+                        &seg.def.shape,
+                        &pose.0,
+                        &object.shape,
+                        &opose,
+                        CONTACT_REPORT_M,
+                        &mut axis,
+                    ) {
                         return None;
                     }
                     let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose);

@@ -4,7 +4,7 @@
 //! proximal to it ("proximal stiffening"). Pure functions over a state vector.
 
 use crate::anthropometry::DIP_PER_PIP;
-use crate::contact::{ContactShape, approximate_distance, farther_than, height_above_table};
+use crate::contact::{ContactShape, SeparatingAxis, approximate_distance, farther_than, height_above_table};
 use crate::pose::Pose;
 use crate::skeleton::{Digit, SegmentDef, SkeletonModel};
 use serde::Serialize;
@@ -72,6 +72,9 @@ pub struct DigitWrap {
     pub stiffened: bool,
     /// Whether the DIP moved alone, breaking DIP = 2/3 PIP.
     pub coupling_broken: bool,
+    /// Each segment's last separating axis from the object, for the next query.
+    #[serde(skip)]
+    pub axes: [SeparatingAxis; 3],
 }
 
 impl DigitWrap {
@@ -83,6 +86,7 @@ impl DigitWrap {
             stopped_by: None,
             stiffened: false,
             coupling_broken: false,
+            axes: [SeparatingAxis::default(); 3],
         }
     }
     pub fn done(&self) -> bool {
@@ -130,7 +134,7 @@ fn toward(scene: &WrapScene, digit: Digit, from: &[f32], f: f32, out: &mut [f32]
 /// One closing step of a `TowardPosture` digit: at most `step` radians on any
 /// joint; on a contact, bisection for the fraction where the gap is TARGET_GAP_M.
 fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
-    if !digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M) {
+    if !digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M, &mut w.axes) {
         w.stage = 3;
         w.stopped_by = Some(digit_clearance(scene, w.digit, q, 0).2);
         return;
@@ -153,7 +157,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
     let trial = &mut buf[..q.len()];
     trial.copy_from_slice(q);
     toward(scene, w.digit, q, f_hi, trial);
-    if digit_clear_of(scene, w.digit, trial, 0, CONTACT_GAP_M) {
+    if digit_clear_of(scene, w.digit, trial, 0, CONTACT_GAP_M, &mut w.axes) {
         q.copy_from_slice(trial);
         return;
     }
@@ -161,7 +165,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
     for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (a + b);
         toward(scene, w.digit, q, mid, trial);
-        if digit_clear_of(scene, w.digit, trial, 0, TARGET_GAP_M) {
+        if digit_clear_of(scene, w.digit, trial, 0, TARGET_GAP_M, &mut w.axes) {
             a = mid;
         } else {
             b = mid;
@@ -230,11 +234,19 @@ pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) 
 
 /// Whether segments k..3 of a digit are all more than `gap` metres from the
 /// object and the table: [`digit_clearance`] > `gap`, decided by threshold
-/// queries ([`farther_than`]) that stop as soon as the answer is certain.
-pub fn digit_clear_of(scene: &WrapScene, digit: Digit, q: &[f32], from: usize, gap: f32) -> bool {
-    digit_segments(scene, digit, q, from).all(|(_, seg, sp, spheres_gap)| {
+/// queries ([`farther_than`]) that stop as soon as the answer is certain,
+/// starting from each segment's last separating axis in `axes`.
+pub fn digit_clear_of(
+    scene: &WrapScene,
+    digit: Digit,
+    q: &[f32],
+    from: usize,
+    gap: f32,
+    axes: &mut [SeparatingAxis; 3],
+) -> bool {
+    digit_segments(scene, digit, q, from).all(|(k, seg, sp, spheres_gap)| {
         height_above_table(&seg.shape, &sp) > gap
-            && (spheres_gap > gap || farther_than(&seg.shape, &sp, scene.object, &scene.object_pose, gap))
+            && (spheres_gap > gap || farther_than(&seg.shape, &sp, scene.object, &scene.object_pose, gap, &mut axes[k]))
     })
 }
 
@@ -275,7 +287,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         WrapMode::TowardPosture => return toward_posture_tick(scene, q, w, step),
         WrapMode::Hold => {
             w.stage = 3;
-            w.stopped_by = Some(if digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M) {
+            w.stopped_by = Some(if digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M, &mut w.axes) {
                 StopCause::Nothing
             } else {
                 digit_clearance(scene, w.digit, q, 0).2
@@ -286,7 +298,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     }
     let m = scene.model;
     let k = w.stage as usize;
-    if !digit_clear_of(scene, w.digit, q, k, CONTACT_GAP_M) {
+    if !digit_clear_of(scene, w.digit, q, k, CONTACT_GAP_M, &mut w.axes) {
         let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
         on_contact(w, touched, cause);
         return;
@@ -310,7 +322,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     let trial = &mut buf[..q.len()];
     trial.copy_from_slice(q);
     set_stage_angle(m, w, trial, k, hi);
-    if digit_clear_of(scene, w.digit, trial, k, CONTACT_GAP_M) {
+    if digit_clear_of(scene, w.digit, trial, k, CONTACT_GAP_M, &mut w.axes) {
         q.copy_from_slice(trial);
         return;
     }
@@ -320,7 +332,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         let mid = 0.5 * (a + b);
         trial.copy_from_slice(q);
         set_stage_angle(m, w, trial, k, mid);
-        if digit_clear_of(scene, w.digit, trial, k, TARGET_GAP_M) {
+        if digit_clear_of(scene, w.digit, trial, k, TARGET_GAP_M, &mut w.axes) {
             a = mid;
         } else {
             b = mid;

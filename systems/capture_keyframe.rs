@@ -5,7 +5,7 @@
 //! to each control point.
 
 use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SimClock, Skeleton};
-use crate::contact::{height_above_table, penetration_depth};
+use crate::contact::{SeparatingAxis, height_above_table, penetration_depth};
 use crate::sequence::Keyframe;
 use crate::systems::gather_state;
 use bevy_ecs::prelude::*;
@@ -59,13 +59,22 @@ pub fn capture_keyframe(
             let mut deepest = 0f32;
             let mut lowest = f32::INFINITY;
             let object_radius = object.shape.bounding_radius();
-            for &e in &skel.segments {
+            rec.separating_axes
+                .resize(skel.segments.len(), SeparatingAxis::default());
+            for (&e, s) in skel.segments.iter().zip(0..) {
                 if let Ok((seg, pose)) = segments.get(e) {
                     // Only a segment whose bounding sphere meets the object's can
                     // be in it; the others cost no distance query.
                     let apart = (pose.0.translation - opose.0.translation).length();
                     if apart <= seg.def.shape.bounding_radius() + object_radius {
-                        deepest = deepest.max(penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0));
+                        let axis = &mut rec.separating_axes[s];
+                        deepest = deepest.max(penetration_depth(
+                            &seg.def.shape,
+                            &pose.0,
+                            &object.shape,
+                            &opose.0,
+                            axis,
+                        ));
                     }
                     let h = height_above_table(&seg.def.shape, &pose.0);
                     deepest = deepest.max(-h);

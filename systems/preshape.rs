@@ -5,6 +5,7 @@
 //! opens wider than the object before it closes (maximum grip aperture).
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
+use crate::contact::SeparatingAxis;
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
 use crate::systems::{gather_state, scatter_state};
@@ -48,6 +49,8 @@ pub fn preshape(
         gather_state(skel, &joints, &mut q);
         let model = &skel.model;
         let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
+        // Each digit segment's separating axis, carried between this tick's queries.
+        let mut axes = [[SeparatingAxis::default(); 3]; Digit::ALL.len()];
         // Digits that are not to touch keep a wider berth than the closing
         // ones. A step is refused only when it brings the digit closer than
         // that and closer than it was: backing away is always allowed.
@@ -77,7 +80,7 @@ pub fn preshape(
                 for (i, goal) in goals() {
                     q[i] = goal;
                 }
-                if !digit_clear_of(&scene, d, &q, 0, berth(d))
+                if !digit_clear_of(&scene, d, &q, 0, berth(d), &mut axes[d.row()])
                     && digit_clearance(&scene, d, &q, 0).0 < digit_clearance(&scene, d, &before, 0).0
                 {
                     q = before;
@@ -102,7 +105,7 @@ pub fn preshape(
                 continue;
             };
             q[i] = model.dof(i).clamp(old + step);
-            if !digit_clear_of(&scene, d, &q, 0, berth(d)) {
+            if !digit_clear_of(&scene, d, &q, 0, berth(d), &mut axes[d.row()]) {
                 // Too close: keep the step only if it backs away.
                 let after = digit_clearance(&scene, d, &q, 0).0;
                 let new = q[i];

@@ -152,26 +152,99 @@ pub fn proximity(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pos
     }
 }
 
+/// A separating axis of a pair remembered from one query to the next (world
+/// frame, from the first shape towards the second; zero when there is none). A
+/// pair that moves little between queries (a closing digit, a hand on its
+/// way) is usually proven apart by its old axis alone, for two support points.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SeparatingAxis(pub Vec3);
+
 /// Whether the shapes are more than `gap` metres apart, i.e. whether
 /// [`signed_distance`] exceeds `gap`, decided with as little work as it takes:
-/// the separation along the centre line, then one GJK run that stops as soon as
-/// a separating axis proves the gap wider or a pair of surface points proves it
-/// narrower. Only a pair GJK cannot classify (within its tolerance of `gap`, or
-/// overlapping when `gap` is below [`GJK_TOUCHING_M`]) costs a full
-/// [`signed_distance`]. False for non-finite input.
-pub fn farther_than(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, gap: f32) -> bool {
-    match decide_farther(a, pose_a, b, pose_b, gap) {
+/// the separation along `axis` (updated when a new axis proves the pair
+/// apart) and along the centre line, then one GJK run that stops as soon as a
+/// separating axis proves the gap wider or a pair of surface points proves it
+/// narrower. A pair GJK cannot classify (within its tolerance of `gap`, or
+/// overlapping when `gap` is below [`GJK_TOUCHING_M`]) is decided by
+/// [`approximate_distance`], so the answer is exact outside a band of twice
+/// [`APPROXIMATE_TOL_M`] about `gap`. False for non-finite input.
+pub fn farther_than(
+    a: &ContactShape,
+    pose_a: &Pose,
+    b: &ContactShape,
+    pose_b: &Pose,
+    gap: f32,
+    axis: &mut SeparatingAxis,
+) -> bool {
+    match decide_farther(a, pose_a, b, pose_b, gap, axis) {
         Some(farther) => farther,
-        None => signed_distance(a, pose_a, b, pose_b) > gap,
+        None => approximate_distance(a, pose_a, b, pose_b) > gap,
     }
 }
 
 /// How deep the shapes overlap, metres (0 when apart): minus [`signed_distance`]
-/// when they overlap, at the cost of one GJK run when they are apart.
-pub fn penetration_depth(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
-    match decide_farther(a, pose_a, b, pose_b, 0.0) {
+/// when they overlap; a pair apart costs the proof of a separating axis
+/// (`axis` first, as in [`farther_than`]).
+pub fn penetration_depth(
+    a: &ContactShape,
+    pose_a: &Pose,
+    b: &ContactShape,
+    pose_b: &Pose,
+    axis: &mut SeparatingAxis,
+) -> f32 {
+    match decide_farther(a, pose_a, b, pose_b, 0.0, axis) {
         Some(true) => 0.0,
         _ => (-signed_distance(a, pose_a, b, pose_b)).max(0.0),
+    }
+}
+
+/// Below this gap (metres) parry's GJK may call separated shapes intersecting
+/// (it reports gaps under about 0.05 mm as touching).
+pub const GJK_TOUCHING_M: f32 = 1.0e-4;
+
+/// The certified part of [`farther_than`]: `Some(answer)` when a separating
+/// axis or one GJK run proves it, `None` when it takes a distance query.
+fn decide_farther(
+    a: &ContactShape,
+    pose_a: &Pose,
+    b: &ContactShape,
+    pose_b: &Pose,
+    gap: f32,
+    axis: &mut SeparatingAxis,
+) -> Option<bool> {
+    let pair = ScaledPair::new(a, pose_a, b, pose_b)?;
+    let (pos12, ga, gb) = (&pair.pos12, &pair.a, &pair.b);
+    let t = gap * pair.scale;
+    // Any axis's separation is a lower bound on the distance: the remembered
+    // axis, then the centre line.
+    let to_a = pose_a.rotation.conjugate();
+    let remembered = (to_a * axis.0).try_normalize();
+    let init_dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
+    for u in remembered.into_iter().chain([init_dir]) {
+        if separation(pos12, ga, gb, u).0 > t {
+            axis.0 = pose_a.rotation * u;
+            return Some(true);
+        }
+    }
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(pos12, ga, gb, init_dir));
+    match gjk::closest_points(pos12, ga, gb, t.max(0.0), false, &mut simplex) {
+        // GJK's lower bound along `dir` is that axis's separation; it is
+        // re-checked because GJK also returns this after its iteration cap.
+        GJKResult::NoIntersection(dir) => {
+            let proven = separation(pos12, ga, gb, dir).0 > t;
+            if proven {
+                axis.0 = pose_a.rotation * dir;
+            }
+            proven.then_some(true)
+        }
+        GJKResult::Intersection => (gap >= GJK_TOUCHING_M).then_some(false),
+        // Either converged near `gap` or proven within it: the simplex's pair
+        // of points (one in each shape) bounds the distance from above.
+        GJKResult::Proximity(_) | GJKResult::ClosestPoints(..) => {
+            let (pa, pb) = (simplex.dimension() < 3).then(|| simplex_witnesses(&simplex))?;
+            ((pb - pa).length() <= t).then_some(false)
+        }
     }
 }
 
@@ -189,37 +262,6 @@ pub fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, p
 /// Polishing tolerance of [`approximate_distance`], metres: its answer on a
 /// pair apart is within twice this of the distance.
 pub const APPROXIMATE_TOL_M: f32 = 1e-6;
-
-/// Below this gap (metres) parry's GJK may call separated shapes intersecting
-/// (it reports gaps under about 0.05 mm as touching).
-pub const GJK_TOUCHING_M: f32 = 1.0e-4;
-
-/// The certified part of [`farther_than`]: `Some(answer)` when the centre-line
-/// separation or one GJK run proves it, `None` when it takes a full query.
-fn decide_farther(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, gap: f32) -> Option<bool> {
-    let pair = ScaledPair::new(a, pose_a, b, pose_b)?;
-    let (pos12, ga, gb) = (&pair.pos12, &pair.a, &pair.b);
-    let t = gap * pair.scale;
-    let init_dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
-    // Any axis's separation is a lower bound on the distance.
-    if separation(pos12, ga, gb, init_dir).0 > t {
-        return Some(true);
-    }
-    let mut simplex = VoronoiSimplex::new();
-    simplex.reset(CsoPoint::from_shapes(pos12, ga, gb, init_dir));
-    match gjk::closest_points(pos12, ga, gb, t.max(0.0), false, &mut simplex) {
-        // GJK's lower bound along `dir` is that axis's separation; it is
-        // re-checked because GJK also returns this after its iteration cap.
-        GJKResult::NoIntersection(dir) => (separation(pos12, ga, gb, dir).0 > t).then_some(true),
-        GJKResult::Intersection => (gap >= GJK_TOUCHING_M).then_some(false),
-        // Either converged near `gap` or proven within it: the simplex's pair
-        // of points (one in each shape) bounds the distance from above.
-        GJKResult::Proximity(_) | GJKResult::ClosestPoints(..) => {
-            let (pa, pb) = (simplex.dimension() < 3).then(|| simplex_witnesses(&simplex))?;
-            ((pb - pa).length() <= t).then_some(false)
-        }
-    }
-}
 
 /// Two shapes in parry's units: B's pose in A's frame, both scaled by `scale`
 /// parry units per metre (millimetres unless the input is huge).

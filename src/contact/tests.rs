@@ -858,7 +858,7 @@ fn random_pair_near_contact(rng: &mut Rng, i: usize) -> (ContactShape, Pose, Con
 }
 
 /// `farther_than` is `signed_distance > gap` wherever the distance is more than
-/// 1e-5 m from `gap`, and `penetration_depth` is minus the signed distance (or
+/// 2.2e-6 m from `gap`, and `penetration_depth` is minus the signed distance (or
 /// 0) within 1e-5 m: random pairs of every kind from 1 mm deep to 30 mm apart,
 /// against the thresholds the engine uses (0, 0.25 mm, 0.5 mm) and random ones.
 #[test]
@@ -867,19 +867,25 @@ fn threshold_queries_agree_with_the_signed_distance() {
     let mut decided = 0;
     for i in 0..300 {
         let (a, pa, b, pb, d) = random_pair_near_contact(&mut rng, i);
-        for gap in [0.0, 0.00025, 0.0005, rng.range(0.0, 0.03), d + 2e-5, d - 2e-5] {
-            if (d - gap).abs() > 1e-5 {
+        // One remembered axis carried through the queries on the pair, as the
+        // engine does, and a fresh one each time the other way round.
+        let mut axis = SeparatingAxis::default();
+        for gap in [0.0, 0.00025, 0.0005, rng.range(0.0, 0.03), d + 5e-6, d - 5e-6] {
+            if (d - gap).abs() > 2.0 * APPROXIMATE_TOL_M + 2e-7 {
                 decided += 1;
                 assert_eq!(
-                    farther_than(&a, &pa, &b, &pb, gap),
+                    farther_than(&a, &pa, &b, &pb, gap, &mut axis),
                     d > gap,
                     "pair {i} ({a:?} vs {b:?}) at {d} m against gap {gap}"
                 );
-                assert_eq!(farther_than(&b, &pb, &a, &pa, gap), d > gap, "pair {i} reversed");
+                let fresh = &mut SeparatingAxis::default();
+                assert_eq!(farther_than(&b, &pb, &a, &pa, gap, fresh), d > gap, "pair {i} reversed");
             }
         }
+        // A remembered axis that no longer separates (the pair moved) is only a first guess.
+        let mut stale = SeparatingAxis(-axis.0);
         assert_close(
-            penetration_depth(&a, &pa, &b, &pb),
+            penetration_depth(&a, &pa, &b, &pb, &mut stale),
             (-d).max(0.0),
             TOL,
             &format!("depth {i}"),
@@ -888,7 +894,14 @@ fn threshold_queries_agree_with_the_signed_distance() {
     assert!(decided > 1500, "{decided} decisions checked");
     let nan = Pose::from_translation(Vec3::NAN);
     let s = ContactShape::Sphere { radius: 0.01 };
-    assert!(!farther_than(&s, &nan, &s, &Pose::IDENTITY, 0.0));
+    assert!(!farther_than(
+        &s,
+        &nan,
+        &s,
+        &Pose::IDENTITY,
+        0.0,
+        &mut SeparatingAxis::default()
+    ));
 }
 
 /// `approximate_distance` is the signed distance to within 2e-6 m on pairs
