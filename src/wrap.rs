@@ -13,7 +13,10 @@ use serde::Serialize;
 pub const CONTACT_GAP_M: f32 = 0.0005;
 /// Bisection aims the final gap of a touching segment at this, metres.
 pub const TARGET_GAP_M: f32 = 0.00025;
-/// Halvings of a closing step when a digit meets something: 0.1 rad / 2^14
+/// A bisection stops early at the first probe whose gap lies between
+/// TARGET_GAP_M and this, metres.
+pub const SETTLE_GAP_M: f32 = 0.00035;
+/// Most halvings of a closing step when a digit meets something: 0.1 rad / 2^14
 /// is 6 microradians, well under a micrometre at a fingertip.
 pub const BISECTION_STEPS: usize = 14;
 /// Longest state vector a digit step copies on the stack.
@@ -75,6 +78,10 @@ pub struct DigitWrap {
     /// Each segment's last separating axis from the object, for the next query.
     #[serde(skip)]
     pub axes: [SeparatingAxis; 3],
+    /// The wrist and object poses at which the digit's present shape was found
+    /// clear by CONTACT_GAP_M (only WrapContact moves a closing digit).
+    #[serde(skip)]
+    pub clear_at: Option<(Pose, Pose)>,
 }
 
 impl DigitWrap {
@@ -87,6 +94,7 @@ impl DigitWrap {
             stiffened: false,
             coupling_broken: false,
             axes: [SeparatingAxis::default(); 3],
+            clear_at: None,
         }
     }
     pub fn done(&self) -> bool {
@@ -134,7 +142,7 @@ fn toward(scene: &WrapScene, digit: Digit, from: &[f32], f: f32, out: &mut [f32]
 /// One closing step of a `TowardPosture` digit: at most `step` radians on any
 /// joint; on a contact, bisection for the fraction where the gap is TARGET_GAP_M.
 fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
-    if !digit_clear_of(scene, w.digit, q, 0, CONTACT_GAP_M, &mut w.axes) {
+    if !still_clear(scene, w, q, 0) {
         w.stage = 3;
         w.stopped_by = Some(digit_clearance(scene, w.digit, q, 0).2);
         return;
@@ -153,29 +161,65 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
         return;
     }
     let f_hi = (step / remaining).min(1.0);
+    let digit = w.digit;
+    if let Some((_, _, cause)) = close_by(scene, w, q, 0, (0.0, f_hi), |f, from, trial| {
+        toward(scene, digit, from, f, trial)
+    }) {
+        w.stage = 3;
+        w.stopped_by = Some(cause);
+    }
+}
+
+/// Whether the digit's segments from `from` on are clear of everything by
+/// CONTACT_GAP_M in state `q`: known without a query when the last step was
+/// found clear with the same wrist and object.
+fn still_clear(scene: &WrapScene, w: &mut DigitWrap, q: &[f32], from: usize) -> bool {
+    w.clear_at == Some((scene.wrist, scene.object_pose))
+        || digit_clear_of(scene, w.digit, q, from, CONTACT_GAP_M, &mut w.axes)
+}
+
+/// One closing move of a digit over the parameter range (a, b), `place(x, q,
+/// trial)` writing the digit at parameter x into `trial` (a copy of `q`). When
+/// the digit stays clear by CONTACT_GAP_M at `b`, `q` takes that step and the
+/// result is None. Otherwise bisection finds where its nearest segment (from
+/// `from` on) is between TARGET_GAP_M and SETTLE_GAP_M away (or, after
+/// BISECTION_STEPS halvings, just over TARGET_GAP_M); `q` stops there and the
+/// result is the [`digit_clearance`] it stopped at.
+fn close_by(
+    scene: &WrapScene,
+    w: &mut DigitWrap,
+    q: &mut [f32],
+    from: usize,
+    (mut a, mut b): (f32, f32),
+    place: impl Fn(f32, &[f32], &mut [f32]),
+) -> Option<(f32, usize, StopCause)> {
     let mut buf = [0f32; MAX_STATE];
     let trial = &mut buf[..q.len()];
     trial.copy_from_slice(q);
-    toward(scene, w.digit, q, f_hi, trial);
-    if digit_clear_of(scene, w.digit, trial, 0, CONTACT_GAP_M, &mut w.axes) {
+    place(b, q, trial);
+    if digit_clear_of(scene, w.digit, trial, from, CONTACT_GAP_M, &mut w.axes) {
         q.copy_from_slice(trial);
-        return;
+        w.clear_at = Some((scene.wrist, scene.object_pose));
+        return None;
     }
-    let (mut a, mut b) = (0.0, f_hi);
+    w.clear_at = None;
     for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (a + b);
-        toward(scene, w.digit, q, mid, trial);
-        if digit_clear_of(scene, w.digit, trial, 0, TARGET_GAP_M, &mut w.axes) {
+        trial.copy_from_slice(q);
+        place(mid, q, trial);
+        if !digit_clear_of(scene, w.digit, trial, from, TARGET_GAP_M, &mut w.axes) {
+            b = mid;
+        } else if digit_clear_of(scene, w.digit, trial, from, SETTLE_GAP_M, &mut w.axes) {
             a = mid;
         } else {
-            b = mid;
+            a = mid;
+            break;
         }
     }
-    toward(scene, w.digit, q, a, trial);
+    trial.copy_from_slice(q);
+    place(a, q, trial);
     q.copy_from_slice(trial);
-    let (_, _, cause) = digit_clearance(scene, w.digit, q, 0);
-    w.stage = 3;
-    w.stopped_by = Some(cause);
+    Some(digit_clearance(scene, w.digit, q, from))
 }
 
 /// State index of the flexion DOF of chain joint `k` (its last DOF).
@@ -298,7 +342,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     }
     let m = scene.model;
     let k = w.stage as usize;
-    if !digit_clear_of(scene, w.digit, q, k, CONTACT_GAP_M, &mut w.axes) {
+    if !still_clear(scene, w, q, k) {
         let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
         on_contact(w, touched, cause);
         return;
@@ -318,31 +362,12 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         return;
     }
     let hi = (lo + step).min(dof.max);
-    let mut buf = [0f32; MAX_STATE];
-    let trial = &mut buf[..q.len()];
-    trial.copy_from_slice(q);
-    set_stage_angle(m, w, trial, k, hi);
-    if digit_clear_of(scene, w.digit, trial, k, CONTACT_GAP_M, &mut w.axes) {
-        q.copy_from_slice(trial);
-        return;
+    let shape = w.clone();
+    if let Some((_, touched, cause)) = close_by(scene, w, q, k, (lo, hi), |angle, _, trial| {
+        set_stage_angle(m, &shape, trial, k, angle)
+    }) {
+        on_contact(w, touched, cause);
     }
-    // Bisect for the angle where the nearest moving segment is TARGET_GAP_M away.
-    let (mut a, mut b) = (lo, hi);
-    for _ in 0..BISECTION_STEPS {
-        let mid = 0.5 * (a + b);
-        trial.copy_from_slice(q);
-        set_stage_angle(m, w, trial, k, mid);
-        if digit_clear_of(scene, w.digit, trial, k, TARGET_GAP_M, &mut w.axes) {
-            a = mid;
-        } else {
-            b = mid;
-        }
-    }
-    trial.copy_from_slice(q);
-    set_stage_angle(m, w, trial, k, a);
-    q.copy_from_slice(trial);
-    let (_, touched, cause) = digit_clearance(scene, w.digit, q, k);
-    on_contact(w, touched, cause);
 }
 
 #[cfg(test)]
@@ -353,7 +378,7 @@ mod tests {
     use glam::Vec3;
 
     /// A flat hand resting palm down on the table closes its index with nothing
-    /// to hold: the finger stops on the table, within a millimetre of its top.
+    /// to hold: the finger stops on the table, 0.25 to 0.35 mm above its top.
     #[test]
     fn a_finger_that_meets_the_table_stops_there() {
         let model = build_skeleton(
@@ -379,7 +404,11 @@ mod tests {
         assert_eq!(w.stopped_by, Some(StopCause::Table));
         let (gap, _, cause) = digit_clearance(&scene, Digit::Index, &q, 0);
         assert_eq!(cause, StopCause::Table);
-        assert!((0.0..=0.001).contains(&gap), "clearance to the table {gap} m");
+        // The bisection settles between the target gap and the settling gap.
+        assert!(
+            (TARGET_GAP_M..=SETTLE_GAP_M).contains(&gap),
+            "clearance to the table {gap} m"
+        );
         assert!(model.limit_violations(&q, 1e-6) == 0);
     }
 }
