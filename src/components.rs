@@ -255,12 +255,19 @@ pub struct Recording {
     /// For an edited reach path: the closest the wrist came to each control
     /// point at any tick, metres.
     pub path_miss_m: Vec<f32>,
-    /// The hand base and object poses at the last keyframe, and that
-    /// keyframe's limit violations: a keyframe whose state, base and object
-    /// are all unchanged (a hand holding still) measures the same again.
-    pub last_measured: Option<(Pose, Pose, usize)>,
-    /// Each segment's last separating axis from the object (by segment order).
-    pub separating_axes: Vec<SeparatingAxis>,
+    /// What the last keyframe measured of each segment (by segment order).
+    pub segment_checks: Vec<SegmentCheck>,
+}
+
+/// One segment against the hand's object at the last keyframe.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SegmentCheck {
+    /// Segment and object poses when measured.
+    pub at: Option<(Pose, Pose)>,
+    /// How deep the segment was in the object, metres (>= 0).
+    pub depth: f32,
+    /// Its separating axis from the object then, for the next query.
+    pub axis: SeparatingAxis,
 }
 
 impl Default for Recording {
@@ -271,8 +278,7 @@ impl Default for Recording {
             min_table_clearance_m: f32::INFINITY,
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),
-            last_measured: None,
-            separating_axes: Vec::new(),
+            segment_checks: Vec::new(),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::contact::{ContactShape, approximate_distance};
+use crate::contact::{ContactShape, distance_within};
 use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
@@ -218,8 +218,9 @@ fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
     reach
 }
 
-/// Wrist pose that lays the palm on the face with outward normal `n`, hand z along `z_axis`.
-fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
+/// Wrist pose that lays the palm on the face with outward normal `n`, hand z
+/// along `z_axis`; `thumb_x` is [`thumb_reach_x`] of the search's preshape.
+fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pose {
     let m = input.setting.model;
     let y = n;
     let x = y.cross(z_axis).normalize();
@@ -234,14 +235,24 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
     // centred on the palm's breadth, one half-width below the palm surface.
     let palm_bottom = m.palm_extent(-Vec3::Y);
     let behind_x = half_extent(input.setting.shape, &input.setting.pose, -x);
-    let clear_x = thumb_reach_x(m, input.start_state, input.preshape) + THUMB_CLEARANCE_M + behind_x;
+    let clear_x = thumb_x + THUMB_CLEARANCE_M + behind_x;
     let c_hand = Vec3::new((mcp_x - 0.9 * depth_x).max(clear_x), -(palm_bottom + depth_n), palm_z);
     let mut wrist = Pose::new(input.setting.pose.translation - rotation * c_hand, rotation);
-    // Touch exactly: slide along n until the palm's gap is PALM_GAP_M.
+    // Touch exactly: slide along n until the palm's gap is PALM_GAP_M (a
+    // flat face needs one slide, a curved one a few).
     for _ in 0..3 {
         let palm_pose = wrist.mul(&palm.local);
-        let d = approximate_distance(&palm.shape, &palm_pose, input.setting.shape, &input.setting.pose);
+        let d = distance_within(
+            &palm.shape,
+            &palm_pose,
+            input.setting.shape,
+            &input.setting.pose,
+            0.5 * PALM_SLIDE_TOL_M,
+        );
         wrist.translation -= n * (d - PALM_GAP_M);
+        if (d - PALM_GAP_M).abs() < PALM_SLIDE_TOL_M {
+            break;
+        }
     }
     // A short object on the table: slide the hand up along the face until the
     // preshaped hand clears the table (the fingers then wrap its upper part).
@@ -261,6 +272,9 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3) -> Pose {
 /// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
 /// tests a wrist pose (with the approach direction and distance that lead
 /// to it) with the arm's IK; candidates it rejects are skipped.
+/// The palm's slide onto a face stops once its correction is this small, metres.
+const PALM_SLIDE_TOL_M: f32 = 1e-5;
+
 pub fn search_palm_grasp(
     input: &SearchInput,
     mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,
@@ -276,6 +290,7 @@ pub fn search_palm_grasp(
         input.setting.pose.rotation * Vec3::Y,
         input.setting.pose.rotation * Vec3::Z,
     ];
+    let thumb_x = thumb_reach_x(m, input.start_state, input.preshape);
     let mut candidates = Vec::new();
     let (mut any_fit, mut any_reach) = (false, false);
     let mut notes = Vec::new();
@@ -300,7 +315,7 @@ pub fn search_palm_grasp(
                 .collect(),
         };
         for z in z_options {
-            let wrist = palm_on_face(input, n, z);
+            let wrist = palm_on_face(input, n, z, thumb_x);
             let x = wrist.rotation * Vec3::X;
             let wrap = 2.0 * half_extent(input.setting.shape, &input.setting.pose, x);
             if pair.width > spread || wrap > spread {

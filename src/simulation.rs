@@ -3,7 +3,7 @@
 //! keyframe sequences.
 
 use crate::components::*;
-use crate::contact::{SeparatingAxis, farther_than, signed_distance};
+use crate::contact::{SeparatingAxis, approximate_distance, farther_than};
 use crate::hand_model::build_skeleton;
 use crate::pose::Pose;
 use crate::precision::pinch_alignment_deg;
@@ -225,7 +225,7 @@ impl Simulation {
                     ) {
                         return None;
                     }
-                    let d = signed_distance(&seg.def.shape, &pose.0, &object.shape, &opose);
+                    let d = approximate_distance(&seg.def.shape, &pose.0, &object.shape, &opose);
                     (d <= CONTACT_REPORT_M).then(|| ContactReport {
                         segment: seg.def.name.clone(),
                         distance_m: d,

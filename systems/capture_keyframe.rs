@@ -4,8 +4,10 @@
 //! Every tick, for a hand on an edited reach path, how close its wrist comes
 //! to each control point.
 
-use crate::components::{GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SimClock, Skeleton};
-use crate::contact::{SeparatingAxis, height_above_table, penetration_depth};
+use crate::components::{
+    GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
+};
+use crate::contact::{height_above_table, penetration_depth};
 use crate::sequence::Keyframe;
 use crate::systems::gather_state;
 use bevy_ecs::prelude::*;
@@ -47,46 +49,35 @@ pub fn capture_keyframe(
             continue;
         };
         gather_state(skel, &joints, &mut q);
-        let still = rec.keyframes.last().is_some_and(|k| k.angles == q)
-            && rec
-                .last_measured
-                .is_some_and(|(base, object, _)| base == hand.base && object == opose.0);
-        if still {
-            // Same state, base and object: the same penetration, clearance
-            // and violations as the last keyframe.
-            rec.joint_limit_violations += rec.last_measured.map_or(0, |m| m.2);
-        } else {
-            let mut deepest = 0f32;
-            let mut lowest = f32::INFINITY;
-            let object_radius = object.shape.bounding_radius();
-            rec.separating_axes
-                .resize(skel.segments.len(), SeparatingAxis::default());
-            for (&e, s) in skel.segments.iter().zip(0..) {
-                if let Ok((seg, pose)) = segments.get(e) {
-                    // Only a segment whose bounding sphere meets the object's can
-                    // be in it; the others cost no distance query.
-                    let apart = (pose.0.translation - opose.0.translation).length();
-                    if apart <= seg.def.shape.bounding_radius() + object_radius {
-                        let axis = &mut rec.separating_axes[s];
-                        deepest = deepest.max(penetration_depth(
-                            &seg.def.shape,
-                            &pose.0,
-                            &object.shape,
-                            &opose.0,
-                            axis,
-                        ));
-                    }
-                    let h = height_above_table(&seg.def.shape, &pose.0);
-                    deepest = deepest.max(-h);
-                    lowest = lowest.min(h);
-                }
+        let mut deepest = 0f32;
+        let mut lowest = f32::INFINITY;
+        let object_radius = object.shape.bounding_radius();
+        rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
+        for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
+            let Ok((seg, pose)) = segments.get(e) else {
+                continue;
+            };
+            // A segment that has not moved against the object since the last
+            // keyframe (the palm while the fingers close, a hand holding
+            // still) overlaps it as deeply as it did then.
+            if check.at != Some((pose.0, opose.0)) {
+                // Only a segment whose bounding sphere meets the object's can
+                // be in it; the others cost no distance query.
+                let apart = (pose.0.translation - opose.0.translation).length();
+                check.depth = if apart <= seg.def.shape.bounding_radius() + object_radius {
+                    penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
+                } else {
+                    0.0
+                };
+                check.at = Some((pose.0, opose.0));
             }
-            rec.max_penetration_m = rec.max_penetration_m.max(deepest);
-            rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
-            let violations = skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
-            rec.joint_limit_violations += violations;
-            rec.last_measured = Some((hand.base, opose.0, violations));
+            let h = height_above_table(&seg.def.shape, &pose.0);
+            deepest = deepest.max(check.depth).max(-h);
+            lowest = lowest.min(h);
         }
+        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
+        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
+        rec.joint_limit_violations += skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
         rec.keyframes.push(Keyframe {
             time: clock.time(),
             angles: q.clone(),

@@ -1,7 +1,9 @@
 //! Stage 7, PropagatePoses: global poses of joints and segments, walked down the
 //! ChildOf/Children hierarchy from each hand's root (the shoulder's base frame).
+//! A hand none of whose joints changed since the last tick (a hand holding
+//! still) keeps the poses it has.
 
-use crate::components::{GlobalPose, Hand, Joint, Segment};
+use crate::components::{GlobalPose, Hand, Joint, Segment, Skeleton};
 use bevy_ecs::prelude::*;
 
 type Node<'a> = (
@@ -11,9 +13,17 @@ type Node<'a> = (
     Option<&'a Children>,
 );
 
-pub fn propagate_poses(hands: Query<(&Hand, &Children)>, mut nodes: Query<Node, Without<Hand>>) {
+pub fn propagate_poses(
+    hands: Query<(Ref<Hand>, &Skeleton, &Children)>,
+    joints: Query<Ref<Joint>>,
+    mut nodes: Query<Node, Without<Hand>>,
+) {
     let mut stack = Vec::new();
-    for (hand, children) in &hands {
+    for (hand, skel, children) in &hands {
+        let moved = |&e: &Entity| joints.get(e).is_ok_and(|j| j.is_changed());
+        if !hand.is_changed() && !skel.joints.iter().any(moved) {
+            continue;
+        }
         stack.extend(children.iter().map(|c| (c, hand.base)));
         while let Some((e, parent)) = stack.pop() {
             let Ok((joint, segment, mut global, kids)) = nodes.get_mut(e) else {

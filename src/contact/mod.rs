@@ -248,13 +248,20 @@ fn decide_farther(
     }
 }
 
-/// The signed distance to within twice [`APPROXIMATE_TOL_M`], for less work than
-/// [`signed_distance`]: the same GJK and polishing passes, stopped once the
-/// certified interval around the distance is that narrow instead of 1e-7 m,
-/// so close pairs seldom need the final local search.
+/// The signed distance to within twice [`APPROXIMATE_TOL_M`] (see
+/// [`distance_within`]).
 pub fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
+    distance_within(a, pose_a, b, pose_b, APPROXIMATE_TOL_M)
+}
+
+/// The signed distance of a pair apart to within twice `tol_m` metres (and
+/// as [`signed_distance`] in overlap), for less work the coarser `tol_m` is:
+/// the same GJK and polishing passes, stopped once the certified interval
+/// around the distance is that narrow, so close pairs seldom need the final
+/// local search. NaN for non-finite input.
+pub fn distance_within(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, tol_m: f32) -> f32 {
     match ScaledPair::new(a, pose_a, b, pose_b) {
-        Some(pair) => pair.closest_points(APPROXIMATE_TOL_M).distance / pair.scale,
+        Some(pair) => pair.closest_points(tol_m.max(POLISH_TOL_M)).distance / pair.scale,
         None => f32::NAN,
     }
 }
