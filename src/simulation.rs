@@ -47,6 +47,9 @@ pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
 
 impl Simulation {
     pub fn new(scene: &Scene) -> Simulation {
+        // The systems' par_iter runs on bevy's compute pool (one thread per core).
+        #[cfg(feature = "bevy-multi-threaded")]
+        bevy_tasks::ComputeTaskPool::get_or_init(bevy_tasks::TaskPool::default);
         let mut world = World::new();
         let dt = 1.0 / scene.tick_hz;
         world.insert_resource(SimClock {

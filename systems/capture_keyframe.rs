@@ -40,48 +40,49 @@ pub fn capture_keyframe(
     if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
         return;
     }
-    let mut q = Vec::new();
-    for (hand, skel, phase, mut rec) in &mut hands {
-        if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
-            continue;
-        }
-        let Ok((object, opose)) = objects.get(hand.object) else {
-            continue;
-        };
-        gather_state(skel, &joints, &mut q);
-        let mut deepest = 0f32;
-        let mut lowest = f32::INFINITY;
-        let object_radius = object.shape.bounding_radius();
-        rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
-        for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
-            let Ok((seg, pose)) = segments.get(e) else {
-                continue;
-            };
-            // A segment that has not moved against the object since the last
-            // keyframe (the palm while the fingers close, a hand holding
-            // still) overlaps it as deeply as it did then.
-            if check.at != Some((pose.0, opose.0)) {
-                // Only a segment whose bounding sphere meets the object's can
-                // be in it; the others cost no distance query.
-                let apart = (pose.0.translation - opose.0.translation).length();
-                check.depth = if apart <= seg.def.shape.bounding_radius() + object_radius {
-                    penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
-                } else {
-                    0.0
-                };
-                check.at = Some((pose.0, opose.0));
+    hands
+        .par_iter_mut()
+        .for_each_init(Vec::new, |q, (hand, skel, phase, mut rec)| {
+            if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
+                return;
             }
-            let h = height_above_table(&seg.def.shape, &pose.0);
-            deepest = deepest.max(check.depth).max(-h);
-            lowest = lowest.min(h);
-        }
-        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
-        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
-        rec.joint_limit_violations += skel.model.limit_violations(&q, LIMIT_TOLERANCE_RAD);
-        rec.keyframes.push(Keyframe {
-            time: clock.time(),
-            angles: q.clone(),
-            root_translation: hand.base.translation,
+            let Ok((object, opose)) = objects.get(hand.object) else {
+                return;
+            };
+            gather_state(skel, &joints, q);
+            let mut deepest = 0f32;
+            let mut lowest = f32::INFINITY;
+            let object_radius = object.shape.bounding_radius();
+            rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
+            for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
+                let Ok((seg, pose)) = segments.get(e) else {
+                    continue;
+                };
+                // A segment that has not moved against the object since the last
+                // keyframe (the palm while the fingers close, a hand holding
+                // still) overlaps it as deeply as it did then.
+                if check.at != Some((pose.0, opose.0)) {
+                    // Only a segment whose bounding sphere meets the object's can
+                    // be in it; the others cost no distance query.
+                    let apart = (pose.0.translation - opose.0.translation).length();
+                    check.depth = if apart <= seg.def.shape.bounding_radius() + object_radius {
+                        penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
+                    } else {
+                        0.0
+                    };
+                    check.at = Some((pose.0, opose.0));
+                }
+                let h = height_above_table(&seg.def.shape, &pose.0);
+                deepest = deepest.max(check.depth).max(-h);
+                lowest = lowest.min(h);
+            }
+            rec.max_penetration_m = rec.max_penetration_m.max(deepest);
+            rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
+            rec.joint_limit_violations += skel.model.limit_violations(q, LIMIT_TOLERANCE_RAD);
+            rec.keyframes.push(Keyframe {
+                time: clock.time(),
+                angles: q.clone(),
+                root_translation: hand.base.translation,
+            });
         });
-    }
 }

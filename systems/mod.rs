@@ -1,6 +1,11 @@
 //! The per-tick pipeline: one system per file, in run order. `GraspSystems` is
 //! the single set enum; `build_schedule` chains its variants once, with
 //! ambiguity detection as an error and the single-threaded executor.
+//!
+//! The per-tick systems visit hands with `par_iter`: serially in the default
+//! build, over bevy's compute pool with the `bevy-multi-threaded` feature.
+//! Hands are independent (a joint or segment belongs to one hand), so either
+//! way gives the same bytes.
 
 use crate::components::{Joint, Skeleton};
 use bevy_ecs::prelude::*;
@@ -80,16 +85,38 @@ pub fn gather_state(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &mut Vec
     }
 }
 
+/// Writes a state vector back to the joint entities from a system that visits
+/// hands in parallel (`par_iter_mut`), through a shared query.
+///
+/// # Safety
+/// No other thread may access the joints of `skeleton` during the call. It
+/// holds when each joint entity belongs to one skeleton (as Simulation spawns
+/// them) and each hand is visited once.
+pub unsafe fn scatter_state_shared(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &[f32]) {
+    for &e in &skeleton.joints {
+        // SAFETY: by the caller's guarantee this Joint is not aliased.
+        if let Ok(mut j) = unsafe { joints.get_unchecked(e) } {
+            write_angles(&mut j, q);
+        }
+    }
+}
+
+/// Copies a joint's slice of the state vector into it, marking it changed only
+/// when it differs.
+fn write_angles(j: &mut Mut<Joint>, q: &[f32]) {
+    let n = j.def.dofs.len();
+    let first = j.def.first_dof;
+    let new = &q[first..first + n];
+    if j.angles[..n] != *new {
+        j.angles[..n].copy_from_slice(new);
+    }
+}
+
 /// Writes a state vector back to the joint entities.
 pub fn scatter_state(skeleton: &Skeleton, joints: &mut Query<&mut Joint>, q: &[f32]) {
     for &e in &skeleton.joints {
         if let Ok(mut j) = joints.get_mut(e) {
-            let n = j.def.dofs.len();
-            let first = j.def.first_dof;
-            let new = &q[first..first + n];
-            if j.angles[..n] != *new {
-                j.angles[..n].copy_from_slice(new);
-            }
+            write_angles(&mut j, q);
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, 
 use crate::contact::SeparatingAxis;
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
-use crate::systems::{gather_state, scatter_state};
+use crate::systems::{gather_state, scatter_state_shared};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
 
@@ -19,102 +19,107 @@ pub fn preshape(
     clock: Res<SimClock>,
     hands: Query<(&Hand, &Skeleton, &GraspPlan, &Phase)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
-    mut joints: Query<&mut Joint>,
+    joints: Query<&mut Joint>,
 ) {
-    let mut q = Vec::new();
-    for (hand, skel, plan, phase) in &hands {
-        if *phase != Phase::Reaching {
-            continue;
-        }
-        let Ok((object, opose)) = objects.get(hand.object) else {
-            continue;
-        };
-        // Grasps shape over the whole travel; a lateral pinch has its anvil
-        // (the index) in place before the straight approach begins.
-        let traj = &plan.trajectory;
-        let lateral = plan
-            .pinch
-            .as_ref()
-            .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
-        // A pinch's open shape was checked at the grasp pose, and the closing
-        // starts from it, so it is complete one tick ahead (FollowTrajectory
-        // ends the reach on the tick the hand arrives). A power preshape is
-        // only a start for the wrap and may lag by a step.
-        let t = clock.time() + if plan.pinch.is_some() { clock.dt } else { 0.0 };
-        let progress = if lateral {
-            (traj.s_at(t) / traj.approach_s).clamp(0.0, 1.0)
-        } else {
-            (t / traj.duration).clamp(0.0, 1.0)
-        };
-        gather_state(skel, &joints, &mut q);
-        let model = &skel.model;
-        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0);
-        // Each digit segment's separating axis, carried between this tick's queries.
-        let mut axes = [[SeparatingAxis::default(); 3]; Digit::ALL.len()];
-        // Digits that are not to touch keep a wider berth than the closing
-        // ones. A step is refused only when it brings the digit closer than
-        // that and closer than it was: backing away is always allowed.
-        let berth = |d| {
-            if plan.closing.contains(&d) {
-                CONTACT_GAP_M
-            } else {
-                NON_CONTACT_CLEARANCE_M
+    hands
+        .par_iter()
+        .for_each_init(Vec::new, |q, (hand, skel, plan, phase)| {
+            if *phase != Phase::Reaching {
+                return;
             }
-        };
-        if progress >= 1.0 {
-            // The last step puts each digit in its planned shape at once (the
-            // planner checked that shape), so the order of its joints' steps
-            // cannot leave one of them behind.
-            for d in Digit::ALL {
-                let goals = || {
-                    plan.preshape
-                        .iter()
-                        .filter(move |(i, _)| model.digit_of_dof(*i) == Some(d))
-                        .map(|&(i, goal)| (i, model.dof(i).clamp(goal)))
-                };
-                // Digits already in shape (every tick of a lateral pinch's approach) cost nothing.
-                if goals().all(|(i, goal)| q[i] == goal) {
+            let Ok((object, opose)) = objects.get(hand.object) else {
+                return;
+            };
+            // Grasps shape over the whole travel; a lateral pinch has its anvil
+            // (the index) in place before the straight approach begins.
+            let traj = &plan.trajectory;
+            let lateral = plan
+                .pinch
+                .as_ref()
+                .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
+            // A pinch's open shape was checked at the grasp pose, and the closing
+            // starts from it, so it is complete one tick ahead (FollowTrajectory
+            // ends the reach on the tick the hand arrives). A power preshape is
+            // only a start for the wrap and may lag by a step.
+            let t = clock.time() + if plan.pinch.is_some() { clock.dt } else { 0.0 };
+            let progress = if lateral {
+                (traj.s_at(t) / traj.approach_s).clamp(0.0, 1.0)
+            } else {
+                (t / traj.duration).clamp(0.0, 1.0)
+            };
+            gather_state(skel, &joints, q);
+            let model = &skel.model;
+            let scene = WrapScene::new(model, &hand.base, q, &object.shape, opose.0);
+            // Each digit segment's separating axis, carried between this tick's queries.
+            let mut axes = [[SeparatingAxis::default(); 3]; Digit::ALL.len()];
+            // Digits that are not to touch keep a wider berth than the closing
+            // ones. A step is refused only when it brings the digit closer than
+            // that and closer than it was: backing away is always allowed.
+            let berth = |d| {
+                if plan.closing.contains(&d) {
+                    CONTACT_GAP_M
+                } else {
+                    NON_CONTACT_CLEARANCE_M
+                }
+            };
+            if progress >= 1.0 {
+                // The last step puts each digit in its planned shape at once (the
+                // planner checked that shape), so the order of its joints' steps
+                // cannot leave one of them behind.
+                for d in Digit::ALL {
+                    let goals = || {
+                        plan.preshape
+                            .iter()
+                            .filter(move |(i, _)| model.digit_of_dof(*i) == Some(d))
+                            .map(|&(i, goal)| (i, model.dof(i).clamp(goal)))
+                    };
+                    // Digits already in shape (every tick of a lateral pinch's approach) cost nothing.
+                    if goals().all(|(i, goal)| q[i] == goal) {
+                        continue;
+                    }
+                    let before = q.clone();
+                    for (i, goal) in goals() {
+                        q[i] = goal;
+                    }
+                    if !digit_clear_of(&scene, d, q, 0, berth(d), &mut axes[d.row()])
+                        && digit_clearance(&scene, d, q, 0).0 < digit_clearance(&scene, d, &before, 0).0
+                    {
+                        *q = before;
+                    }
+                }
+                for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i).is_none()) {
+                    q[i] = model.dof(i).clamp(goal);
+                }
+                // SAFETY: each joint belongs to one hand's skeleton and each hand is
+                // visited once, so no other thread touches these joints.
+                unsafe { scatter_state_shared(skel, &joints, q) };
+                return;
+            }
+            for &(i, goal) in &plan.preshape {
+                let due = goal * progress;
+                let behind = due - q[i];
+                if behind.abs() < PRESHAPE_STEP_RAD - 1e-6 {
                     continue;
                 }
-                let before = q.clone();
-                for (i, goal) in goals() {
-                    q[i] = goal;
-                }
-                if !digit_clear_of(&scene, d, &q, 0, berth(d), &mut axes[d.row()])
-                    && digit_clearance(&scene, d, &q, 0).0 < digit_clearance(&scene, d, &before, 0).0
-                {
-                    q = before;
-                }
-            }
-            for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i).is_none()) {
-                q[i] = model.dof(i).clamp(goal);
-            }
-            scatter_state(skel, &mut joints, &q);
-            continue;
-        }
-        for &(i, goal) in &plan.preshape {
-            let due = goal * progress;
-            let behind = due - q[i];
-            if behind.abs() < PRESHAPE_STEP_RAD - 1e-6 {
-                continue;
-            }
-            let step = PRESHAPE_STEP_RAD.copysign(behind);
-            let old = q[i];
-            let Some(d) = model.digit_of_dof(i) else {
+                let step = PRESHAPE_STEP_RAD.copysign(behind);
+                let old = q[i];
+                let Some(d) = model.digit_of_dof(i) else {
+                    q[i] = model.dof(i).clamp(old + step);
+                    continue;
+                };
                 q[i] = model.dof(i).clamp(old + step);
-                continue;
-            };
-            q[i] = model.dof(i).clamp(old + step);
-            if !digit_clear_of(&scene, d, &q, 0, berth(d), &mut axes[d.row()]) {
-                // Too close: keep the step only if it backs away.
-                let after = digit_clearance(&scene, d, &q, 0).0;
-                let new = q[i];
-                q[i] = old;
-                if after >= digit_clearance(&scene, d, &q, 0).0 {
-                    q[i] = new;
+                if !digit_clear_of(&scene, d, q, 0, berth(d), &mut axes[d.row()]) {
+                    // Too close: keep the step only if it backs away.
+                    let after = digit_clearance(&scene, d, q, 0).0;
+                    let new = q[i];
+                    q[i] = old;
+                    if after >= digit_clearance(&scene, d, q, 0).0 {
+                        q[i] = new;
+                    }
                 }
             }
-        }
-        scatter_state(skel, &mut joints, &q);
-    }
+            // SAFETY: each joint belongs to one hand's skeleton and each hand is
+            // visited once, so no other thread touches these joints.
+            unsafe { scatter_state_shared(skel, &joints, q) };
+        });
 }

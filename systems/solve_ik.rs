@@ -9,7 +9,7 @@
 
 use crate::components::{GraspPlan, Hand, IkStatus, Joint, Phase, Skeleton, WristTarget};
 use crate::ik::{ArmIk, IkError, RESTARTS_DEG};
-use crate::systems::{gather_state, scatter_state};
+use crate::systems::{gather_state, scatter_state_shared};
 use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried
@@ -18,35 +18,38 @@ pub const RESTART_EVERY_TICKS: u32 = 8;
 
 pub fn solve_ik(
     mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &WristTarget, &Phase, &mut IkStatus)>,
-    mut joints: Query<&mut Joint>,
+    joints: Query<&mut Joint>,
 ) {
     let ik = ArmIk::default();
-    let mut q = Vec::new();
-    for (hand, skel, plan, target, phase, mut status) in &mut hands {
-        if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
-            continue;
-        }
-        gather_state(skel, &joints, &mut q);
-        let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
-            &RESTARTS_DEG
-        } else {
-            &[]
-        };
-        let solved = ik.solve_with_restarts(&skel.model, &hand.base, &mut q, &target.pose, restarts);
-        status.missed_ticks = if solved.is_ok() { 0 } else { status.missed_ticks + 1 };
-        let (pos, ang) = match solved {
-            Ok(r) => (r.position_error_m, r.angle_error_rad),
-            Err(IkError::NotConverged {
-                position_error_m,
-                angle_error_deg,
-            }) => (position_error_m, angle_error_deg.to_radians()),
-            Err(IkError::OutOfReach { distance_m, reach_m }) => (distance_m - reach_m, 0.0),
-        };
-        scatter_state(skel, &mut joints, &q);
-        status.position_error_m = pos;
-        status.angle_error_rad = ang;
-        if status.arrival.is_none() && target.time >= plan.trajectory.duration {
-            status.arrival = Some((pos, ang));
-        }
-    }
+    hands
+        .par_iter_mut()
+        .for_each_init(Vec::new, |q, (hand, skel, plan, target, phase, mut status)| {
+            if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
+                return;
+            }
+            gather_state(skel, &joints, q);
+            let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
+                &RESTARTS_DEG
+            } else {
+                &[]
+            };
+            let solved = ik.solve_with_restarts(&skel.model, &hand.base, q, &target.pose, restarts);
+            status.missed_ticks = if solved.is_ok() { 0 } else { status.missed_ticks + 1 };
+            let (pos, ang) = match solved {
+                Ok(r) => (r.position_error_m, r.angle_error_rad),
+                Err(IkError::NotConverged {
+                    position_error_m,
+                    angle_error_deg,
+                }) => (position_error_m, angle_error_deg.to_radians()),
+                Err(IkError::OutOfReach { distance_m, reach_m }) => (distance_m - reach_m, 0.0),
+            };
+            // SAFETY: each joint belongs to one hand's skeleton and each hand is
+            // visited once, so no other thread touches these joints.
+            unsafe { scatter_state_shared(skel, &joints, q) };
+            status.position_error_m = pos;
+            status.angle_error_rad = ang;
+            if status.arrival.is_none() && target.time >= plan.trajectory.duration {
+                status.arrival = Some((pos, ang));
+            }
+        });
 }

@@ -7,7 +7,7 @@ use crate::components::{
     FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton, WrapState,
 };
 use crate::skeleton::Digit;
-use crate::systems::{gather_state, scatter_state};
+use crate::systems::{gather_state, scatter_state_shared};
 use crate::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
@@ -15,53 +15,56 @@ pub fn wrap_contact(
     clock: Res<SimClock>,
     mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &mut WrapState, &mut Phase)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
-    mut joints: Query<&mut Joint>,
+    joints: Query<&mut Joint>,
 ) {
     let step = (clock.close_speed * clock.dt).min(0.1);
-    let mut q = Vec::new();
-    for (hand, skel, plan, mut wrap, mut phase) in &mut hands {
-        if *phase != Phase::Enclosing {
-            continue;
-        }
-        let Ok((object, opose)) = objects.get(hand.object) else {
-            continue;
-        };
-        gather_state(skel, &joints, &mut q);
-        let model = &skel.model;
-        let posture = plan.pinch.as_ref().map_or(&[][..], |p| &p.posture_state[..]);
-        let scene = WrapScene::new(model, &hand.base, &q, &object.shape, opose.0).closing_toward(posture);
-        for digit in wrap.digits.iter_mut() {
-            wrap_tick(&scene, &mut q, digit, step);
-        }
-        scatter_state(skel, &mut joints, &q);
-        if wrap.digits.iter().all(|d| d.done()) {
-            // Held when opposition exists: a VF2 finger on the object, and for
-            // pad and side grasps the thumb (VF1) as well.
-            let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
-            let vf2 = wrap.digits.iter().any(|d| d.digit != Digit::Thumb && on(d));
-            let thumb = plan.pinch.is_none() || wrap.digits.iter().any(|d| d.digit == Digit::Thumb && on(d));
-            *phase = if vf2 && thumb {
-                Phase::Holding
-            } else {
-                let stops: Vec<String> = wrap
-                    .digits
-                    .iter()
-                    .map(|d| {
-                        format!(
-                            "{} by {}",
-                            d.digit.name(),
-                            d.stopped_by.map_or("nothing", StopCause::name)
-                        )
-                    })
-                    .collect();
-                Phase::Failed {
-                    kind: FailureKind::NotHeld,
-                    reason: format!(
-                        "the digits closed without opposing each other on the object: {}",
-                        stops.join(", ")
-                    ),
-                }
+    hands
+        .par_iter_mut()
+        .for_each_init(Vec::new, |q, (hand, skel, plan, mut wrap, mut phase)| {
+            if *phase != Phase::Enclosing {
+                return;
+            }
+            let Ok((object, opose)) = objects.get(hand.object) else {
+                return;
             };
-        }
-    }
+            gather_state(skel, &joints, q);
+            let model = &skel.model;
+            let posture = plan.pinch.as_ref().map_or(&[][..], |p| &p.posture_state[..]);
+            let scene = WrapScene::new(model, &hand.base, q, &object.shape, opose.0).closing_toward(posture);
+            for digit in wrap.digits.iter_mut() {
+                wrap_tick(&scene, q, digit, step);
+            }
+            // SAFETY: each joint belongs to one hand's skeleton and each hand is
+            // visited once, so no other thread touches these joints.
+            unsafe { scatter_state_shared(skel, &joints, q) };
+            if wrap.digits.iter().all(|d| d.done()) {
+                // Held when opposition exists: a VF2 finger on the object, and for
+                // pad and side grasps the thumb (VF1) as well.
+                let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
+                let vf2 = wrap.digits.iter().any(|d| d.digit != Digit::Thumb && on(d));
+                let thumb = plan.pinch.is_none() || wrap.digits.iter().any(|d| d.digit == Digit::Thumb && on(d));
+                *phase = if vf2 && thumb {
+                    Phase::Holding
+                } else {
+                    let stops: Vec<String> = wrap
+                        .digits
+                        .iter()
+                        .map(|d| {
+                            format!(
+                                "{} by {}",
+                                d.digit.name(),
+                                d.stopped_by.map_or("nothing", StopCause::name)
+                            )
+                        })
+                        .collect();
+                    Phase::Failed {
+                        kind: FailureKind::NotHeld,
+                        reason: format!(
+                            "the digits closed without opposing each other on the object: {}",
+                            stops.join(", ")
+                        ),
+                    }
+                };
+            }
+        });
 }
