@@ -10,7 +10,7 @@ use crate::pose::Pose;
 use crate::posture::PostureLibrary;
 use crate::precision::PinchGeometry;
 use crate::sequence::Keyframe;
-use crate::skeleton::{Digit, JointDef, SegmentDef, SkeletonModel};
+use crate::skeleton::{Digit, JointDef, SkeletonModel};
 use crate::trajectory::Trajectory;
 use crate::wrap::DigitWrap;
 use bevy_ecs::prelude::*;
@@ -41,19 +41,47 @@ pub struct Skeleton {
     pub segments: Vec<Entity>,
 }
 
-/// One joint: its definition (offset, rest rotation, DOF axes and limits) and
-/// current angles (radians, one per DOF in `def.dofs`).
+/// One joint: which joint of its hand's skeleton model it is (the model holds
+/// its offset, rest rotation, DOF axes and limits), where its DOFs sit in the
+/// hand's state vector, and its current angles (radians). Small on purpose:
+/// every tick reads the joints of every hand.
 #[derive(Component, Clone, Debug)]
 pub struct Joint {
-    pub def: JointDef,
+    /// Index in `SkeletonModel::joints`.
+    pub index: usize,
+    /// State index of its first DOF.
+    pub first_dof: usize,
+    /// Number of DOFs (1 to 3).
+    pub dofs: usize,
     pub angles: [f32; 3],
+}
+
+impl Joint {
+    /// The joint of `def` (index `index` in its model) at the angles of state `q`.
+    pub fn new(index: usize, def: &JointDef, q: &[f32]) -> Joint {
+        let dofs = def.dofs.len();
+        let mut angles = [0.0; 3];
+        angles[..dofs].copy_from_slice(&q[def.first_dof..def.first_dof + dofs]);
+        Joint {
+            index,
+            first_dof: def.first_dof,
+            dofs,
+            angles,
+        }
+    }
+
+    /// Its angles, one per DOF.
+    pub fn angles(&self) -> &[f32] {
+        &self.angles[..self.dofs]
+    }
 }
 
 /// A rigid segment (palm or phalanx) moving with its parent joint: its
 /// definition (name, kind, pose in the joint's frame, shape).
 #[derive(Component, Clone, Debug)]
 pub struct Segment {
-    pub def: SegmentDef,
+    /// Index in `SkeletonModel::segments` (its name, joint, pose and shape).
+    pub index: usize,
 }
 
 /// World pose of a joint, segment or object, metres.

@@ -312,6 +312,24 @@ mod tests {
         )
     }
 
+    /// `dof(i)` (a binary search over the joints) is the i-th DOF in state
+    /// order, on both sides, with the fixed joints in between.
+    #[test]
+    fn dof_lookup_matches_state_order() {
+        for side in [Side::Right, Side::Left] {
+            let m = build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side);
+            assert_eq!(m.dofs().count(), m.dof_count);
+            for (i, d) in m.dofs().enumerate() {
+                assert!(
+                    std::ptr::eq(m.dof(i), d),
+                    "{side:?} dof {i}: {} vs {}",
+                    m.dof(i).name,
+                    d.name
+                );
+            }
+        }
+    }
+
     #[test]
     fn flat_hand_reproduces_hand_length() {
         let m = typical();

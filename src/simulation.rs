@@ -106,33 +106,21 @@ impl Simulation {
                     .id();
                 let q = model.neutral_state();
                 let mut joints = Vec::with_capacity(model.joints.len());
-                for def in &model.joints {
+                for (index, def) in model.joints.iter().enumerate() {
                     let parent = def.parent.map_or(root, |p| joints[p]);
-                    let mut angles = [0.0; 3];
-                    angles[..def.dofs.len()].copy_from_slice(&q[def.first_dof..def.first_dof + def.dofs.len()]);
                     joints.push(
                         world
-                            .spawn((
-                                Joint {
-                                    def: def.clone(),
-                                    angles,
-                                },
-                                GlobalPose::default(),
-                                ChildOf(parent),
-                            ))
+                            .spawn((Joint::new(index, def, &q), GlobalPose::default(), ChildOf(parent)))
                             .id(),
                     );
                 }
                 let segments = model
                     .segments
                     .iter()
-                    .map(|s| {
+                    .enumerate()
+                    .map(|(index, s)| {
                         world
-                            .spawn((
-                                Segment { def: s.clone() },
-                                GlobalPose::default(),
-                                ChildOf(joints[s.joint]),
-                            ))
+                            .spawn((Segment { index }, GlobalPose::default(), ChildOf(joints[s.joint])))
                             .id()
                     })
                     .collect();
@@ -215,22 +203,15 @@ impl Simulation {
             skel.segments
                 .iter()
                 .filter_map(|&s| {
-                    let seg = w.get::<Segment>(s)?;
+                    let seg = &skel.model.segments[w.get::<Segment>(s)?.index];
                     let pose = w.get::<GlobalPose>(s)?;
                     let mut axis = SeparatingAxis::default();
-                    if farther_than(
-                        &seg.def.shape,
-                        &pose.0,
-                        &object.shape,
-                        &opose,
-                        CONTACT_REPORT_M,
-                        &mut axis,
-                    ) {
+                    if farther_than(&seg.shape, &pose.0, &object.shape, &opose, CONTACT_REPORT_M, &mut axis) {
                         return None;
                     }
-                    let d = approximate_distance(&seg.def.shape, &pose.0, &object.shape, &opose);
+                    let d = approximate_distance(&seg.shape, &pose.0, &object.shape, &opose);
                     (d <= CONTACT_REPORT_M).then(|| ContactReport {
-                        segment: seg.def.name.clone(),
+                        segment: seg.name.clone(),
                         distance_m: d,
                     })
                 })
@@ -252,7 +233,7 @@ impl Simulation {
                 .joints
                 .iter()
                 .filter_map(|&j| w.get::<Joint>(j))
-                .flat_map(|j| j.angles[..j.def.dofs.len()].to_vec())
+                .flat_map(|j| j.angles().to_vec())
                 .collect();
             let wrist = w
                 .get::<GlobalPose>(skel.joints[skel.model.wrist])

@@ -161,11 +161,11 @@ impl SkeletonModel {
 
     /// The DOF at state index `i`.
     pub fn dof(&self, i: usize) -> &Dof {
-        let j = self
-            .joints
-            .iter()
-            .rfind(|j| j.first_dof <= i && !j.dofs.is_empty())
-            .expect("dof index in range");
+        // Joints are in state order, so the owner is the last joint whose first
+        // DOF is at or before `i` (a joint without DOFs shares its first_dof
+        // with the next one, so it is never the last such joint).
+        let owner = self.joints.partition_point(|j| j.first_dof <= i);
+        let j = &self.joints[owner.checked_sub(1).expect("dof index in range")];
         &j.dofs[i - j.first_dof]
     }
 

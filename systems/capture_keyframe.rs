@@ -58,6 +58,7 @@ pub fn capture_keyframe(
                 let Ok((seg, pose)) = segments.get(e) else {
                     continue;
                 };
+                let seg = &skel.model.segments[seg.index];
                 // A segment that has not moved against the object since the last
                 // keyframe (the palm while the fingers close, a hand holding
                 // still) overlaps it as deeply as it did then.
@@ -65,14 +66,14 @@ pub fn capture_keyframe(
                     // Only a segment whose bounding sphere meets the object's can
                     // be in it; the others cost no distance query.
                     let apart = (pose.0.translation - opose.0.translation).length();
-                    check.depth = if apart <= seg.def.shape.bounding_radius() + object_radius {
-                        penetration_depth(&seg.def.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
+                    check.depth = if apart <= seg.shape.bounding_radius() + object_radius {
+                        penetration_depth(&seg.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
                     } else {
                         0.0
                     };
                     check.at = Some((pose.0, opose.0));
                 }
-                let h = height_above_table(&seg.def.shape, &pose.0);
+                let h = height_above_table(&seg.shape, &pose.0);
                 deepest = deepest.max(check.depth).max(-h);
                 lowest = lowest.min(h);
             }

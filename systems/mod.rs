@@ -80,7 +80,7 @@ pub fn gather_state(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &mut Vec
     q.clear();
     for &e in &skeleton.joints {
         if let Ok(j) = joints.get(e) {
-            q.extend_from_slice(&j.angles[..j.def.dofs.len()]);
+            q.extend_from_slice(j.angles());
         }
     }
 }
@@ -104,8 +104,7 @@ pub unsafe fn scatter_state_shared(skeleton: &Skeleton, joints: &Query<&mut Join
 /// Copies a joint's slice of the state vector into it, marking it changed only
 /// when it differs.
 fn write_angles(j: &mut Mut<Joint>, q: &[f32]) {
-    let n = j.def.dofs.len();
-    let first = j.def.first_dof;
+    let (n, first) = (j.dofs, j.first_dof);
     let new = &q[first..first + n];
     if j.angles[..n] != *new {
         j.angles[..n].copy_from_slice(new);
