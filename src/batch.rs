@@ -359,9 +359,10 @@ pub struct BatchSummary {
     pub hand_ticks_per_second: f64,
 }
 
-/// Runs the shard's hands, split into `threads` sub-worlds run side by side
-/// (hands never meet, so the split changes nothing but the speed); the hands
-/// come back in id order.
+/// Runs the shard's hands in sub-worlds of [`SUBWORLD_HANDS`] hands, on
+/// `threads` threads that each take the next sub-world when done (hands never
+/// meet, so the split changes nothing but the speed); the hands come back in
+/// id order.
 pub fn run(spec: &BatchSpec, shard: Shard, threads: usize) -> Result<(Vec<BatchHand>, BatchSummary), GraspError> {
     run_counting(spec, shard, threads, &AtomicU64::new(0))
 }
@@ -373,6 +374,11 @@ pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
 
 /// As `run`, adding every hand-tick stepped to `done` as it goes (for a
 /// progress bar).
+/// Hands per sub-world in a batch: about 3 MiB of hand state, which stays in
+/// this machine's 8 MiB L3 cache (a World of 1,000 hands does not: each hand
+/// ticks about 1.4x slower).
+pub const SUBWORLD_HANDS: usize = 100;
+
 pub fn run_counting(
     spec: &BatchSpec,
     shard: Shard,
@@ -382,44 +388,56 @@ pub fn run_counting(
     let started = std::time::Instant::now();
     let ids: Vec<u32> = shard.ids(spec.count).collect();
     let threads = threads.clamp(1, ids.len().max(1));
-    let chunk = ids.len().div_ceil(threads).max(1);
+    // Sub-worlds small enough that their hands stay in the caches, taken by
+    // the threads from a shared counter as each finishes the last.
+    let parts: Vec<&[u32]> = ids.chunks(SUBWORLD_HANDS).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let run_part = |part: &[u32]| -> Result<(Vec<BatchHand>, u64), GraspError> {
+        let drawn: Vec<(HandSpec, ObjectSpec)> = part.iter().map(|&id| spec.draw(id)).collect();
+        let scene = spec.scene_of(&drawn)?;
+        let mut sim = Simulation::new(&scene);
+        sim.run_with(|| {
+            done.fetch_add(part.len() as u64, Ordering::Relaxed);
+        });
+        let report = sim.report();
+        let hands = part
+            .iter()
+            .zip(drawn)
+            .zip(report.hands)
+            .map(|((&id, (h, o)), r)| BatchHand {
+                id,
+                side: h.side,
+                hand: HandDimensions {
+                    length: h.hand_length_m,
+                    breadth: h.hand_breadth_m,
+                },
+                object: o.shape,
+                object_position_m: o.position_m,
+                task: match h.task {
+                    TaskSpec::Goal(g) => g,
+                    TaskSpec::Attributes(_) => String::new(),
+                },
+                report: r,
+            })
+            .collect();
+        Ok((hands, sim.total_ticks * part.len() as u64))
+    };
     let results: Vec<Result<(Vec<BatchHand>, u64), GraspError>> = std::thread::scope(|s| {
-        let jobs: Vec<_> = ids
-            .chunks(chunk)
-            .map(|part| {
-                s.spawn(move || {
-                    let drawn: Vec<(HandSpec, ObjectSpec)> = part.iter().map(|&id| spec.draw(id)).collect();
-                    let scene = spec.scene_of(&drawn)?;
-                    let mut sim = Simulation::new(&scene);
-                    sim.run_with(|| {
-                        done.fetch_add(part.len() as u64, Ordering::Relaxed);
-                    });
-                    let report = sim.report();
-                    let hands = part
-                        .iter()
-                        .zip(drawn)
-                        .zip(report.hands)
-                        .map(|((&id, (h, o)), r)| BatchHand {
-                            id,
-                            side: h.side,
-                            hand: HandDimensions {
-                                length: h.hand_length_m,
-                                breadth: h.hand_breadth_m,
-                            },
-                            object: o.shape,
-                            object_position_m: o.position_m,
-                            task: match h.task {
-                                TaskSpec::Goal(g) => g,
-                                TaskSpec::Attributes(_) => String::new(),
-                            },
-                            report: r,
-                        })
-                        .collect();
-                    Ok((hands, sim.total_ticks * part.len() as u64))
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut out = Vec::new();
+                    while let Some(part) = parts.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        out.push(run_part(part));
+                    }
+                    out
                 })
             })
             .collect();
-        jobs.into_iter().map(|j| j.join().expect("a batch worker")).collect()
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a batch worker"))
+            .collect()
     });
     let mut hands = Vec::with_capacity(ids.len());
     let mut ticks = 0;

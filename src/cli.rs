@@ -119,7 +119,7 @@ pub enum Command {
         /// Shard count for JOB_COMPLETION_INDEX (Kubernetes Indexed Jobs).
         #[arg(long)]
         shards: Option<u32>,
-        /// Worker threads, each stepping its own World (default: the cores).
+        /// Worker threads, each stepping its own sub-worlds of 100 hands (default: the cores).
         #[arg(long)]
         threads: Option<usize>,
     },
