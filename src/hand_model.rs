@@ -297,7 +297,9 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         arm_joints: [shoulder, elbow, wrist],
         palm,
         dof_count: b.dof_count,
+        packed: Vec::new(),
     }
+    .pack()
 }
 
 #[cfg(test)]
@@ -326,6 +328,27 @@ mod tests {
                     m.dof(i).name,
                     d.name
                 );
+            }
+        }
+    }
+
+    /// The packed joint table gives the same local poses, bit for bit, as the
+    /// joint definitions, over a sweep of states within the limits.
+    #[test]
+    fn packed_kinematics_match_the_joint_definitions() {
+        for side in [Side::Right, Side::Left] {
+            let m = build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side);
+            for step in 0..=8 {
+                let u = step as f32 / 8.0;
+                let q: Vec<f32> = m.dofs().map(|d| d.min + (d.max - d.min) * u).collect();
+                for (j, def) in m.joints.iter().enumerate() {
+                    assert_eq!(
+                        m.local_pose(j, &q),
+                        def.local_pose(m.joint_angles(j, &q)),
+                        "{side:?} joint {}",
+                        def.name
+                    );
+                }
             }
         }
     }

@@ -92,7 +92,7 @@ pub const RESTARTS_DEG: [&[(&str, f32)]; 4] = [
 pub fn wrist_pose(model: &SkeletonModel, base: &Pose, q: &[f32]) -> Pose {
     let mut pose = *base;
     for &j in &model.arm_joints {
-        pose = pose.mul(&model.joints[j].local_pose(model.joint_angles(j, q)));
+        pose = pose.mul(&model.local_pose(j, q));
     }
     pose
 }
@@ -208,12 +208,13 @@ impl ArmIk {
             let mut col = 0;
             let mut axes = [(Vec3::ZERO, Vec3::ZERO); MAX_ARM_DOFS];
             for &j in &model.arm_joints {
-                let def = &model.joints[j];
-                let pivot = pose.transform_point(def.offset);
-                let mut rot = pose.rotation * def.rest;
-                for (k, dof) in def.dofs.iter().enumerate() {
-                    axes[col] = (rot * dof.axis, pivot);
-                    rot *= Quat::from_axis_angle(dof.axis, q[def.first_dof + k]);
+                let p = model.packed_joint(j);
+                let pivot = pose.transform_point(p.offset);
+                let mut rot = pose.rotation * p.rest;
+                let first = usize::from(p.first_dof);
+                for (k, axis) in p.axes[..usize::from(p.dof_count)].iter().enumerate() {
+                    axes[col] = (rot * *axis, pivot);
+                    rot *= Quat::from_axis_angle(*axis, q[first + k]);
                     col += 1;
                 }
                 pose = Pose::new(pivot, rot.normalize());

@@ -108,7 +108,8 @@ impl Sequence {
                 message: format!("unsupported sequence version {version} (this build reads {SEQUENCE_VERSION})"),
             });
         }
-        let seq: Sequence = parse_ron(text, origin)?;
+        let mut seq: Sequence = parse_ron(text, origin)?;
+        seq.skeleton = seq.skeleton.pack();
         seq.check(origin)?;
         Ok(seq)
     }

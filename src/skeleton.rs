@@ -144,9 +144,70 @@ pub struct SkeletonModel {
     pub palm: usize,
     /// Total number of DOFs (length of the state vector).
     pub dof_count: usize,
+    /// `joints` packed for forward kinematics (built by [`SkeletonModel::pack`],
+    /// not serialised).
+    #[serde(skip)]
+    pub packed: Vec<PackedJoint>,
+}
+
+/// What forward kinematics reads of one joint, in one block with the other
+/// joints (no names, no heap block per joint): every tick walks the joints of
+/// every hand, so this is what a large World streams through the cache.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedJoint {
+    pub rest: Quat,
+    pub offset: Vec3,
+    /// Parent joint index, `u32::MAX` for the root.
+    pub parent: u32,
+    pub first_dof: u16,
+    pub dof_count: u16,
+    pub axes: [Vec3; 3],
 }
 
 impl SkeletonModel {
+    /// Builds the packed joint table ([`SkeletonModel::packed`]) from `joints`;
+    /// a model is packed before any kinematics runs on it.
+    pub fn pack(mut self) -> SkeletonModel {
+        self.packed = self
+            .joints
+            .iter()
+            .map(|def| {
+                let mut axes = [Vec3::ZERO; 3];
+                for (a, dof) in axes.iter_mut().zip(&def.dofs) {
+                    *a = dof.axis;
+                }
+                PackedJoint {
+                    rest: def.rest,
+                    offset: def.offset,
+                    parent: def.parent.map_or(u32::MAX, |p| p as u32),
+                    first_dof: def.first_dof as u16,
+                    dof_count: def.dofs.len() as u16,
+                    axes,
+                }
+            })
+            .collect();
+        self
+    }
+
+    /// Local pose of joint `j` at the angles of state `q` (as
+    /// [`JointDef::local_pose`], from the packed table).
+    pub fn local_pose(&self, j: usize, q: &[f32]) -> Pose {
+        let p = self.packed_joint(j);
+        let first = usize::from(p.first_dof);
+        let mut r = p.rest;
+        for (axis, &a) in p.axes.iter().zip(&q[first..first + usize::from(p.dof_count)]) {
+            r *= Quat::from_axis_angle(*axis, a);
+        }
+        Pose::new(p.offset, r.normalize())
+    }
+
+    /// Joint `j` of the packed table.
+    pub fn packed_joint(&self, j: usize) -> &PackedJoint {
+        self.packed
+            .get(j)
+            .expect("a skeleton model is packed (SkeletonModel::pack) before kinematics")
+    }
+
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }
@@ -188,9 +249,12 @@ impl SkeletonModel {
     /// World poses of all joints, given the skeleton root's world pose `base`.
     pub fn joint_poses(&self, base: &Pose, q: &[f32], out: &mut Vec<Pose>) {
         out.clear();
-        for (j, def) in self.joints.iter().enumerate() {
-            let parent = def.parent.map_or(*base, |p| out[p]);
-            out.push(parent.mul(&def.local_pose(self.joint_angles(j, q))));
+        for j in 0..self.joints.len() {
+            let parent = match self.packed_joint(j).parent {
+                u32::MAX => *base,
+                p => out[p as usize],
+            };
+            out.push(parent.mul(&self.local_pose(j, q)));
         }
     }
 
@@ -211,9 +275,10 @@ impl SkeletonModel {
     /// Lets the grasp algorithms move fingers without re-running the arm.
     pub fn hand_poses_from_wrist(&self, wrist_pose: &Pose, q: &[f32], out: &mut [Pose]) {
         out[self.wrist] = *wrist_pose;
-        for (j, def) in self.joints.iter().enumerate().skip(self.wrist + 1) {
-            if let Some(p) = def.parent {
-                out[j] = out[p].mul(&def.local_pose(self.joint_angles(j, q)));
+        for j in self.wrist + 1..self.joints.len() {
+            let p = self.packed_joint(j).parent;
+            if p != u32::MAX {
+                out[j] = out[p as usize].mul(&self.local_pose(j, q));
             }
         }
     }

@@ -242,7 +242,7 @@ fn digit_segments<'s>(
     let mut pose = scene.wrist;
     (0..3).filter_map(move |k| {
         let j = chain.joints[k];
-        pose = pose.mul(&m.joints[j].local_pose(m.joint_angles(j, q)));
+        pose = pose.mul(&m.local_pose(j, q));
         if k < from {
             return None;
         }
