@@ -37,11 +37,11 @@ pub fn preshape(
                 .pinch
                 .as_ref()
                 .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
-            // A pinch's open shape was checked at the grasp pose, and the closing
-            // starts from it, so it is complete one tick ahead (FollowTrajectory
-            // ends the reach on the tick the hand arrives). A power preshape is
-            // only a start for the wrap and may lag by a step.
-            let t = clock.time() + if plan.pinch.is_some() { clock.dt } else { 0.0 };
+            // The planned shape was checked at the grasp pose (a pinch's open
+            // shape by the pinch search, a power preshape by fit_preshape), and
+            // the closing starts from it, so it is complete one tick ahead
+            // (FollowTrajectory ends the reach on the tick the hand arrives).
+            let t = clock.time() + clock.dt;
             let progress = if lateral {
                 (traj.s_at(t) / traj.approach_s).clamp(0.0, 1.0)
             } else {

@@ -9,6 +9,7 @@ use crate::components::{
     FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, IkStatus, Joint, Phase, PinchPlan, Postures,
     SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
 };
+use crate::contact::{ContactShape, SeparatingAxis, penetration_depth};
 use crate::ik::{ArmIk, RESTARTS_DEG};
 use crate::knowledge::{Opposition, ThumbPosture};
 use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
@@ -18,7 +19,7 @@ use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, sea
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::systems::{gather_state, scatter_state};
 use crate::trajectory::{ReachSpec, Trajectory};
-use crate::wrap::{DigitWrap, WrapMode};
+use crate::wrap::{CONTACT_GAP_M, DigitWrap, WrapMode, WrapScene, digit_clear_of};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
@@ -132,14 +133,21 @@ pub fn search_opposition(
                     preshape: &preshaped,
                     start_state: &q,
                 };
-                search_palm_grasp(&input, arm_can_reach).map(|g| Found {
-                    pair: g.pair,
-                    face_normal: g.face_normal,
-                    preferred: g.preferred,
-                    wrist: g.wrist,
-                    approach_m: approach_distance(model, &preshaped),
-                    preshape,
-                    pinch: None,
+                search_palm_grasp(&input, arm_can_reach).map(|g| {
+                    let (preshape, wrist) =
+                        fit_preshape(model, &q, preshape, g.wrist, g.face_normal, &object.shape, &opose.0);
+                    for &(i, v) in &preshape {
+                        preshaped[i] = v;
+                    }
+                    Found {
+                        pair: g.pair,
+                        face_normal: g.face_normal,
+                        preferred: g.preferred,
+                        wrist,
+                        approach_m: approach_distance(model, &preshaped),
+                        preshape,
+                        pinch: None,
+                    }
                 })
             }
             Opposition::Pad | Opposition::Side => {
@@ -253,6 +261,94 @@ fn digits_of(hand: Entity, role: VfRole, vfs: &Query<&VirtualFinger>) -> Vec<Dig
         .filter_map(|m| VfMember::digit(*m))
         .collect()
 }
+
+/// Halvings of a digit's preshape when it would enter the object.
+const EASE_STEPS: usize = 10;
+
+/// Fits the preshaped hand to the object at the grasp pose, so that it
+/// arrives touching and not inside: a digit whose posture angles would take
+/// it within CONTACT_GAP_M of the object or the table (where Preshape would
+/// refuse the steps) keeps the largest fraction of them (from its start
+/// angles, to 1/2^10) that does not, and then, if a segment is still
+/// inside (a proximal phalanx lower than the palm on a thick bar), the wrist
+/// backs off along the face normal `n` until none is. Returns the eased
+/// preshape and the wrist pose. The wrap closes the digits from there.
+pub fn fit_preshape(
+    model: &SkeletonModel,
+    start: &[f32],
+    preshape: Vec<(usize, f32)>,
+    wrist: Pose,
+    n: Vec3,
+    object: &ContactShape,
+    object_pose: &Pose,
+) -> (Vec<(usize, f32)>, Pose) {
+    let scene = WrapScene {
+        model,
+        wrist,
+        object,
+        object_pose: *object_pose,
+        posture: &[],
+    };
+    let mut shaped = start.to_vec();
+    let mut eased = preshape.clone();
+    for d in Digit::ALL {
+        let mine: Vec<usize> = (0..preshape.len())
+            .filter(|&k| model.digit_of_dof(preshape[k].0) == Some(d))
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let mut axes = [SeparatingAxis::default(); 3];
+        let mut clear_at = |f: f32| {
+            for &k in &mine {
+                let (i, goal) = preshape[k];
+                shaped[i] = start[i] + (goal - start[i]) * f;
+            }
+            digit_clear_of(&scene, d, &shaped, 0, CONTACT_GAP_M, &mut axes)
+        };
+        if clear_at(1.0) {
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..EASE_STEPS {
+            let mid = 0.5 * (lo + hi);
+            if clear_at(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        for &k in &mine {
+            let (i, goal) = preshape[k];
+            eased[k] = (i, start[i] + (goal - start[i]) * lo);
+        }
+    }
+    for &(i, v) in &eased {
+        shaped[i] = v;
+    }
+    let mut wrist = wrist;
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
+    for _ in 0..BACK_OFF_PASSES {
+        model.hand_poses_from_wrist(&wrist, &shaped, &mut poses);
+        let deepest = (0..model.segments.len())
+            .map(|s| {
+                let pose = model.segment_pose(s, &poses);
+                penetration_depth(&model.segments[s].shape, &pose, object, object_pose, &mut axes[s])
+            })
+            .fold(0.0, f32::max);
+        if deepest <= 0.0 {
+            break;
+        }
+        wrist.translation += n * (deepest + BACK_OFF_MARGIN_M);
+    }
+    (eased, wrist)
+}
+
+/// Passes of [`fit_preshape`]'s back-off (each slides by the deepest overlap).
+const BACK_OFF_PASSES: usize = 3;
+/// Extra slide of each back-off pass, metres.
+const BACK_OFF_MARGIN_M: f32 = 5e-5;
 
 /// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
 /// for the closing digits (VF2's fingers and VF3's thumb); the others stay extended.

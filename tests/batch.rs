@@ -3,7 +3,7 @@
 //! reported while the batch goes on, and bad specs are refused up front.
 
 mod common;
-use common::scene_path;
+use common::{assert_clean, scene_path};
 use grasp::batch::{BatchSpec, Shard, merge, run, to_jsonl};
 use grasp::simulation::Simulation;
 use std::path::PathBuf;
@@ -62,6 +62,40 @@ fn every_hand_of_a_batch_reports_what_it_reports_alone() {
     for (h, a) in hands.iter().zip(&alone) {
         assert_eq!(&h.report, a, "hand {} differs when run alone", h.id);
     }
+}
+
+/// Every hand of the study (varied sizes, sides, bars and boxes) grasps the
+/// way the catalogue scenes must: no segment more than 0.5 mm inside the
+/// object or the table at any keyframe, no joint outside its limits, the
+/// thumb and at least one VF2 finger ending within 1 mm of the object, and
+/// the arm at the grasp pose to 1 mm.
+#[test]
+fn every_hand_of_the_study_grasps_without_entering_its_object() {
+    let (hands, _) = run(&study(), Shard::ALL, 2).unwrap();
+    let mut deepest = 0f32;
+    for h in &hands {
+        let r = &h.report;
+        let id = h.id;
+        assert_eq!(r.outcome, "grasped", "hand {id}: {}", r.reason);
+        assert_clean(r, &format!("hand {id}"));
+        let touches = |prefix: &str| {
+            r.contacts
+                .iter()
+                .any(|c| c.segment.starts_with(prefix) && c.distance_m <= 0.001)
+        };
+        assert!(
+            touches("thumb"),
+            "hand {id}: the thumb does not touch: {:?}",
+            r.contacts
+        );
+        assert!(
+            r.vf2.iter().any(|f| touches(f)),
+            "hand {id}: no VF2 finger touches: {:?}",
+            r.contacts
+        );
+        deepest = deepest.max(r.max_penetration_m);
+    }
+    println!("study: deepest penetration {deepest} m over {} hands", hands.len());
 }
 
 #[test]

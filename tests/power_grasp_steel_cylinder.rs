@@ -38,22 +38,7 @@ fn assert_power_grasp(h: &HandReport, thumb: &str, grasp: &str) {
     for c in &h.contacts {
         assert!(c.distance_m >= -0.0005 && c.distance_m <= 0.001, "{c:?}");
     }
-    assert!(
-        h.max_penetration_m <= 0.0005,
-        "max penetration {} m",
-        h.max_penetration_m
-    );
-    assert!(
-        h.min_table_clearance_m >= -0.0005,
-        "below the table by {} m",
-        -h.min_table_clearance_m
-    );
-    assert_eq!(h.joint_limit_violations, 0);
-    assert!(
-        h.wrist_position_error_m < 0.001,
-        "IK residual {} m",
-        h.wrist_position_error_m
-    );
+    assert_clean(h, "steel cylinder");
     assert!(
         h.wrist_angle_error_deg < 1.0,
         "IK residual {} deg",

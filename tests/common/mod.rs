@@ -52,3 +52,25 @@ pub fn steel_cylinder_with_task(task: &str) -> Scene {
     let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron")).unwrap();
     load_text(&text.replace("task: Goal(\"lift_steel_cylinder\")", task))
 }
+
+/// What every grasp must keep, whatever its kind: no segment more than 0.5 mm
+/// inside the object or below the table at any keyframe, no joint outside its
+/// limits, and the arm at its last target to 1 mm.
+pub fn assert_clean(h: &HandReport, what: &str) {
+    assert!(
+        h.max_penetration_m <= 0.0005,
+        "{what}: {} mm into the object or the table",
+        h.max_penetration_m * 1e3
+    );
+    assert!(
+        h.min_table_clearance_m >= -0.0005,
+        "{what}: {} mm below the table",
+        -h.min_table_clearance_m * 1e3
+    );
+    assert_eq!(h.joint_limit_violations, 0, "{what}: joints outside their limits");
+    assert!(
+        h.wrist_position_error_m < 0.001,
+        "{what}: IK residual {} m",
+        h.wrist_position_error_m
+    );
+}
