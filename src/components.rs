@@ -41,6 +41,12 @@ pub struct Skeleton {
     pub segments: Vec<Entity>,
 }
 
+/// A hand's state vector: every DOF's angle (radians, `SkeletonModel`
+/// order). The systems read and write it here, in one block per hand;
+/// PropagatePoses copies it into the joint entities' angles each tick.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct HandState(pub Vec<f32>);
+
 /// One joint: which joint of its hand's skeleton model it is (the model holds
 /// its offset, rest rotation, DOF axes and limits), where its DOFs sit in the
 /// hand's state vector, and its current angles (radians). Small on purpose:

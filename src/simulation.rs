@@ -102,6 +102,7 @@ impl Simulation {
                         Phase::Planning,
                         IkStatus::default(),
                         Recording::default(),
+                        HandState(model.neutral_state()),
                     ))
                     .id();
                 let q = model.neutral_state();
@@ -229,16 +230,11 @@ impl Simulation {
                 .collect()
         };
         let pinch = plan.and_then(|p| p.pinch.as_ref()).map(|pinch| {
-            let q: Vec<f32> = skel
-                .joints
-                .iter()
-                .filter_map(|&j| w.get::<Joint>(j))
-                .flat_map(|j| j.angles().to_vec())
-                .collect();
+            let q = &w.get::<HandState>(e).expect("hand state").0;
             let wrist = w
                 .get::<GlobalPose>(skel.joints[skel.model.wrist])
                 .map_or(Pose::IDENTITY, |g| g.0);
-            let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, &q, pinch.axis);
+            let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, q, pinch.axis);
             (align, pinch.depth_m, pinch.s_contact)
         });
         let task = w.get::<Task>(e).expect("task");

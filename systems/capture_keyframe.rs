@@ -5,11 +5,10 @@
 //! to each control point.
 
 use crate::components::{
-    GlobalPose, GraspObject, Hand, Joint, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
+    GlobalPose, GraspObject, Hand, HandState, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
 };
 use crate::contact::{height_above_table, penetration_depth};
 use crate::sequence::Keyframe;
-use crate::systems::gather_state;
 use bevy_ecs::prelude::*;
 
 /// Tolerance on joint limits when counting violations, radians.
@@ -17,13 +16,12 @@ pub const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
 
 pub fn capture_keyframe(
     clock: Res<SimClock>,
-    mut hands: Query<(&Hand, &Skeleton, &Phase, &mut Recording)>,
-    joints: Query<&mut Joint>,
+    mut hands: Query<(&Hand, &Skeleton, &Phase, &mut Recording, &HandState)>,
     segments: Query<(&Segment, &GlobalPose)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
     poses: Query<&GlobalPose>,
 ) {
-    for (hand, skel, phase, mut rec) in &mut hands {
+    for (hand, skel, phase, mut rec, _) in &mut hands {
         if hand.path.is_empty() || *phase != Phase::Reaching {
             continue;
         }
@@ -40,50 +38,47 @@ pub fn capture_keyframe(
     if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
         return;
     }
-    hands
-        .par_iter_mut()
-        .for_each_init(Vec::new, |q, (hand, skel, phase, mut rec)| {
-            if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
-                return;
-            }
-            let Ok((object, opose)) = objects.get(hand.object) else {
-                return;
+    hands.par_iter_mut().for_each(|(hand, skel, phase, mut rec, state)| {
+        if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
+            return;
+        }
+        let Ok((object, opose)) = objects.get(hand.object) else {
+            return;
+        };
+        let mut deepest = 0f32;
+        let mut lowest = f32::INFINITY;
+        let object_radius = object.shape.bounding_radius();
+        rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
+        for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
+            let Ok((seg, pose)) = segments.get(e) else {
+                continue;
             };
-            gather_state(skel, &joints, q);
-            let mut deepest = 0f32;
-            let mut lowest = f32::INFINITY;
-            let object_radius = object.shape.bounding_radius();
-            rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
-            for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
-                let Ok((seg, pose)) = segments.get(e) else {
-                    continue;
+            let seg = &skel.model.segments[seg.index];
+            // A segment that has not moved against the object since the last
+            // keyframe (the palm while the fingers close, a hand holding
+            // still) overlaps it as deeply as it did then.
+            if check.at != Some((pose.0, opose.0)) {
+                // Only a segment whose bounding sphere meets the object's can
+                // be in it; the others cost no distance query.
+                let apart = (pose.0.translation - opose.0.translation).length();
+                check.depth = if apart <= seg.shape.bounding_radius() + object_radius {
+                    penetration_depth(&seg.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
+                } else {
+                    0.0
                 };
-                let seg = &skel.model.segments[seg.index];
-                // A segment that has not moved against the object since the last
-                // keyframe (the palm while the fingers close, a hand holding
-                // still) overlaps it as deeply as it did then.
-                if check.at != Some((pose.0, opose.0)) {
-                    // Only a segment whose bounding sphere meets the object's can
-                    // be in it; the others cost no distance query.
-                    let apart = (pose.0.translation - opose.0.translation).length();
-                    check.depth = if apart <= seg.shape.bounding_radius() + object_radius {
-                        penetration_depth(&seg.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
-                    } else {
-                        0.0
-                    };
-                    check.at = Some((pose.0, opose.0));
-                }
-                let h = height_above_table(&seg.shape, &pose.0);
-                deepest = deepest.max(check.depth).max(-h);
-                lowest = lowest.min(h);
+                check.at = Some((pose.0, opose.0));
             }
-            rec.max_penetration_m = rec.max_penetration_m.max(deepest);
-            rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
-            rec.joint_limit_violations += skel.model.limit_violations(q, LIMIT_TOLERANCE_RAD);
-            rec.keyframes.push(Keyframe {
-                time: clock.time(),
-                angles: q.clone(),
-                root_translation: hand.base.translation,
-            });
+            let h = height_above_table(&seg.shape, &pose.0);
+            deepest = deepest.max(check.depth).max(-h);
+            lowest = lowest.min(h);
+        }
+        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
+        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
+        rec.joint_limit_violations += skel.model.limit_violations(&state.0, LIMIT_TOLERANCE_RAD);
+        rec.keyframes.push(Keyframe {
+            time: clock.time(),
+            angles: state.0.clone(),
+            root_translation: hand.base.translation,
         });
+    });
 }

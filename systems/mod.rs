@@ -5,9 +5,11 @@
 //! The per-tick systems visit hands with `par_iter`: serially in the default
 //! build, over bevy's compute pool with the `bevy-multi-threaded` feature.
 //! Hands are independent (a joint or segment belongs to one hand), so either
-//! way gives the same bytes.
+//! way gives the same bytes. They work on each hand's state vector
+//! (`HandState`, on the hand); PropagatePoses writes it out to the joint
+//! entities.
 
-use crate::components::{Joint, Skeleton};
+use crate::components::HandState;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
 
@@ -75,47 +77,16 @@ pub fn build_schedule() -> Schedule {
     schedule
 }
 
-/// Reads a hand's state vector (all DOFs, radians) from its joint entities.
-pub fn gather_state(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &mut Vec<f32>) {
+/// Copies a hand's state vector into the scratch vector `q`.
+pub fn load_state(state: &HandState, q: &mut Vec<f32>) {
     q.clear();
-    for &e in &skeleton.joints {
-        if let Ok(j) = joints.get(e) {
-            q.extend_from_slice(j.angles());
-        }
-    }
+    q.extend_from_slice(&state.0);
 }
 
-/// Writes a state vector back to the joint entities from a system that visits
-/// hands in parallel (`par_iter_mut`), through a shared query.
-///
-/// # Safety
-/// No other thread may access the joints of `skeleton` during the call. It
-/// holds when each joint entity belongs to one skeleton (as Simulation spawns
-/// them) and each hand is visited once.
-pub unsafe fn scatter_state_shared(skeleton: &Skeleton, joints: &Query<&mut Joint>, q: &[f32]) {
-    for &e in &skeleton.joints {
-        // SAFETY: by the caller's guarantee this Joint is not aliased.
-        if let Ok(mut j) = unsafe { joints.get_unchecked(e) } {
-            write_angles(&mut j, q);
-        }
-    }
-}
-
-/// Copies a joint's slice of the state vector into it, marking it changed only
-/// when it differs.
-fn write_angles(j: &mut Mut<Joint>, q: &[f32]) {
-    let (n, first) = (j.dofs, j.first_dof);
-    let new = &q[first..first + n];
-    if j.angles[..n] != *new {
-        j.angles[..n].copy_from_slice(new);
-    }
-}
-
-/// Writes a state vector back to the joint entities.
-pub fn scatter_state(skeleton: &Skeleton, joints: &mut Query<&mut Joint>, q: &[f32]) {
-    for &e in &skeleton.joints {
-        if let Ok(mut j) = joints.get_mut(e) {
-            write_angles(&mut j, q);
-        }
+/// Stores `q` as the hand's state, marking it changed only when it differs
+/// (PropagatePoses skips hands whose state did not change).
+pub fn store_state(state: &mut Mut<HandState>, q: &[f32]) {
+    if state.0[..] != *q {
+        state.0.copy_from_slice(q);
     }
 }

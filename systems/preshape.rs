@@ -4,11 +4,11 @@
 //! For pad and side grasps the goal is the opened pinch posture, so the hand
 //! opens wider than the object before it closes (maximum grip aperture).
 
-use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton};
+use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton};
 use crate::contact::SeparatingAxis;
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
-use crate::systems::{gather_state, scatter_state_shared};
+use crate::systems::{load_state, store_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
 
@@ -17,13 +17,12 @@ pub const PRESHAPE_STEP_RAD: f32 = 0.1;
 
 pub fn preshape(
     clock: Res<SimClock>,
-    hands: Query<(&Hand, &Skeleton, &GraspPlan, &Phase)>,
+    mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &Phase, &mut HandState)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
-    joints: Query<&mut Joint>,
 ) {
     hands
-        .par_iter()
-        .for_each_init(Vec::new, |q, (hand, skel, plan, phase)| {
+        .par_iter_mut()
+        .for_each_init(Vec::new, |q, (hand, skel, plan, phase, mut state)| {
             if *phase != Phase::Reaching {
                 return;
             }
@@ -47,7 +46,7 @@ pub fn preshape(
             } else {
                 (t / traj.duration).clamp(0.0, 1.0)
             };
-            gather_state(skel, &joints, q);
+            load_state(&state, q);
             let model = &skel.model;
             let scene = WrapScene::new(model, &hand.base, q, &object.shape, opose.0);
             // Each digit segment's separating axis, carried between this tick's queries.
@@ -90,9 +89,7 @@ pub fn preshape(
                 for &(i, goal) in plan.preshape.iter().filter(|(i, _)| model.digit_of_dof(*i).is_none()) {
                     q[i] = model.dof(i).clamp(goal);
                 }
-                // SAFETY: each joint belongs to one hand's skeleton and each hand is
-                // visited once, so no other thread touches these joints.
-                unsafe { scatter_state_shared(skel, &joints, q) };
+                store_state(&mut state, q);
                 return;
             }
             for &(i, goal) in &plan.preshape {
@@ -118,8 +115,6 @@ pub fn preshape(
                     }
                 }
             }
-            // SAFETY: each joint belongs to one hand's skeleton and each hand is
-            // visited once, so no other thread touches these joints.
-            unsafe { scatter_state_shared(skel, &joints, q) };
+            store_state(&mut state, q);
         });
 }

@@ -1,43 +1,44 @@
-//! Stage 7, PropagatePoses: global poses of each hand's joints and segments,
-//! down its ChildOf tree from the hand's root (the shoulder's base frame). The
-//! skeleton model lists joints parents first, so one pass in that order walks
-//! the tree without visiting the entities' Children lists. A hand none of
-//! whose joints changed since the last tick (a hand holding still) keeps the
-//! poses it has.
+//! Stage 7, PropagatePoses: each hand's state vector out to its joint
+//! entities' angles, and the global poses of its joints and segments down its
+//! ChildOf tree from the hand's root (the shoulder's base frame). The skeleton
+//! model lists joints parents first, so one pass in that order walks the tree
+//! without visiting the entities' Children lists. A hand whose state did not
+//! change since the last tick (a hand holding still) keeps what it has.
 
-use crate::components::{GlobalPose, Hand, Joint, Skeleton};
+use crate::components::{GlobalPose, Hand, HandState, Joint, Skeleton};
 use bevy_ecs::prelude::*;
 
 pub fn propagate_poses(
-    hands: Query<(Ref<Hand>, &Skeleton)>,
-    joints: Query<Ref<Joint>>,
+    hands: Query<(Ref<Hand>, &Skeleton, Ref<HandState>)>,
+    joints: Query<&mut Joint>,
     poses: Query<&mut GlobalPose, Without<Hand>>,
 ) {
-    hands.par_iter().for_each_init(
-        || (Vec::new(), Vec::new()),
-        |(q, world), (hand, skel)| {
-            let moved = |&e: &Entity| joints.get(e).is_ok_and(|j| j.is_changed());
-            if !hand.is_changed() && !skel.joints.iter().any(moved) {
-                return;
-            }
-            q.clear();
-            for &e in &skel.joints {
-                if let Ok(j) = joints.get(e) {
-                    q.extend_from_slice(j.angles());
+    hands.par_iter().for_each_init(Vec::new, |world, (hand, skel, state)| {
+        if !hand.is_changed() && !state.is_changed() {
+            return;
+        }
+        let q = &state.0;
+        for &e in &skel.joints {
+            // SAFETY: a joint entity belongs to one hand and each hand is
+            // visited once, so no other thread touches this joint.
+            if let Ok(mut j) = unsafe { joints.get_unchecked(e) } {
+                let new = &q[j.first_dof..j.first_dof + j.dofs];
+                if j.angles() != new {
+                    let n = j.dofs;
+                    j.angles[..n].copy_from_slice(new);
                 }
             }
-            skel.model.joint_poses(&hand.base, q, world);
-            let segments = (0..skel.model.segments.len()).map(|s| skel.model.segment_pose(s, world));
-            let entities = skel.joints.iter().chain(&skel.segments);
-            for (&e, pose) in entities.zip(world.iter().copied().chain(segments)) {
-                // SAFETY: a joint or segment entity belongs to one hand and each
-                // hand is visited once, so no other thread touches its pose.
-                if let Ok(mut global) = unsafe { poses.get_unchecked(e) }
-                    && global.0 != pose
-                {
-                    global.0 = pose;
-                }
+        }
+        skel.model.joint_poses(&hand.base, q, world);
+        let segments = (0..skel.model.segments.len()).map(|s| skel.model.segment_pose(s, world));
+        let entities = skel.joints.iter().chain(&skel.segments);
+        for (&e, pose) in entities.zip(world.iter().copied().chain(segments)) {
+            // SAFETY: as for the joints, the pose belongs to this hand alone.
+            if let Ok(mut global) = unsafe { poses.get_unchecked(e) }
+                && global.0 != pose
+            {
+                global.0 = pose;
             }
-        },
-    );
+        }
+    });
 }

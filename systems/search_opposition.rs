@@ -6,8 +6,8 @@
 //! the hand shaping while reaching, and the digits that close.
 
 use crate::components::{
-    FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, IkStatus, Joint, Phase, PinchPlan, Postures,
-    SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
+    FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, HandState, IkStatus, Phase, PinchPlan,
+    Postures, SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
 };
 use crate::contact::{ContactShape, SeparatingAxis, penetration_depth};
 use crate::ik::{ArmIk, RESTARTS_DEG};
@@ -17,7 +17,7 @@ use crate::pose::Pose;
 use crate::posture::Posture;
 use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
-use crate::systems::{gather_state, scatter_state};
+use crate::systems::{load_state, store_state};
 use crate::trajectory::{ReachSpec, Trajectory};
 use crate::wrap::{CONTACT_GAP_M, DigitWrap, WrapMode, WrapScene, digit_clear_of};
 use bevy_ecs::prelude::*;
@@ -34,6 +34,7 @@ type Unplanned<'a> = (
     &'a GraspChoice,
     &'a mut Phase,
     &'a mut IkStatus,
+    &'a mut HandState,
 );
 
 /// What either search found, in the terms the plan needs.
@@ -67,11 +68,10 @@ pub fn search_opposition(
     mut hands: Query<Unplanned, Without<GraspPlan>>,
     vfs: Query<&VirtualFinger>,
     objects: Query<(&GraspObject, &GlobalPose)>,
-    mut joints: Query<&mut Joint>,
 ) {
     let ik = ArmIk::default();
     let mut q = Vec::new();
-    for (entity, hand, skel, choice, mut phase, mut ik_status) in &mut hands {
+    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state) in &mut hands {
         if *phase != Phase::Planning {
             continue;
         }
@@ -79,7 +79,7 @@ pub fn search_opposition(
             continue;
         };
         let model = &skel.model;
-        gather_state(skel, &joints, &mut q);
+        load_state(&state, &mut q);
         for (name, v) in ARM_GUESS {
             if let Some(i) = model.dof_index(name) {
                 q[i] = v;
@@ -231,7 +231,7 @@ pub fn search_opposition(
             (false, _, _) => WrapMode::Finger,
         };
         let wraps = closing.iter().map(|&d| DigitWrap::new(d, mode(d))).collect();
-        scatter_state(skel, &mut joints, &q);
+        store_state(&mut state, &q);
         commands.entity(entity).insert((
             GraspPlan {
                 pair: found.pair,

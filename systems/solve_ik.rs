@@ -7,9 +7,9 @@
 //! [`RESTART_EVERY_TICKS`] ticks while it keeps missing: in between, the arm
 //! follows the nearest posture it has, and stays on its branch.
 
-use crate::components::{GraspPlan, Hand, IkStatus, Joint, Phase, Skeleton, WristTarget};
+use crate::components::{GraspPlan, Hand, HandState, IkStatus, Phase, Skeleton, WristTarget};
 use crate::ik::{ArmIk, IkError, RESTARTS_DEG};
-use crate::systems::{gather_state, scatter_state_shared};
+use crate::systems::{load_state, store_state};
 use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried
@@ -17,17 +17,24 @@ use bevy_ecs::prelude::*;
 pub const RESTART_EVERY_TICKS: u32 = 8;
 
 pub fn solve_ik(
-    mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &WristTarget, &Phase, &mut IkStatus)>,
-    joints: Query<&mut Joint>,
+    mut hands: Query<(
+        &Hand,
+        &Skeleton,
+        &GraspPlan,
+        &WristTarget,
+        &Phase,
+        &mut IkStatus,
+        &mut HandState,
+    )>,
 ) {
     let ik = ArmIk::default();
-    hands
-        .par_iter_mut()
-        .for_each_init(Vec::new, |q, (hand, skel, plan, target, phase, mut status)| {
+    hands.par_iter_mut().for_each_init(
+        Vec::new,
+        |q, (hand, skel, plan, target, phase, mut status, mut state)| {
             if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
                 return;
             }
-            gather_state(skel, &joints, q);
+            load_state(&state, q);
             let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
                 &RESTARTS_DEG
             } else {
@@ -43,13 +50,12 @@ pub fn solve_ik(
                 }) => (position_error_m, angle_error_deg.to_radians()),
                 Err(IkError::OutOfReach { distance_m, reach_m }) => (distance_m - reach_m, 0.0),
             };
-            // SAFETY: each joint belongs to one hand's skeleton and each hand is
-            // visited once, so no other thread touches these joints.
-            unsafe { scatter_state_shared(skel, &joints, q) };
+            store_state(&mut state, q);
             status.position_error_m = pos;
             status.angle_error_rad = ang;
             if status.arrival.is_none() && target.time >= plan.trajectory.duration {
                 status.arrival = Some((pos, ang));
             }
-        });
+        },
+    );
 }

@@ -4,39 +4,36 @@
 //! The hand holds when every closing digit has stopped.
 
 use crate::components::{
-    FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, Joint, Phase, SimClock, Skeleton, WrapState,
+    FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
 };
 use crate::skeleton::Digit;
-use crate::systems::{gather_state, scatter_state_shared};
+use crate::systems::{load_state, store_state};
 use crate::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(
     clock: Res<SimClock>,
-    mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &mut WrapState, &mut Phase)>,
+    mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &mut WrapState, &mut Phase, &mut HandState)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
-    joints: Query<&mut Joint>,
 ) {
     let step = (clock.close_speed * clock.dt).min(0.1);
     hands
         .par_iter_mut()
-        .for_each_init(Vec::new, |q, (hand, skel, plan, mut wrap, mut phase)| {
+        .for_each_init(Vec::new, |q, (hand, skel, plan, mut wrap, mut phase, mut state)| {
             if *phase != Phase::Enclosing {
                 return;
             }
             let Ok((object, opose)) = objects.get(hand.object) else {
                 return;
             };
-            gather_state(skel, &joints, q);
+            load_state(&state, q);
             let model = &skel.model;
             let posture = plan.pinch.as_ref().map_or(&[][..], |p| &p.posture_state[..]);
             let scene = WrapScene::new(model, &hand.base, q, &object.shape, opose.0).closing_toward(posture);
             for digit in wrap.digits.iter_mut() {
                 wrap_tick(&scene, q, digit, step);
             }
-            // SAFETY: each joint belongs to one hand's skeleton and each hand is
-            // visited once, so no other thread touches these joints.
-            unsafe { scatter_state_shared(skel, &joints, q) };
+            store_state(&mut state, q);
             if wrap.digits.iter().all(|d| d.done()) {
                 // Held when opposition exists: a VF2 finger on the object, and for
                 // pad and side grasps the thumb (VF1) as well.
