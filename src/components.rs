@@ -289,15 +289,17 @@ pub struct Recording {
     /// For an edited reach path: the closest the wrist came to each control
     /// point at any tick, metres.
     pub path_miss_m: Vec<f32>,
-    /// What the last keyframe measured of each segment (by segment order).
+    /// What the last keyframe measured of each segment (by segment order),
+    /// and the object pose it measured against.
     pub segment_checks: Vec<SegmentCheck>,
+    pub checked_object: Option<Pose>,
 }
 
 /// One segment against the hand's object at the last keyframe.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SegmentCheck {
-    /// Segment and object poses when measured.
-    pub at: Option<(Pose, Pose)>,
+    /// Segment pose when measured.
+    pub at: Option<Pose>,
     /// How deep the segment was in the object, metres (>= 0).
     pub depth: f32,
     /// Its separating axis from the object then, for the next query.
@@ -313,6 +315,7 @@ impl Default for Recording {
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),
             segment_checks: Vec::new(),
+            checked_object: None,
         }
     }
 }

@@ -298,6 +298,7 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         palm,
         dof_count: b.dof_count,
         packed: Vec::new(),
+        packed_segments: Vec::new(),
     }
     .pack()
 }
@@ -332,8 +333,8 @@ mod tests {
         }
     }
 
-    /// The packed joint table gives the same local poses, bit for bit, as the
-    /// joint definitions, over a sweep of states within the limits.
+    /// The packed joint and segment tables give the same poses and shapes, bit
+    /// for bit, as the definitions, over a sweep of states within the limits.
     #[test]
     fn packed_kinematics_match_the_joint_definitions() {
         for side in [Side::Right, Side::Left] {
@@ -348,6 +349,17 @@ mod tests {
                         "{side:?} joint {}",
                         def.name
                     );
+                }
+                let mut poses = Vec::new();
+                m.joint_poses(&Pose::IDENTITY, &q, &mut poses);
+                for (s, def) in m.segments.iter().enumerate() {
+                    assert_eq!(
+                        m.segment_pose(s, &poses),
+                        poses[def.joint].mul(&def.local),
+                        "{}",
+                        def.name
+                    );
+                    assert_eq!(m.packed_segment(s).shape, def.shape, "{}", def.name);
                 }
             }
         }

@@ -148,6 +148,18 @@ pub struct SkeletonModel {
     /// not serialised).
     #[serde(skip)]
     pub packed: Vec<PackedJoint>,
+    /// `segments` packed the same way (built by [`SkeletonModel::pack`]).
+    #[serde(skip)]
+    pub packed_segments: Vec<PackedSegment>,
+}
+
+/// What the per-tick poses and contact checks read of one segment, in one
+/// block with the others: its joint, its pose in the joint's frame, its shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedSegment {
+    pub local: Pose,
+    pub shape: ContactShape,
+    pub joint: u32,
 }
 
 /// What forward kinematics reads of one joint, in one block with the other
@@ -186,7 +198,23 @@ impl SkeletonModel {
                 }
             })
             .collect();
+        self.packed_segments = self
+            .segments
+            .iter()
+            .map(|s| PackedSegment {
+                local: s.local,
+                shape: s.shape,
+                joint: s.joint as u32,
+            })
+            .collect();
         self
+    }
+
+    /// Segment `s` of the packed table.
+    pub fn packed_segment(&self, s: usize) -> &PackedSegment {
+        self.packed_segments
+            .get(s)
+            .expect("a skeleton model is packed (SkeletonModel::pack) before kinematics")
     }
 
     /// Local pose of joint `j` at the angles of state `q` (as
@@ -260,8 +288,8 @@ impl SkeletonModel {
 
     /// World pose of a segment given its joint's world pose.
     pub fn segment_pose(&self, s: usize, joint_poses: &[Pose]) -> Pose {
-        let seg = &self.segments[s];
-        joint_poses[seg.joint].mul(&seg.local)
+        let seg = self.packed_segment(s);
+        joint_poses[seg.joint as usize].mul(&seg.local)
     }
 
     /// World position of a digit's tip.

@@ -6,7 +6,7 @@
 use crate::anthropometry::DIP_PER_PIP;
 use crate::contact::{ContactShape, SeparatingAxis, approximate_distance, farther_than, height_above_table};
 use crate::pose::Pose;
-use crate::skeleton::{Digit, SegmentDef, SkeletonModel};
+use crate::skeleton::{Digit, PackedSegment, SkeletonModel};
 use serde::Serialize;
 
 /// A contact is declared when a moving segment comes this close, metres.
@@ -236,7 +236,7 @@ fn digit_segments<'s>(
     digit: Digit,
     q: &'s [f32],
     from: usize,
-) -> impl Iterator<Item = (usize, &'s SegmentDef, Pose, f32)> + 's {
+) -> impl Iterator<Item = (usize, &'s PackedSegment, Pose, f32)> + 's {
     let m = scene.model;
     let chain = &m.digits[digit.row()];
     let mut pose = scene.wrist;
@@ -246,7 +246,7 @@ fn digit_segments<'s>(
         if k < from {
             return None;
         }
-        let seg = &m.segments[chain.segments[k]];
+        let seg = m.packed_segment(chain.segments[k]);
         let sp = pose.mul(&seg.local);
         let spheres_gap = (sp.translation - scene.object_pose.translation).length()
             - seg.shape.bounding_radius()

@@ -49,15 +49,20 @@ pub fn capture_keyframe(
         let mut lowest = f32::INFINITY;
         let object_radius = object.shape.bounding_radius();
         rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
+        if rec.checked_object != Some(opose.0) {
+            // The object moved: every segment is measured afresh.
+            rec.segment_checks.iter_mut().for_each(|c| c.at = None);
+            rec.checked_object = Some(opose.0);
+        }
         for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
             let Ok((seg, pose)) = segments.get(e) else {
                 continue;
             };
-            let seg = &skel.model.segments[seg.index];
+            let seg = skel.model.packed_segment(seg.index);
             // A segment that has not moved against the object since the last
             // keyframe (the palm while the fingers close, a hand holding
             // still) overlaps it as deeply as it did then.
-            if check.at != Some((pose.0, opose.0)) {
+            if check.at != Some(pose.0) {
                 // Only a segment whose bounding sphere meets the object's can
                 // be in it; the others cost no distance query.
                 let apart = (pose.0.translation - opose.0.translation).length();
@@ -66,7 +71,7 @@ pub fn capture_keyframe(
                 } else {
                     0.0
                 };
-                check.at = Some((pose.0, opose.0));
+                check.at = Some(pose.0);
             }
             let h = height_above_table(&seg.shape, &pose.0);
             deepest = deepest.max(check.depth).max(-h);
