@@ -587,8 +587,15 @@ impl KnowledgeBase {
         Ok(kb)
     }
 
+    /// The embedded knowledge base, parsed once per process.
     pub fn default_base() -> KnowledgeBase {
-        KnowledgeBase::from_ron(DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME).expect("embedded knowledge base is valid")
+        static PARSED: std::sync::OnceLock<KnowledgeBase> = std::sync::OnceLock::new();
+        PARSED
+            .get_or_init(|| {
+                KnowledgeBase::from_ron(DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME)
+                    .expect("embedded knowledge base is valid")
+            })
+            .clone()
     }
 
     /// Checks that every posture a rule or goal names is in `lib`, with the

@@ -184,8 +184,15 @@ impl PostureLibrary {
         Ok(PostureLibrary { postures })
     }
 
+    /// The embedded library, parsed once per process.
     pub fn default_library() -> PostureLibrary {
-        PostureLibrary::from_ron(DEFAULT_POSTURES, DEFAULT_POSTURES_NAME).expect("embedded posture library is valid")
+        static PARSED: std::sync::OnceLock<PostureLibrary> = std::sync::OnceLock::new();
+        PARSED
+            .get_or_init(|| {
+                PostureLibrary::from_ron(DEFAULT_POSTURES, DEFAULT_POSTURES_NAME)
+                    .expect("embedded posture library is valid")
+            })
+            .clone()
     }
 
     pub fn get(&self, name: &str) -> Option<&Posture> {
