@@ -42,8 +42,14 @@ pub struct ArmIk {
     pub max_iterations: u32,
     /// Gives up early when the weighted error has not fallen below
     /// [`STALL_RATIO`] of its best for this many iterations (a target the arm
-    /// cannot meet: the solve has settled in its nearest posture).
+    /// cannot meet: the solve has settled in its nearest posture). 0 turns
+    /// stall detection off.
     pub stall_iterations: u32,
+    /// The same for the warm start of [`ArmIk::solve_with_restarts`]: a
+    /// restart far from the target stalls for good where a warm start may
+    /// only pause (its pinned DOFs are re-admitted every 10 iterations), so
+    /// the warm start gets a longer window.
+    pub warm_stall_iterations: u32,
     /// Damping lambda of the DLS step, metres.
     pub damping: f32,
     /// Metres per radian when mixing orientation error with position error.
@@ -59,6 +65,7 @@ impl Default for ArmIk {
             angle_tolerance: 2e-4,
             max_iterations: 200,
             stall_iterations: 8,
+            warm_stall_iterations: 32,
             damping: 0.01,
             orientation_weight: 0.1,
             max_step: 0.2,
@@ -132,7 +139,11 @@ impl ArmIk {
         let n = model.arm_dofs().end;
         let mut warm = [0f32; MAX_ARM_DOFS];
         warm[..n].copy_from_slice(&q[..n]);
-        let first = self.solve(model, base, q, target);
+        let patient = ArmIk {
+            stall_iterations: self.warm_stall_iterations,
+            ..*self
+        };
+        let first = patient.solve(model, base, q, target);
         if first.is_ok() || matches!(first, Err(IkError::OutOfReach { .. })) {
             return first;
         }

@@ -86,7 +86,13 @@ pub fn search_opposition(
             }
         }
         let fail = |kind: FailureKind, reason: String| Phase::Failed { kind, reason };
-        let start_res = match ik.solve(model, &hand.base, &mut q, &hand.start) {
+        // The start posture is solved to the end (no stall detection): a hand
+        // that cannot take it fails as unreachable.
+        let patient = ArmIk {
+            stall_iterations: 0,
+            ..ik
+        };
+        let start_res = match patient.solve(model, &hand.base, &mut q, &hand.start) {
             Ok(r) => r,
             Err(e) => {
                 *phase = fail(FailureKind::Unreachable, format!("start pose: {e}"));
