@@ -372,13 +372,17 @@ pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
     crate::scene::tick_count(spec.timing.duration_s, spec.timing.tick_rate_hz) * shard.ids(spec.count).count() as u64
 }
 
-/// As `run`, adding every hand-tick stepped to `done` as it goes (for a
-/// progress bar).
-/// Hands per sub-world in a batch: about 3 MiB of hand state, which stays in
-/// this machine's 8 MiB L3 cache (a World of 1,000 hands does not: each hand
-/// ticks about 1.4x slower).
+/// One sub-world's hands and hand-ticks, or why its scene could not be built.
+type PartResult = Result<(Vec<BatchHand>, u64), GraspError>;
+
+/// Hands per sub-world in a batch: about 2.5 MiB of hand state, which stays
+/// in this machine's 8 MiB L3 cache (a World of 1,000 hands does not: each
+/// hand ticks about 1.4x slower).
 pub const SUBWORLD_HANDS: usize = 100;
 
+/// As `run`, adding every hand-tick stepped to `done` as it goes (for a
+/// progress bar). When sub-worlds fail (a spec error), the first one's
+/// error (in id order) is returned, whichever thread met it.
 pub fn run_counting(
     spec: &BatchSpec,
     shard: Shard,
@@ -392,7 +396,7 @@ pub fn run_counting(
     // the threads from a shared counter as each finishes the last.
     let parts: Vec<&[u32]> = ids.chunks(SUBWORLD_HANDS).collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let run_part = |part: &[u32]| -> Result<(Vec<BatchHand>, u64), GraspError> {
+    let run_part = |part: &[u32]| -> PartResult {
         let drawn: Vec<(HandSpec, ObjectSpec)> = part.iter().map(|&id| spec.draw(id)).collect();
         let scene = spec.scene_of(&drawn)?;
         let mut sim = Simulation::new(&scene);
@@ -422,15 +426,16 @@ pub fn run_counting(
             .collect();
         Ok((hands, sim.total_ticks * part.len() as u64))
     };
-    let results: Vec<Result<(Vec<BatchHand>, u64), GraspError>> = std::thread::scope(|s| {
+    let mut results: Vec<(usize, PartResult)> = std::thread::scope(|s| {
         let workers: Vec<_> = (0..threads)
             .map(|_| {
                 s.spawn(|| {
                     let mut out = Vec::new();
-                    while let Some(part) = parts.get(next.fetch_add(1, Ordering::Relaxed)) {
-                        out.push(run_part(part));
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(part) = parts.get(k) else { break out };
+                        out.push((k, run_part(part)));
                     }
-                    out
                 })
             })
             .collect();
@@ -439,9 +444,11 @@ pub fn run_counting(
             .flat_map(|w| w.join().expect("a batch worker"))
             .collect()
     });
+    // In sub-world order, so the error reported does not depend on the threads.
+    results.sort_by_key(|(k, _)| *k);
     let mut hands = Vec::with_capacity(ids.len());
     let mut ticks = 0;
-    for r in results {
+    for (_, r) in results {
         let (h, t) = r?;
         hands.extend(h);
         ticks += t;

@@ -32,6 +32,8 @@ pub struct Hand {
 }
 
 /// The hand's kinematic description and its spawned entities, by model index.
+/// Each joint and segment entity belongs to this hand alone (Simulation spawns
+/// them per hand): PropagatePoses writes them from hands visited in parallel.
 #[derive(Component, Clone, Debug)]
 pub struct Skeleton {
     pub model: Arc<SkeletonModel>,

@@ -269,12 +269,12 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
     wrist
 }
 
-/// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
-/// tests a wrist pose (with the approach direction and distance that lead
-/// to it) with the arm's IK; candidates it rejects are skipped.
 /// The palm's slide onto a face stops once its correction is this small, metres.
 const PALM_SLIDE_TOL_M: f32 = 1e-5;
 
+/// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
+/// tests a wrist pose (with the approach direction and distance that lead
+/// to it) with the arm's IK; candidates it rejects are skipped.
 pub fn search_palm_grasp(
     input: &SearchInput,
     mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,

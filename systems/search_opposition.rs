@@ -277,8 +277,10 @@ const EASE_STEPS: usize = 10;
 /// refuse the steps) keeps the largest fraction of them (from its start
 /// angles, to 1/2^10) that does not, and then, if a segment is still
 /// inside (a proximal phalanx lower than the palm on a thick bar), the wrist
-/// backs off along the face normal `n` until none is. Returns the eased
-/// preshape and the wrist pose. The wrap closes the digits from there.
+/// backs off along the face normal `n` by the deepest overlap, up to three
+/// times (one slide clears a flat face; the arm's reach was checked before
+/// the back-off, a few millimetres away). Returns the eased preshape and the
+/// wrist pose. The wrap closes the digits from there.
 pub fn fit_preshape(
     model: &SkeletonModel,
     start: &[f32],
