@@ -297,10 +297,8 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         arm_joints: [shoulder, elbow, wrist],
         palm,
         dof_count: b.dof_count,
-        packed: Vec::new(),
-        packed_segments: Vec::new(),
+        packed: Default::default(),
     }
-    .pack()
 }
 
 #[cfg(test)]
@@ -363,6 +361,21 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A model read back through serde alone (not Sequence::from_ron) builds
+    /// its packed tables on first use: same poses as the original.
+    #[test]
+    fn a_deserialised_model_has_its_kinematics() {
+        let m = typical();
+        let back: SkeletonModel = ron::from_str(&ron::to_string(&m).unwrap()).unwrap();
+        assert_eq!(back, m);
+        let q = m.neutral_state();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        m.joint_poses(&Pose::IDENTITY, &q, &mut a);
+        back.joint_poses(&Pose::IDENTITY, &q, &mut b);
+        assert_eq!(a, b);
+        assert_eq!(back.segment_pose(back.palm, &b), m.segment_pose(m.palm, &a));
     }
 
     #[test]

@@ -108,8 +108,7 @@ impl Sequence {
                 message: format!("unsupported sequence version {version} (this build reads {SEQUENCE_VERSION})"),
             });
         }
-        let mut seq: Sequence = parse_ron(text, origin)?;
-        seq.skeleton = seq.skeleton.pack();
+        let seq: Sequence = parse_ron(text, origin)?;
         seq.check(origin)?;
         Ok(seq)
     }

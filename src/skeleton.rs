@@ -6,6 +6,7 @@ use crate::contact::ContactShape;
 use crate::pose::Pose;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 
 /// Which hand: the left is the right mirrored through the hand's local z = 0 plane.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -144,13 +145,23 @@ pub struct SkeletonModel {
     pub palm: usize,
     /// Total number of DOFs (length of the state vector).
     pub dof_count: usize,
-    /// `joints` packed for forward kinematics (built by [`SkeletonModel::pack`],
-    /// not serialised).
+    /// `joints` and `segments` packed for the per-tick kinematics, built on
+    /// first use (so a model built or deserialised any way has them), not
+    /// serialised.
     #[serde(skip)]
-    pub packed: Vec<PackedJoint>,
-    /// `segments` packed the same way (built by [`SkeletonModel::pack`]).
-    #[serde(skip)]
-    pub packed_segments: Vec<PackedSegment>,
+    pub packed: PackedTables,
+}
+
+/// A model's packed joint and segment tables, built once from its
+/// definitions when first read. Two models compare equal whatever their
+/// tables hold: the tables follow from the definitions.
+#[derive(Clone, Debug, Default)]
+pub struct PackedTables(OnceLock<(Vec<PackedJoint>, Vec<PackedSegment>)>);
+
+impl PartialEq for PackedTables {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// What the per-tick poses and contact checks read of one segment, in one
@@ -177,44 +188,43 @@ pub struct PackedJoint {
 }
 
 impl SkeletonModel {
-    /// Builds the packed joint table ([`SkeletonModel::packed`]) from `joints`;
-    /// a model is packed before any kinematics runs on it.
-    pub fn pack(mut self) -> SkeletonModel {
-        self.packed = self
-            .joints
-            .iter()
-            .map(|def| {
-                let mut axes = [Vec3::ZERO; 3];
-                for (a, dof) in axes.iter_mut().zip(&def.dofs) {
-                    *a = dof.axis;
-                }
-                PackedJoint {
-                    rest: def.rest,
-                    offset: def.offset,
-                    parent: def.parent.map_or(u32::MAX, |p| p as u32),
-                    first_dof: def.first_dof as u16,
-                    dof_count: def.dofs.len() as u16,
-                    axes,
-                }
-            })
-            .collect();
-        self.packed_segments = self
-            .segments
-            .iter()
-            .map(|s| PackedSegment {
-                local: s.local,
-                shape: s.shape,
-                joint: s.joint as u32,
-            })
-            .collect();
-        self
+    /// The packed tables, built from `joints` and `segments` on first use.
+    fn tables(&self) -> &(Vec<PackedJoint>, Vec<PackedSegment>) {
+        self.packed.0.get_or_init(|| {
+            let joints = self
+                .joints
+                .iter()
+                .map(|def| {
+                    let mut axes = [Vec3::ZERO; 3];
+                    for (a, dof) in axes.iter_mut().zip(&def.dofs) {
+                        *a = dof.axis;
+                    }
+                    PackedJoint {
+                        rest: def.rest,
+                        offset: def.offset,
+                        parent: def.parent.map_or(u32::MAX, |p| p as u32),
+                        first_dof: def.first_dof as u16,
+                        dof_count: def.dofs.len() as u16,
+                        axes,
+                    }
+                })
+                .collect();
+            let segments = self
+                .segments
+                .iter()
+                .map(|s| PackedSegment {
+                    local: s.local,
+                    shape: s.shape,
+                    joint: s.joint as u32,
+                })
+                .collect();
+            (joints, segments)
+        })
     }
 
     /// Segment `s` of the packed table.
     pub fn packed_segment(&self, s: usize) -> &PackedSegment {
-        self.packed_segments
-            .get(s)
-            .expect("a skeleton model is packed (SkeletonModel::pack) before kinematics")
+        &self.tables().1[s]
     }
 
     /// Local pose of joint `j` at the angles of state `q` (as
@@ -231,9 +241,7 @@ impl SkeletonModel {
 
     /// Joint `j` of the packed table.
     pub fn packed_joint(&self, j: usize) -> &PackedJoint {
-        self.packed
-            .get(j)
-            .expect("a skeleton model is packed (SkeletonModel::pack) before kinematics")
+        &self.tables().0[j]
     }
 
     pub fn joint_index(&self, name: &str) -> Option<usize> {
