@@ -86,6 +86,7 @@ impl Simulation {
             .map(|h| {
                 let model = Arc::new(build_skeleton(&h.hand, &h.arm, h.side));
                 let start = start_pose(&model, h.start_xz, h.start_yaw);
+                let q = model.neutral_state();
                 let root = world
                     .spawn((
                         Hand {
@@ -102,10 +103,9 @@ impl Simulation {
                         Phase::Planning,
                         IkStatus::default(),
                         Recording::default(),
-                        HandState(model.neutral_state()),
+                        HandState(q.clone()),
                     ))
                     .id();
-                let q = model.neutral_state();
                 let mut joints = Vec::with_capacity(model.joints.len());
                 for (index, def) in model.joints.iter().enumerate() {
                     let parent = def.parent.map_or(root, |p| joints[p]);
