@@ -1,6 +1,6 @@
 //! Speed of the engine (`cargo bench --bench engine`): hand-ticks per second
 //! with 1 to 10,000 hands in one World, in the reach phase and in the wrap
-//! phase, and the latency of one complete grasp (plan, 2 s at 60 Hz, write
+//! phase (a window of 40 ticks of the scene each), and the latency of one complete grasp (plan, 2 s at 60 Hz, write
 //! the sequence). Hands come from `scenes/grasp_study.batch.ron` (power grasps
 //! of bars and boxes).
 
@@ -30,22 +30,34 @@ fn world_at(n: u32, tick: u64) -> Simulation {
     sim
 }
 
-/// One tick of `n` hands while they reach (counter: hands = hand-ticks).
-#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 10, sample_size = 5)]
-fn reach_tick(bencher: divan::Bencher, n: u32) {
-    let mut sim = world_at(n, 5);
+/// Ticks in one sample: every sample times the same window of the scene
+/// (a fresh World each, built outside the timing), so samples and hand
+/// counts compare like for like.
+const WINDOW: u32 = 40;
+
+/// `WINDOW` ticks of `n` hands from `from` (counter: hand-ticks).
+fn window(bencher: divan::Bencher, n: u32, from: u64) {
     bencher
-        .counter(divan::counter::ItemsCount::new(n))
-        .bench_local(|| sim.step());
+        .counter(divan::counter::ItemsCount::new(n * WINDOW))
+        .with_inputs(|| world_at(n, from))
+        .bench_local_values(|mut sim| {
+            for _ in 0..WINDOW {
+                sim.step();
+            }
+            sim
+        });
 }
 
-/// One tick of `n` hands while they close and hold.
-#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 8, sample_size = 5)]
+/// Ticks 5-44 of `n` hands, all reaching.
+#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 5, sample_size = 1)]
+fn reach_tick(bencher: divan::Bencher, n: u32) {
+    window(bencher, n, 5);
+}
+
+/// Ticks 74-113 of `n` hands: closing until each digit touches, then holding.
+#[divan::bench(args = [1, 100, 1000, 10000], sample_count = 5, sample_size = 1)]
 fn wrap_tick(bencher: divan::Bencher, n: u32) {
-    let mut sim = world_at(n, 74);
-    bencher
-        .counter(divan::counter::ItemsCount::new(n))
-        .bench_local(|| sim.step());
+    window(bencher, n, 74);
 }
 
 /// One complete grasp: plan, 2 s at 60 Hz, the sequence written to RON.

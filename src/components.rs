@@ -270,6 +270,27 @@ pub struct IkStatus {
     pub arrival: Option<(f32, f32)>,
     /// Consecutive ticks whose solve has not met the target.
     pub missed_ticks: u32,
+    /// What the last solve that met its target left: solving again from the
+    /// same arm angles toward the same target starts converged and changes
+    /// nothing, so SolveIk skips it (a hand closing or holding still).
+    pub met: Option<IkMet>,
+}
+
+/// A target the arm met, from which base, with which arm angles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkMet {
+    pub target: Pose,
+    pub base: Pose,
+    /// The arm's DOFs (the first of the state vector), zero past their count.
+    pub arm: [f32; crate::ik::MAX_ARM_DOFS],
+}
+
+impl IkMet {
+    pub fn new(target: Pose, base: Pose, q: &[f32], arm_dofs: usize) -> IkMet {
+        let mut arm = [0.0; crate::ik::MAX_ARM_DOFS];
+        arm[..arm_dofs].copy_from_slice(&q[..arm_dofs]);
+        IkMet { target, base, arm }
+    }
 }
 
 /// Per-digit progress of the wrap (WrapContact).

@@ -119,7 +119,7 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
 pub const STALL_RATIO: f32 = 0.99;
 
 /// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
-const MAX_ARM_DOFS: usize = 8;
+pub const MAX_ARM_DOFS: usize = 8;
 
 impl ArmIk {
     /// Like [`ArmIk::solve`], warm-started from `q`; when that does not

@@ -11,7 +11,7 @@ use crate::report::{ContactReport, DigitReport, HandReport, Report};
 use crate::scene::Scene;
 use crate::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::skeleton::SkeletonModel;
-use crate::systems::build_schedule;
+use crate::systems::{HandTiles, TILE_HANDS, build_schedule};
 use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
 use std::sync::Arc;
@@ -87,6 +87,10 @@ impl Simulation {
                 let model = Arc::new(build_skeleton(&h.hand, &h.arm, h.side));
                 let start = start_pose(&model, h.start_xz, h.start_yaw);
                 let q = model.neutral_state();
+                // Spawned with the global poses of the neutral state, so the
+                // World is consistent before the first tick.
+                let mut joint_poses = Vec::with_capacity(model.joints.len());
+                model.joint_poses(&h.base, &q, &mut joint_poses);
                 let root = world
                     .spawn((
                         Hand {
@@ -111,7 +115,11 @@ impl Simulation {
                     let parent = def.parent.map_or(root, |p| joints[p]);
                     joints.push(
                         world
-                            .spawn((Joint::new(index, def, &q), GlobalPose::default(), ChildOf(parent)))
+                            .spawn((
+                                Joint::new(index, def, &q),
+                                GlobalPose(joint_poses[index]),
+                                ChildOf(parent),
+                            ))
                             .id(),
                     );
                 }
@@ -121,7 +129,11 @@ impl Simulation {
                     .enumerate()
                     .map(|(index, s)| {
                         world
-                            .spawn((Segment { index }, GlobalPose::default(), ChildOf(joints[s.joint])))
+                            .spawn((
+                                Segment { index },
+                                GlobalPose(model.segment_pose(index, &joint_poses)),
+                                ChildOf(joints[s.joint]),
+                            ))
                             .id()
                     })
                     .collect();
@@ -132,7 +144,8 @@ impl Simulation {
                 });
                 root
             })
-            .collect();
+            .collect::<Vec<Entity>>();
+        world.insert_resource(HandTiles::new(hands.iter().copied(), TILE_HANDS));
         Simulation {
             world,
             schedule: build_schedule(),
@@ -143,9 +156,20 @@ impl Simulation {
         }
     }
 
-    /// Runs one tick.
+    /// Regroups the hands in tiles of `size` (at least 1; [`TILE_HANDS`] when
+    /// spawned). The results do not depend on it, only the speed.
+    pub fn set_tile_hands(&mut self, size: usize) {
+        self.world
+            .insert_resource(HandTiles::new(self.hands.iter().copied(), size));
+    }
+
+    /// Runs one tick: the schedule once per tile of hands ([`HandTiles`]).
     pub fn step(&mut self) {
-        self.schedule.run(&mut self.world);
+        let tiles = self.world.resource::<HandTiles>().count();
+        for tile in 0..tiles {
+            self.world.resource_mut::<HandTiles>().select(tile);
+            self.schedule.run(&mut self.world);
+        }
         self.world.resource_mut::<SimClock>().tick += 1;
     }
 

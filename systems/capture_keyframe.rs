@@ -9,6 +9,7 @@ use crate::components::{
 };
 use crate::contact::{height_above_table, penetration_depth};
 use crate::sequence::Keyframe;
+use crate::systems::HandTiles;
 use bevy_ecs::prelude::*;
 
 /// Tolerance on joint limits when counting violations, radians.
@@ -16,12 +17,13 @@ pub const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
 
 pub fn capture_keyframe(
     clock: Res<SimClock>,
+    tiles: Res<HandTiles>,
     mut hands: Query<(&Hand, &Skeleton, &Phase, &mut Recording, &HandState)>,
     segments: Query<(&Segment, &GlobalPose)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
     poses: Query<&GlobalPose>,
 ) {
-    for (hand, skel, phase, mut rec, _) in &mut hands {
+    for (hand, skel, phase, mut rec, _) in hands.iter_many_unique_mut(tiles.current()).flatten() {
         if hand.path.is_empty() || *phase != Phase::Reaching {
             continue;
         }
@@ -38,7 +40,10 @@ pub fn capture_keyframe(
     if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
         return;
     }
-    hands.par_iter_mut().for_each(|(hand, skel, phase, mut rec, state)| {
+    hands.par_iter_many_unique_mut(tiles.current()).for_each(|item| {
+        let Ok((hand, skel, phase, mut rec, state)) = item else {
+            return;
+        };
         if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
             return;
         }

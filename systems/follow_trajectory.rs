@@ -2,11 +2,16 @@
 //! its timed spline; on arrival the hand starts enclosing.
 
 use crate::components::{GraspPlan, Phase, SimClock, WristTarget};
+use crate::systems::HandTiles;
 use bevy_ecs::prelude::*;
 
-pub fn follow_trajectory(clock: Res<SimClock>, mut hands: Query<(&GraspPlan, &mut WristTarget, &mut Phase)>) {
+pub fn follow_trajectory(
+    clock: Res<SimClock>,
+    tiles: Res<HandTiles>,
+    mut hands: Query<(&GraspPlan, &mut WristTarget, &mut Phase)>,
+) {
     let t = clock.time();
-    for (plan, mut target, mut phase) in &mut hands {
+    for (plan, mut target, mut phase) in hands.iter_many_unique_mut(tiles.current()).flatten() {
         if *phase != Phase::Reaching {
             continue;
         }

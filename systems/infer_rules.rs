@@ -10,15 +10,17 @@ use crate::components::{
 };
 use crate::knowledge::Opposition;
 use crate::skeleton::Digit;
+use crate::systems::HandTiles;
 use bevy_ecs::prelude::*;
 
 pub fn infer_rules(
     mut commands: Commands,
     kb: Res<Knowledge>,
+    tiles: Res<HandTiles>,
     mut hands: Query<(Entity, &Hand, &Task, &Skeleton, &mut Phase), Without<GraspChoice>>,
     objects: Query<&GraspObject>,
 ) {
-    for (entity, hand, task, skeleton, mut phase) in &mut hands {
+    for (entity, hand, task, skeleton, mut phase) in hands.iter_many_unique_mut(tiles.current()).flatten() {
         if *phase != Phase::Planning {
             continue;
         }

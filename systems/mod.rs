@@ -2,14 +2,20 @@
 //! the single set enum; `build_schedule` chains its variants once, with
 //! ambiguity detection as an error and the single-threaded executor.
 //!
-//! The per-tick systems visit hands with `par_iter`: serially in the default
-//! build, over bevy's compute pool with the `bevy-multi-threaded` feature.
-//! Hands are independent (a joint or segment belongs to one hand), so either
-//! way gives the same bytes. They work on each hand's state vector
-//! (`HandState`, on the hand); PropagatePoses writes it out to the joint
-//! entities.
+//! A tick runs the schedule once per tile of hands ([`HandTiles`], at most
+//! [`TILE_HANDS`] hands each): every system visits the current tile's hands
+//! only, so a tile passes through all eight stages while its data is still
+//! in the cache, and the cost per hand does not grow with the World.
+//!
+//! The per-tick systems visit a tile's hands with `par_iter`: serially in the
+//! default build, over bevy's compute pool with the `bevy-multi-threaded`
+//! feature. Hands are independent (a joint or segment belongs to one hand),
+//! so any tiling and either build give the same bytes. They work on each
+//! hand's state vector (`HandState`, on the hand); PropagatePoses writes it
+//! out to the joint entities.
 
 use crate::components::HandState;
+use bevy_ecs::entity::{EntityIndexSet, EntitySetIterator, UniqueEntitySlice, UniqueEntityVec};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
 
@@ -75,6 +81,51 @@ pub fn build_schedule() -> Schedule {
         capture_keyframe::capture_keyframe.in_set(GraspSystems::CaptureKeyframe),
     ));
     schedule
+}
+
+/// Hands per tile. A tile's working set (about 25 KiB a hand) stays well
+/// inside the last-level cache, and the schedule's fixed cost per run is
+/// spread over enough hands to vanish.
+pub const TILE_HANDS: usize = 64;
+
+/// The hands the schedule runs over, in tiles, and the tile it is running
+/// over now. [`crate::simulation::Simulation::step`] selects each tile in
+/// turn and runs the schedule on it; the systems visit
+/// [`HandTiles::current`] only.
+#[derive(Resource, Debug, Default)]
+pub struct HandTiles {
+    hands: UniqueEntityVec,
+    size: usize,
+    current: usize,
+}
+
+impl HandTiles {
+    /// The hands (each once, in the given order) in tiles of `size` (at least 1).
+    pub fn new(hands: impl IntoIterator<Item = Entity>, size: usize) -> HandTiles {
+        let unique: EntityIndexSet = hands.into_iter().collect();
+        HandTiles {
+            hands: unique.into_iter().collect_set(),
+            size: size.max(1),
+            current: 0,
+        }
+    }
+
+    /// How many tiles there are.
+    pub fn count(&self) -> usize {
+        self.hands.len().div_ceil(self.size)
+    }
+
+    /// Makes `tile` (below [`HandTiles::count`]) the current one.
+    pub fn select(&mut self, tile: usize) {
+        self.current = tile;
+    }
+
+    /// The hands of the current tile.
+    pub fn current(&self) -> &UniqueEntitySlice {
+        let len = self.hands.len();
+        let start = self.current.saturating_mul(self.size).min(len);
+        &self.hands[start..start.saturating_add(self.size).min(len)]
+    }
 }
 
 /// Copies a hand's state vector into the scratch vector `q`.

@@ -8,7 +8,7 @@ use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, HandState, Pha
 use crate::contact::SeparatingAxis;
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
-use crate::systems::{load_state, store_state};
+use crate::systems::{HandTiles, load_state, store_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
 
@@ -17,12 +17,16 @@ pub const PRESHAPE_STEP_RAD: f32 = 0.1;
 
 pub fn preshape(
     clock: Res<SimClock>,
+    tiles: Res<HandTiles>,
     mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &Phase, &mut HandState)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
 ) {
     hands
-        .par_iter_mut()
-        .for_each_init(Vec::new, |q, (hand, skel, plan, phase, mut state)| {
+        .par_iter_many_unique_mut(tiles.current())
+        .for_each_init(Vec::new, |q, item| {
+            let Ok((hand, skel, plan, phase, mut state)) = item else {
+                return;
+            };
             if *phase != Phase::Reaching {
                 return;
             }

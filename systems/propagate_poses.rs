@@ -6,39 +6,46 @@
 //! change since the last tick (a hand holding still) keeps what it has.
 
 use crate::components::{GlobalPose, Hand, HandState, Joint, Skeleton};
+use crate::systems::HandTiles;
 use bevy_ecs::prelude::*;
 
 pub fn propagate_poses(
+    tiles: Res<HandTiles>,
     hands: Query<(Ref<Hand>, &Skeleton, Ref<HandState>)>,
     joints: Query<&mut Joint>,
     poses: Query<&mut GlobalPose, Without<Hand>>,
 ) {
-    hands.par_iter().for_each_init(Vec::new, |world, (hand, skel, state)| {
-        if !hand.is_changed() && !state.is_changed() {
-            return;
-        }
-        let q = &state.0;
-        for &e in &skel.joints {
-            // SAFETY: a joint entity belongs to one hand and each hand is
-            // visited once, so no other thread touches this joint.
-            if let Ok(mut j) = unsafe { joints.get_unchecked(e) } {
-                let new = &q[j.first_dof..j.first_dof + j.dofs];
-                if j.angles() != new {
-                    let n = j.dofs;
-                    j.angles[..n].copy_from_slice(new);
+    hands
+        .par_iter_many_unique(tiles.current())
+        .for_each_init(Vec::new, |world, item| {
+            let Ok((hand, skel, state)) = item else {
+                return;
+            };
+            if !hand.is_changed() && !state.is_changed() {
+                return;
+            }
+            let q = &state.0;
+            for &e in &skel.joints {
+                // SAFETY: a joint entity belongs to one hand and each hand is
+                // visited once, so no other thread touches this joint.
+                if let Ok(mut j) = unsafe { joints.get_unchecked(e) } {
+                    let new = &q[j.first_dof..j.first_dof + j.dofs];
+                    if j.angles() != new {
+                        let n = j.dofs;
+                        j.angles[..n].copy_from_slice(new);
+                    }
                 }
             }
-        }
-        skel.model.joint_poses(&hand.base, q, world);
-        let segments = (0..skel.model.segments.len()).map(|s| skel.model.segment_pose(s, world));
-        let entities = skel.joints.iter().chain(&skel.segments);
-        for (&e, pose) in entities.zip(world.iter().copied().chain(segments)) {
-            // SAFETY: as for the joints, the pose belongs to this hand alone.
-            if let Ok(mut global) = unsafe { poses.get_unchecked(e) }
-                && global.0 != pose
-            {
-                global.0 = pose;
+            skel.model.joint_poses(&hand.base, q, world);
+            let segments = (0..skel.model.segments.len()).map(|s| skel.model.segment_pose(s, world));
+            let entities = skel.joints.iter().chain(&skel.segments);
+            for (&e, pose) in entities.zip(world.iter().copied().chain(segments)) {
+                // SAFETY: as for the joints, the pose belongs to this hand alone.
+                if let Ok(mut global) = unsafe { poses.get_unchecked(e) }
+                    && global.0 != pose
+                {
+                    global.0 = pose;
+                }
             }
-        }
-    });
+        });
 }

@@ -17,7 +17,7 @@ use crate::pose::Pose;
 use crate::posture::Posture;
 use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
 use crate::skeleton::{Digit, SkeletonModel};
-use crate::systems::{load_state, store_state};
+use crate::systems::{HandTiles, load_state, store_state};
 use crate::trajectory::{ReachSpec, Trajectory};
 use crate::wrap::{CONTACT_GAP_M, DigitWrap, WrapMode, WrapScene, digit_clear_of};
 use bevy_ecs::prelude::*;
@@ -65,13 +65,16 @@ pub fn search_opposition(
     mut commands: Commands,
     clock: Res<SimClock>,
     postures: Res<Postures>,
+    tiles: Res<HandTiles>,
     mut hands: Query<Unplanned, Without<GraspPlan>>,
     vfs: Query<&VirtualFinger>,
     objects: Query<(&GraspObject, &GlobalPose)>,
 ) {
     let ik = ArmIk::default();
     let mut q = Vec::new();
-    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state) in &mut hands {
+    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state) in
+        hands.iter_many_unique_mut(tiles.current()).flatten()
+    {
         if *phase != Phase::Planning {
             continue;
         }

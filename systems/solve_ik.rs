@@ -2,14 +2,18 @@
 //! orientation), warm-started from the last tick; the residual is recorded, and
 //! kept as the arrival residual when the reach ends.
 //!
+//! A hand whose arm already meets its target (the last solve met this
+//! target from these arm angles: a hand closing its fingers or holding) is
+//! not solved again; the solve would start converged and change nothing.
+//!
 //! A warm start that misses the target restarts from the other arm branches
 //! ([`RESTARTS_DEG`]) on the first tick it misses and then every
 //! [`RESTART_EVERY_TICKS`] ticks while it keeps missing: in between, the arm
 //! follows the nearest posture it has, and stays on its branch.
 
-use crate::components::{GraspPlan, Hand, HandState, IkStatus, Phase, Skeleton, WristTarget};
+use crate::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Skeleton, WristTarget};
 use crate::ik::{ArmIk, IkError, RESTARTS_DEG};
-use crate::systems::{load_state, store_state};
+use crate::systems::{HandTiles, load_state, store_state};
 use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried
@@ -17,6 +21,7 @@ use bevy_ecs::prelude::*;
 pub const RESTART_EVERY_TICKS: u32 = 8;
 
 pub fn solve_ik(
+    tiles: Res<HandTiles>,
     mut hands: Query<(
         &Hand,
         &Skeleton,
@@ -28,34 +33,42 @@ pub fn solve_ik(
     )>,
 ) {
     let ik = ArmIk::default();
-    hands.par_iter_mut().for_each_init(
-        Vec::new,
-        |q, (hand, skel, plan, target, phase, mut status, mut state)| {
+    hands
+        .par_iter_many_unique_mut(tiles.current())
+        .for_each_init(Vec::new, |q, item| {
+            let Ok((hand, skel, plan, target, phase, mut status, mut state)) = item else {
+                return;
+            };
             if matches!(phase, Phase::Planning | Phase::Failed { .. }) {
                 return;
             }
-            load_state(&state, q);
-            let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
-                &RESTARTS_DEG
-            } else {
-                &[]
-            };
-            let solved = ik.solve_with_restarts(&skel.model, &hand.base, q, &target.pose, restarts);
-            status.missed_ticks = if solved.is_ok() { 0 } else { status.missed_ticks + 1 };
-            let (pos, ang) = match solved {
-                Ok(r) => (r.position_error_m, r.angle_error_rad),
-                Err(IkError::NotConverged {
-                    position_error_m,
-                    angle_error_deg,
-                }) => (position_error_m, angle_error_deg.to_radians()),
-                Err(IkError::OutOfReach { distance_m, reach_m }) => (distance_m - reach_m, 0.0),
-            };
-            store_state(&mut state, q);
-            status.position_error_m = pos;
-            status.angle_error_rad = ang;
+            let arm_dofs = skel.model.arm_dofs().end;
+            let unchanged = IkMet::new(target.pose, hand.base, &state.0, arm_dofs);
+            if status.met != Some(unchanged) {
+                load_state(&state, q);
+                let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
+                    &RESTARTS_DEG
+                } else {
+                    &[]
+                };
+                let solved = ik.solve_with_restarts(&skel.model, &hand.base, q, &target.pose, restarts);
+                status.missed_ticks = if solved.is_ok() { 0 } else { status.missed_ticks + 1 };
+                status.met = solved.is_ok().then(|| IkMet::new(target.pose, hand.base, q, arm_dofs));
+                let (pos, ang) = match solved {
+                    Ok(r) => (r.position_error_m, r.angle_error_rad),
+                    Err(IkError::NotConverged {
+                        position_error_m,
+                        angle_error_deg,
+                    }) => (position_error_m, angle_error_deg.to_radians()),
+                    Err(IkError::OutOfReach { distance_m, reach_m }) => (distance_m - reach_m, 0.0),
+                };
+                store_state(&mut state, q);
+                status.position_error_m = pos;
+                status.angle_error_rad = ang;
+            }
+            let (pos, ang) = (status.position_error_m, status.angle_error_rad);
             if status.arrival.is_none() && target.time >= plan.trajectory.duration {
                 status.arrival = Some((pos, ang));
             }
-        },
-    );
+        });
 }

@@ -7,19 +7,23 @@ use crate::components::{
     FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
 };
 use crate::skeleton::Digit;
-use crate::systems::{load_state, store_state};
+use crate::systems::{HandTiles, load_state, store_state};
 use crate::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(
     clock: Res<SimClock>,
+    tiles: Res<HandTiles>,
     mut hands: Query<(&Hand, &Skeleton, &GraspPlan, &mut WrapState, &mut Phase, &mut HandState)>,
     objects: Query<(&GraspObject, &GlobalPose)>,
 ) {
     let step = (clock.close_speed * clock.dt).min(0.1);
     hands
-        .par_iter_mut()
-        .for_each_init(Vec::new, |q, (hand, skel, plan, mut wrap, mut phase, mut state)| {
+        .par_iter_many_unique_mut(tiles.current())
+        .for_each_init(Vec::new, |q, item| {
+            let Ok((hand, skel, plan, mut wrap, mut phase, mut state)) = item else {
+                return;
+            };
             if *phase != Phase::Enclosing {
                 return;
             }
