@@ -1,12 +1,14 @@
 //! Speed of the engine (`cargo bench --bench engine`): hand-ticks per second
 //! with 1 to 10,000 hands in one World, in the reach phase and in the wrap
-//! phase (a window of 40 ticks of the scene each), and the latency of one complete grasp (plan, 2 s at 60 Hz, write
+//! phase (a window of 40 ticks of the scene each; in tiles of 64 hands, and
+//! in one tile for comparison), the planning tick per hand, and the latency of one complete grasp (plan, 2 s at 60 Hz, write
 //! the sequence). Hands come from `scenes/grasp_study.batch.ron` (power grasps
 //! of bars and boxes).
 
 use grasp::batch::BatchSpec;
 use grasp::components::SimClock;
 use grasp::simulation::Simulation;
+use grasp::systems::TILE_HANDS;
 
 fn main() {
     divan::main();
@@ -35,11 +37,16 @@ fn world_at(n: u32, tick: u64) -> Simulation {
 /// counts compare like for like.
 const WINDOW: u32 = 40;
 
-/// `WINDOW` ticks of `n` hands from `from` (counter: hand-ticks).
-fn window(bencher: divan::Bencher, n: u32, from: u64) {
+/// `WINDOW` ticks of `n` hands from `from` in tiles of `tile` hands
+/// (counter: hand-ticks).
+fn window(bencher: divan::Bencher, n: u32, from: u64, tile: usize) {
     bencher
         .counter(divan::counter::ItemsCount::new(n * WINDOW))
-        .with_inputs(|| world_at(n, from))
+        .with_inputs(|| {
+            let mut sim = world_at(n, from);
+            sim.set_tile_hands(tile);
+            sim
+        })
         .bench_local_values(|mut sim| {
             for _ in 0..WINDOW {
                 sim.step();
@@ -51,13 +58,39 @@ fn window(bencher: divan::Bencher, n: u32, from: u64) {
 /// Ticks 5-44 of `n` hands, all reaching.
 #[divan::bench(args = [1, 100, 1000, 10000], sample_count = 5, sample_size = 1)]
 fn reach_tick(bencher: divan::Bencher, n: u32) {
-    window(bencher, n, 5);
+    window(bencher, n, 5, TILE_HANDS);
 }
 
 /// Ticks 74-113 of `n` hands: closing until each digit touches, then holding.
 #[divan::bench(args = [1, 100, 1000, 10000], sample_count = 5, sample_size = 1)]
 fn wrap_tick(bencher: divan::Bencher, n: u32) {
-    window(bencher, n, 74);
+    window(bencher, n, 74, TILE_HANDS);
+}
+
+/// As `reach_tick`, every system sweeping all the hands (one tile): what
+/// the tiles are measured against.
+#[divan::bench(args = [100, 10000], sample_count = 3, sample_size = 1)]
+fn reach_tick_one_tile(bencher: divan::Bencher, n: u32) {
+    window(bencher, n, 5, usize::MAX);
+}
+
+/// As `wrap_tick`, in one tile.
+#[divan::bench(args = [100, 10000], sample_count = 3, sample_size = 1)]
+fn wrap_tick_one_tile(bencher: divan::Bencher, n: u32) {
+    window(bencher, n, 74, usize::MAX);
+}
+
+/// Tick 0 of `n` hands: each infers its grasp and plans it (the opposition
+/// search, the reach, the preshape; counter: hands).
+#[divan::bench(args = [100, 10000], sample_count = 3, sample_size = 1)]
+fn planning_tick(bencher: divan::Bencher, n: u32) {
+    bencher
+        .counter(divan::counter::ItemsCount::new(n))
+        .with_inputs(|| world_at(n, 0))
+        .bench_local_values(|mut sim| {
+            sim.step();
+            sim
+        });
 }
 
 /// One complete grasp: plan, 2 s at 60 Hz, the sequence written to RON.

@@ -5,7 +5,8 @@
 //! A tick runs the schedule once per tile of hands ([`HandTiles`], at most
 //! [`TILE_HANDS`] hands each): every system visits the current tile's hands
 //! only, so a tile passes through all eight stages while its data is still
-//! in the cache, and the cost per hand does not grow with the World.
+//! in the cache: a large World reads each hand's data from memory once a
+//! tick, not once per stage.
 //!
 //! The per-tick systems visit a tile's hands with `par_iter`: serially in the
 //! default build, over bevy's compute pool with the `bevy-multi-threaded`
@@ -15,6 +16,7 @@
 //! out to the joint entities.
 
 use crate::components::HandState;
+use bevy_ecs::change_detection::Tick;
 use bevy_ecs::entity::{EntityIndexSet, EntitySetIterator, UniqueEntitySlice, UniqueEntityVec};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
@@ -91,21 +93,29 @@ pub const TILE_HANDS: usize = 64;
 /// The hands the schedule runs over, in tiles, and the tile it is running
 /// over now. [`crate::simulation::Simulation::step`] selects each tile in
 /// turn and runs the schedule on it; the systems visit
-/// [`HandTiles::current`] only.
-#[derive(Resource, Debug, Default)]
+/// [`HandTiles::current`] only. A World the schedule runs on needs this
+/// resource ([`crate::simulation::Simulation::new`] inserts it), and a hand
+/// it does not list is not simulated.
+#[derive(Resource, Debug)]
 pub struct HandTiles {
     hands: UniqueEntityVec,
     size: usize,
     current: usize,
+    /// Per tile, the change tick of PropagatePoses' last run over it (None:
+    /// never): a system's own last run is the previous tile's, so a change
+    /// made to a hand between ticks is detected against its tile's.
+    propagated: Vec<Option<Tick>>,
 }
 
 impl HandTiles {
     /// The hands (each once, in the given order) in tiles of `size` (at least 1).
     pub fn new(hands: impl IntoIterator<Item = Entity>, size: usize) -> HandTiles {
         let unique: EntityIndexSet = hands.into_iter().collect();
+        let size = size.max(1);
         HandTiles {
+            propagated: vec![None; unique.len().div_ceil(size)],
             hands: unique.into_iter().collect_set(),
-            size: size.max(1),
+            size,
             current: 0,
         }
     }
@@ -125,6 +135,12 @@ impl HandTiles {
         let len = self.hands.len();
         let start = self.current.saturating_mul(self.size).min(len);
         &self.hands[start..start.saturating_add(self.size).min(len)]
+    }
+
+    /// When PropagatePoses last ran over the current tile (None: never),
+    /// recording `now` as the new last run.
+    pub fn swap_propagated(&mut self, now: Tick) -> Option<Tick> {
+        self.propagated.get_mut(self.current).and_then(|t| t.replace(now))
     }
 }
 

@@ -2,26 +2,33 @@
 //! entities' angles, and the global poses of its joints and segments down its
 //! ChildOf tree from the hand's root (the shoulder's base frame). The skeleton
 //! model lists joints parents first, so one pass in that order walks the tree
-//! without visiting the entities' Children lists. A hand whose state did not
-//! change since the last tick (a hand holding still) keeps what it has.
+//! without visiting the entities' Children lists. A hand whose state and
+//! base did not change since this system last ran over its tile (a hand
+//! holding still) keeps what it has.
 
 use crate::components::{GlobalPose, Hand, HandState, Joint, Skeleton};
 use crate::systems::HandTiles;
+use bevy_ecs::change_detection::Tick;
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemChangeTick;
 
 pub fn propagate_poses(
-    tiles: Res<HandTiles>,
+    mut tiles: ResMut<HandTiles>,
+    ticks: SystemChangeTick,
     hands: Query<(Ref<Hand>, &Skeleton, Ref<HandState>)>,
     joints: Query<&mut Joint>,
     poses: Query<&mut GlobalPose, Without<Hand>>,
 ) {
+    let this_run = ticks.this_run();
+    let since = tiles.swap_propagated(this_run);
+    let changed = move |t: Tick| since.is_none_or(|s| t.is_newer_than(s, this_run));
     hands
         .par_iter_many_unique(tiles.current())
         .for_each_init(Vec::new, |world, item| {
             let Ok((hand, skel, state)) = item else {
                 return;
             };
-            if !hand.is_changed() && !state.is_changed() {
+            if !changed(hand.last_changed()) && !changed(state.last_changed()) {
                 return;
             }
             let q = &state.0;

@@ -35,6 +35,7 @@ type Unplanned<'a> = (
     &'a mut Phase,
     &'a mut IkStatus,
     &'a mut HandState,
+    Option<&'a Children>,
 );
 
 /// What either search found, in the terms the plan needs.
@@ -72,7 +73,7 @@ pub fn search_opposition(
 ) {
     let ik = ArmIk::default();
     let mut q = Vec::new();
-    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state) in
+    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state, children) in
         hands.iter_many_unique_mut(tiles.current()).flatten()
     {
         if *phase != Phase::Planning {
@@ -111,7 +112,7 @@ pub fn search_opposition(
             );
             continue;
         };
-        let [vf1, vf2, vf3] = [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3].map(|r| digits_of(entity, r, &vfs));
+        let [vf1, vf2, vf3] = [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3].map(|r| digits_of(children, r, &vfs));
         let setting = GraspSetting {
             model,
             base: hand.base,
@@ -262,10 +263,15 @@ pub fn search_opposition(
     }
 }
 
-/// Real digits of a hand's virtual finger `role` (none for the palm).
-fn digits_of(hand: Entity, role: VfRole, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
-    vfs.iter()
-        .filter(|v| v.hand == hand && v.role == role)
+/// Real digits of a hand's virtual finger `role` (none for the palm): the
+/// VF entities are the hand's children, so this reads the hand's few
+/// children, not every VF of the World.
+fn digits_of(children: Option<&Children>, role: VfRole, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
+    children
+        .into_iter()
+        .flat_map(|c| c.iter())
+        .filter_map(|c| vfs.get(c).ok())
+        .filter(|v| v.role == role)
         .flat_map(|v| v.members.iter())
         .filter_map(|m| VfMember::digit(*m))
         .collect()

@@ -5,8 +5,11 @@
 
 mod common;
 use common::*;
-use grasp::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, SimClock, Skeleton, WristTarget};
+use grasp::components::{
+    GlobalPose, GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Recording, SimClock, Skeleton, WristTarget,
+};
 use grasp::ik::{ArmIk, RESTARTS_DEG};
+use grasp::pose::Pose;
 use grasp::simulation::Simulation;
 use grasp::systems::{HandTiles, TILE_HANDS, build_schedule};
 
@@ -104,37 +107,97 @@ fn outputs(sim: &Simulation) -> (String, Vec<String>) {
     (sim.report().to_ron(), sequences)
 }
 
-/// A tick runs the schedule once per tile of hands: however the hands are
-/// tiled (one by one, in sevens, the default, all at once), the reports and
-/// sequences are the same bytes. The study's 40 hands, and a scene with a
-/// hand that fails (out of reach) beside two that grasp.
-#[test]
-fn tiling_the_hands_changes_nothing_but_the_speed() {
+fn study(ids: &[u32]) -> grasp::scene::Scene {
     let path = scene_path("grasp_study.batch.ron");
     let spec = grasp::batch::BatchSpec::from_ron(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
-    let ids: Vec<u32> = (0..40).collect();
-    for scene in [spec.scene(&ids).unwrap(), load("two_hands.ron")] {
+    spec.scene(ids).unwrap()
+}
+
+/// Every joint and segment of every hand sits where its hand's base and
+/// state vector put it (forward kinematics), to 1e-6 m and 1e-6 in the
+/// rotation quaternion.
+fn assert_poses_follow_state(sim: &Simulation, what: &str) {
+    let w = &sim.world;
+    for &e in &sim.hands {
+        let skel = w.get::<Skeleton>(e).unwrap();
+        let base = w.get::<Hand>(e).unwrap().base;
+        let q = &w.get::<HandState>(e).unwrap().0;
+        let mut joints = Vec::new();
+        skel.model.joint_poses(&base, q, &mut joints);
+        let segments = (0..skel.segments.len()).map(|s| skel.model.segment_pose(s, &joints));
+        let want: Vec<Pose> = joints.iter().copied().chain(segments).collect();
+        for (&entity, want) in skel.joints.iter().chain(&skel.segments).zip(&want) {
+            let have = w.get::<GlobalPose>(entity).unwrap().0;
+            let off = (have.translation - want.translation).length();
+            assert!(off < 1e-6, "{what}: hand {e}: an entity is {off} m from its pose");
+            let turn = (have.rotation - want.rotation).length();
+            assert!(
+                turn < 1e-6,
+                "{what}: hand {e}: an entity is turned from its pose ({turn})"
+            );
+        }
+    }
+}
+
+/// A tick runs the schedule once per tile of hands: however the hands are
+/// tiled (one by one, in sevens, sixteens, the default 64, all at once), the
+/// reports and sequences are the same bytes, and every joint and segment
+/// ends where its hand's state puts it. The study's 70 hands (two default
+/// tiles), and a scene with a hand that fails (out of reach) beside two
+/// that grasp.
+#[test]
+fn tiling_the_hands_changes_nothing_but_the_speed() {
+    let ids: Vec<u32> = (0..70).collect();
+    for scene in [study(&ids), load("two_hands.ron")] {
         let tiled = |size: usize| {
             let mut sim = Simulation::new(&scene);
             sim.set_tile_hands(size);
             sim.run();
+            assert_poses_follow_state(&sim, &format!("{} in tiles of {size}", scene.name));
             outputs(&sim)
         };
         let whole = tiled(usize::MAX);
-        for size in [1, 7, TILE_HANDS] {
+        for size in [1, 7, 16, TILE_HANDS] {
             assert!(tiled(size) == whole, "{}: tiles of {size} differ", scene.name);
         }
     }
 }
 
+/// A hand changed between ticks (its state, its base) is propagated on the
+/// next tick, whichever tile it is in: here the third of three tiles, a hand
+/// that failed planning, so no system but PropagatePoses touches it.
+#[test]
+fn a_hand_changed_between_ticks_is_propagated_in_any_tile() {
+    let mut sim = Simulation::new(&load("two_hands.ron"));
+    sim.set_tile_hands(1);
+    for _ in 0..3 {
+        sim.step();
+    }
+    let e = sim.hands[2];
+    assert!(matches!(sim.world.get::<Phase>(e), Some(Phase::Failed { .. })));
+    assert_poses_follow_state(&sim, "before");
+    let i = sim
+        .world
+        .get::<Skeleton>(e)
+        .unwrap()
+        .model
+        .dof_index("index_mcp_flex")
+        .unwrap();
+    sim.world.get_mut::<HandState>(e).unwrap().0[i] += 0.3;
+    sim.step();
+    assert_poses_follow_state(&sim, "after the state changed");
+    sim.world.get_mut::<Hand>(e).unwrap().base.translation.y += 0.05;
+    sim.step();
+    assert_poses_follow_state(&sim, "after the base moved");
+}
 /// Stepping the schedule by hand: a run visits the selected tile's hands
-/// only, and the tiles split the hands in order, each once.
+/// only, and the tiles split the hands in order, each once. Planning first
+/// (InferRules, SearchOpposition), then the per-tick stages: running tile 0
+/// alone moves its hands along their reach and records their keyframes, and
+/// leaves every other hand as it was.
 #[test]
 fn a_schedule_run_visits_the_current_tile_only() {
-    let path = scene_path("grasp_study.batch.ron");
-    let spec = grasp::batch::BatchSpec::from_ron(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
-    let scene = spec.scene(&[0, 1, 2, 3, 4]).unwrap();
-    let mut sim = Simulation::new(&scene);
+    let mut sim = Simulation::new(&study(&[0, 1, 2, 3, 4]));
     let hands = sim.hands.clone();
     let twice = hands.iter().chain(&hands).copied();
     let tiles = HandTiles::new(twice, 2);
@@ -152,35 +215,75 @@ fn a_schedule_run_visits_the_current_tile_only() {
             assert_eq!(planned, visited.contains(&h), "hand {h} after tile {tile}");
         }
     }
+    // What the per-tick stages change: the state, the wrist target, keyframes.
+    let snapshot = |sim: &Simulation, h| {
+        let w = &sim.world;
+        (
+            w.get::<HandState>(h).unwrap().0.clone(),
+            w.get::<WristTarget>(h).unwrap().time,
+            w.get::<Recording>(h).unwrap().keyframes.len(),
+        )
+    };
+    let before: Vec<_> = hands.iter().map(|&h| snapshot(&sim, h)).collect();
+    sim.world.resource_mut::<HandTiles>().select(0);
+    for _ in 0..12 {
+        sim.world.resource_mut::<SimClock>().tick += 1;
+        sim.schedule.run(&mut sim.world);
+    }
+    for (k, (&h, was)) in hands.iter().zip(&before).enumerate() {
+        let now = snapshot(&sim, h);
+        if k < 2 {
+            assert!(
+                now.0 != was.0 && now.1 > was.1 && now.2 > was.2,
+                "hand {k} of tile 0 moved on"
+            );
+        } else {
+            assert!(now == *was, "hand {k}, outside tile 0, was left as it was");
+        }
+    }
 }
 
 /// SolveIk skips a hand whose arm already meets its target (IkStatus.met):
 /// the skip is exact, because a solve from those arm angles toward that
 /// target starts converged (0 iterations), leaves every angle as it is and
-/// gives the residual the status holds.
+/// gives the residual the status holds. Checked before every tick the skip
+/// is about to happen on (the digits closing, then holding).
 #[test]
 fn a_holding_arm_is_not_solved_again_and_need_not_be() {
     let scene = load("lift_steel_cylinder.ron");
     let mut sim = Simulation::new(&scene);
-    sim.run();
     let e = sim.hands[0];
-    let w = &sim.world;
-    assert_eq!(*w.get::<Phase>(e).unwrap(), Phase::Holding);
-    let status = *w.get::<IkStatus>(e).unwrap();
-    let target = w.get::<WristTarget>(e).unwrap().pose;
-    let base = w.get::<Hand>(e).unwrap().base;
-    let skel = w.get::<Skeleton>(e).unwrap();
-    let state = w.get::<HandState>(e).unwrap().0.clone();
-    let arm_dofs = skel.model.arm_dofs().end;
-    let met = status.met.expect("the holding arm meets its target");
-    assert_eq!(met, IkMet::new(target, base, &state, arm_dofs), "and SolveIk skips it");
-    let mut q = state.clone();
-    let r = ArmIk::default()
-        .solve_with_restarts(&skel.model, &base, &mut q, &target, &RESTARTS_DEG)
-        .expect("converged");
-    assert_eq!(r.iterations, 0);
-    assert_eq!(q, state, "no angle moves");
-    assert_eq!(r.position_error_m, status.position_error_m);
-    assert_eq!(r.angle_error_rad, status.angle_error_rad);
-    assert!(r.position_error_m < 1e-3, "residual {} m", r.position_error_m);
+    let mut skipped = 0;
+    while sim.world.resource::<SimClock>().tick < sim.total_ticks {
+        sim.step();
+        let w = &sim.world;
+        let Some(target) = w.get::<WristTarget>(e) else {
+            continue;
+        };
+        let status = *w.get::<IkStatus>(e).unwrap();
+        let base = w.get::<Hand>(e).unwrap().base;
+        let skel = w.get::<Skeleton>(e).unwrap();
+        let state = &w.get::<HandState>(e).unwrap().0;
+        // The next tick's FollowTrajectory may move the target first.
+        let next = if *w.get::<Phase>(e).unwrap() == Phase::Reaching {
+            continue;
+        } else {
+            target.pose
+        };
+        if status.met != Some(IkMet::new(next, base, state, skel.model.arm_dofs().end)) {
+            continue;
+        }
+        skipped += 1;
+        let mut q = state.clone();
+        let r = ArmIk::default()
+            .solve_with_restarts(&skel.model, &base, &mut q, &next, &RESTARTS_DEG)
+            .expect("converged");
+        assert_eq!(r.iterations, 0);
+        assert_eq!(&q, state, "no angle moves");
+        assert_eq!(r.position_error_m, status.position_error_m);
+        assert_eq!(r.angle_error_rad, status.angle_error_rad);
+        assert!(r.position_error_m < 1e-3, "residual {} m", r.position_error_m);
+    }
+    assert_eq!(*sim.world.get::<Phase>(e).unwrap(), Phase::Holding);
+    assert!(skipped >= 30, "the arm was skipped on {skipped} ticks");
 }
