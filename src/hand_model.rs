@@ -153,14 +153,17 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
     let hl = hand.length;
     let hb = hand.breadth;
     // Arm, right-hand conventions: zero = arm straight forward along +x, palm down.
+    // The shoulder turns in pitch first: the pitch-yaw-roll order's Euler pole
+    // (yaw = +-90 degrees, the arm along the lateral axis) is outside the yaw
+    // limits, where a yaw-first order has it at the hanging arm.
     let shoulder = b.joint(
         "shoulder",
         None,
         Vec3::ZERO,
         Quat::IDENTITY,
         vec![
-            dof("shoulder_yaw".into(), Vec3::Y, lim::SHOULDER_YAW),
             dof("shoulder_pitch".into(), Vec3::Z, lim::SHOULDER_PITCH),
+            dof("shoulder_yaw".into(), Vec3::Y, lim::SHOULDER_YAW),
             dof("shoulder_roll".into(), Vec3::X, lim::SHOULDER_ROLL),
         ],
     );

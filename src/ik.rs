@@ -380,7 +380,9 @@ mod tests {
                 let mut q = m.neutral_state();
                 q[m.dof_index("elbow_flex").unwrap()] = 1.0;
                 q[m.dof_index("shoulder_pitch").unwrap()] = -0.5;
-                let res = solver.solve(&m, &base, &mut q, &target).expect("reachable");
+                let res = solver
+                    .solve_with_restarts(&m, &base, &mut q, &target, &RESTARTS_DEG)
+                    .unwrap_or_else(|e| panic!("{side:?} {p:?}: {e:?}"));
                 let got = wrist_pose(&m, &base, &q);
                 let dp = (got.translation - target.translation).length();
                 let da = rotation_angle_between(got.rotation, target.rotation).to_degrees();

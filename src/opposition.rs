@@ -3,10 +3,11 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::contact::{ContactShape, distance_within};
+use crate::contact::{ContactShape, SeparatingAxis, distance_within, farther_than};
 use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
 use crate::skeleton::{Digit, SkeletonModel};
+use crate::trajectory::Trajectory;
 use glam::{Mat3, Quat, Vec3};
 
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
@@ -148,7 +149,69 @@ pub struct GraspSetting<'a> {
     pub prefer: FacePreference,
 }
 
+/// A bound on how far any part of the hand reaches from the wrist, whatever
+/// its angles: along each segment's chain of joints, the offsets, the
+/// segment's place on its joint and its bounding radius, metres.
+pub fn hand_radius(m: &SkeletonModel) -> f32 {
+    let mut chain = vec![0f32; m.joints.len()];
+    for j in m.wrist + 1..m.joints.len() {
+        if let Some(p) = m.joints[j].parent {
+            chain[j] = chain[p] + m.joints[j].offset.length();
+        }
+    }
+    m.segments
+        .iter()
+        .map(|s| chain[s.joint] + s.local.translation.length() + s.shape.bounding_radius())
+        .fold(0.0, f32::max)
+}
+
+/// Why a candidate the arm's IK cannot meet is skipped.
+pub const NO_ARM_POSTURE: &str = "no arm posture within joint limits";
+/// Why a candidate whose reach path enters the object is skipped.
+pub const PATH_THROUGH_OBJECT: &str = "the reach path takes the hand through the object";
+
 impl GraspSetting<'_> {
+    /// Whether the hand stays out of the object along the reach `path`,
+    /// short of its final straight approach (which ends at the object by
+    /// design, and which the grasp searches check): at every `tick_s` the
+    /// hand's digits are placed part way from `from` (the start state) to
+    /// `to` (the planned shape) as Preshape schedules them (over the whole
+    /// reach, or for a lateral pinch, over the path before the approach),
+    /// and every segment must be outside the object. Ticks where the whole
+    /// hand is out of the object's bounding sphere cost one distance.
+    pub fn reach_is_clear(&self, path: &Trajectory, tick_s: f32, lateral: bool, from: &[f32], to: &[f32]) -> bool {
+        let m = self.model;
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        let mut q = from.to_vec();
+        let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
+        let clear_above = hand_radius(m) + self.shape.bounding_radius();
+        let ticks = (path.duration / tick_s).ceil() as usize;
+        (1..ticks).all(|k| {
+            let t = k as f32 * tick_s;
+            let s = path.s_at(t);
+            if s >= path.approach_s {
+                return true;
+            }
+            let wrist = path.pose_at(t);
+            if wrist.translation.distance(self.pose.translation) > clear_above {
+                return true;
+            }
+            let progress = if lateral {
+                s / path.approach_s
+            } else {
+                t / path.duration
+            };
+            for i in m.digit_dof_range() {
+                q[i] = from[i] + (to[i] - from[i]) * progress.clamp(0.0, 1.0);
+            }
+            m.hand_poses_from_wrist(&wrist, &q, &mut poses);
+            axes.iter_mut().enumerate().all(|(s, axis)| {
+                let pose = m.segment_pose(s, &poses);
+                farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
+            })
+        })
+    }
+
     /// Shoulder to wrist with the elbow straight, metres.
     pub fn arm_reach(&self) -> f32 {
         let m = self.model;
@@ -274,10 +337,11 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 
 /// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
 /// tests a wrist pose (with the approach direction and distance that lead
-/// to it) with the arm's IK; candidates it rejects are skipped.
+/// to it): the arm's IK, the reach path; candidates it rejects (with the
+/// reason, which goes into the failure's notes) are skipped.
 pub fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> bool,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> Result<(), &'static str>,
 ) -> Result<PalmGrasp, SearchFailure> {
     let m = input.setting.model;
     let spread = max_hand_spread(m);
@@ -349,10 +413,10 @@ pub fn search_palm_grasp(
     // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     for c in &candidates {
-        if arm_can_reach(&c.wrist, -c.face_normal, approach_distance(m, input.preshape)) {
-            return Ok(*c);
+        match arm_can_reach(&c.wrist, -c.face_normal, approach_distance(m, input.preshape)) {
+            Ok(()) => return Ok(*c),
+            Err(why) => notes.push(format!("{}: {why}", c.pair.label)),
         }
-        notes.push(format!("{}: no arm posture within joint limits", c.pair.label));
     }
     let why = notes.join("; ");
     if !any_fit {
@@ -402,8 +466,12 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g =
-            search_palm_grasp(&input, |t, _, _| ik.solve(&model, &base, &mut q.clone(), t).is_ok()).expect("graspable");
+        let g = search_palm_grasp(&input, |t, _, _| {
+            ik.solve(&model, &base, &mut q.clone(), t)
+                .map(|_| ())
+                .map_err(|_| NO_ARM_POSTURE)
+        })
+        .expect("graspable");
         (g, start.translation - pose.translation)
     }
 
@@ -444,5 +512,91 @@ mod tests {
             let (g, _) = search(prefer);
             assert!(g.face_normal.y > -0.7, "{prefer:?}: {}", g.face_normal);
         }
+    }
+
+    /// The reach-path check: a 4 cm cube on the path, where the hand passes
+    /// mid-reach, makes it fail; the same cube 40 cm aside, or on the
+    /// final approach (which ends at the object by design), does not.
+    #[test]
+    fn a_reach_path_through_the_object_is_refused() {
+        use crate::trajectory::{ReachSpec, Trajectory};
+        let model = build_skeleton(
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
+            Side::Right,
+        );
+        let start = crate::simulation::start_pose(&model, (0.25, 0.25), 0.0);
+        let end = Pose::new(Vec3::new(0.45, 0.12, 0.0), Quat::from_rotation_z(-0.5));
+        let spec = ReachSpec {
+            start,
+            end,
+            apex_height: 0.3,
+            approach_distance: 0.05,
+            approach_dir: -Vec3::Y,
+            duration: 1.2,
+        };
+        let path = Trajectory::reach(&spec).unwrap();
+        let shape = ContactShape::Cuboid {
+            half_extents: Vec3::splat(0.02),
+        };
+        let setting = |centre: Vec3| GraspSetting {
+            model: &model,
+            base: Pose::from_translation(Vec3::new(0.0, 0.4, 0.18)),
+            start_wrist: start,
+            kind: ShapeKind::Cuboid,
+            shape: &shape,
+            pose: Pose::from_translation(centre),
+            prefer: FacePreference::Any,
+        };
+        let q = model.neutral_state();
+        let dt = 1.0 / 60.0;
+        let mid = path.pose_at(0.6).translation;
+        assert!(
+            !setting(mid).reach_is_clear(&path, dt, false, &q, &q),
+            "through the hand at mid-reach"
+        );
+        assert!(setting(mid + Vec3::new(0.0, 0.0, 0.4)).reach_is_clear(&path, dt, false, &q, &q));
+        let on_approach = path.pose_at(1.2 - dt).translation;
+        assert!(path.s_at(1.2 - dt) > path.approach_s);
+        assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &q));
+    }
+
+    /// `hand_radius` bounds the whole hand's reach from the wrist in any
+    /// state within the limits: the extremes of every DOF and the neutral
+    /// state, checked by each segment's farthest point in 26 directions.
+    #[test]
+    fn hand_radius_bounds_every_posture() {
+        let model = build_skeleton(
+            &HandDimensions::TYPICAL_ADULT,
+            &ArmDimensions::TYPICAL_ADULT,
+            Side::Left,
+        );
+        let bound = hand_radius(&model);
+        let wrist = Pose::IDENTITY;
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut farthest = 0f32;
+        for pick in [0.0, 0.5, 1.0, 0.25, 0.75] {
+            let mut q = model.neutral_state();
+            for i in model.digit_dof_range() {
+                let d = model.dof(i);
+                q[i] = d.min + (d.max - d.min) * pick;
+            }
+            model.hand_poses_from_wrist(&wrist, &q, &mut poses);
+            for x in [-1.0f32, 0.0, 1.0] {
+                for y in [-1.0f32, 0.0, 1.0] {
+                    for z in [-1.0f32, 0.0, 1.0] {
+                        let dir = Vec3::new(x, y, z).normalize_or_zero();
+                        if dir == Vec3::ZERO {
+                            continue;
+                        }
+                        farthest = farthest.max(model.reach_along(&poses, 0..model.segments.len(), dir));
+                    }
+                }
+            }
+        }
+        assert!(
+            farthest > 0.1 && farthest <= bound,
+            "farthest {farthest} m, bound {bound} m"
+        );
     }
 }

@@ -12,7 +12,9 @@ use crate::components::{
 use crate::contact::{ContactShape, SeparatingAxis, penetration_depth};
 use crate::ik::{ArmIk, RESTARTS_DEG};
 use crate::knowledge::{Opposition, ThumbPosture};
-use crate::opposition::{GraspSetting, SearchFailure, SearchInput, approach_distance, search_palm_grasp};
+use crate::opposition::{
+    GraspSetting, NO_ARM_POSTURE, PATH_THROUGH_OBJECT, SearchFailure, SearchInput, approach_distance, search_palm_grasp,
+};
 use crate::pose::Pose;
 use crate::posture::Posture;
 use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
@@ -123,12 +125,38 @@ pub fn search_opposition(
             prefer: choice.prefer_faces,
         };
         let start_q = q.clone();
-        // The arm reaches a grasp pose if the IK converges from the start
-        // posture or, failing that, from one of the restart postures.
-        let arm_can_reach = |target: &Pose, _approach_dir: Vec3, _approach_distance: f32| {
+        let reach_spec = |end: &Pose, approach_dir: Vec3, approach_distance: f32| ReachSpec {
+            start: hand.start,
+            end: *end,
+            apex_height: clock.apex_height_m,
+            approach_distance,
+            approach_dir,
+            duration: clock.reach_s,
+        };
+        // A grasp pose is reachable if the arm's IK converges there from the
+        // start posture or, failing that, from one of the restart postures,
+        // and the default reach path to it (an edited path is the scene's
+        // own) keeps the hand, shaping from `start_q` to `shaped`, out of
+        // the object.
+        let lateral = ContactSite::of(choice.opposition, posture.contact) == ContactSite::Side;
+        let can_reach = |shaped: &[f32], target: &Pose, approach_dir: Vec3, approach_distance: f32| {
             let mut trial = start_q.clone();
-            ik.solve_with_restarts(model, &hand.base, &mut trial, target, &RESTARTS_DEG)
-                .is_ok()
+            if ik
+                .solve_with_restarts(model, &hand.base, &mut trial, target, &RESTARTS_DEG)
+                .is_err()
+            {
+                return Err(NO_ARM_POSTURE);
+            }
+            if !hand.path.is_empty() {
+                return Ok(());
+            }
+            // A path that cannot be built fails the plan with its own reason.
+            match Trajectory::reach(&reach_spec(target, approach_dir, approach_distance)) {
+                Ok(path) if !setting.reach_is_clear(&path, clock.dt, lateral, &start_q, shaped) => {
+                    Err(PATH_THROUGH_OBJECT)
+                }
+                _ => Ok(()),
+            }
         };
         let found = match choice.opposition {
             Opposition::Palm => {
@@ -143,7 +171,7 @@ pub fn search_opposition(
                     preshape: &preshaped,
                     start_state: &q,
                 };
-                search_palm_grasp(&input, arm_can_reach).map(|g| {
+                search_palm_grasp(&input, |t, d, a| can_reach(&preshaped, t, d, a)).map(|g| {
                     let (preshape, wrist) =
                         fit_preshape(model, &q, preshape, g.wrist, g.face_normal, &object.shape, &opose.0);
                     for &(i, v) in &preshape {
@@ -179,7 +207,7 @@ pub fn search_opposition(
                     vf2: &vf2,
                     site,
                 };
-                search_pinch_grasp(&input, arm_can_reach).map(|g| {
+                search_pinch_grasp(&input, |t, d, a| can_reach(&open_state, t, d, a)).map(|g| {
                     let preshape = model.digit_dof_range().map(|i| (i, g.open_state[i])).collect();
                     Found {
                         pair: g.pair,
@@ -207,14 +235,7 @@ pub fn search_opposition(
                 continue;
             }
         };
-        let spec = ReachSpec {
-            start: hand.start,
-            end: found.wrist,
-            apex_height: clock.apex_height_m,
-            approach_distance: found.approach_m,
-            approach_dir: -found.face_normal,
-            duration: clock.reach_s,
-        };
+        let spec = reach_spec(&found.wrist, -found.face_normal, found.approach_m);
         let trajectory = if hand.path.is_empty() {
             match Trajectory::reach(&spec) {
                 Ok(t) => t,

@@ -1,7 +1,8 @@
 //! Every catalogue scene end to end: the engine, stepping the schedule, makes
 //! the choice its task goal's expected grasp names (opposition, thumb, VF2,
 //! posture), and holds the object without penetrating it or the table and
-//! within the joint limits.
+//! within the joint limits; no hand passes through its object on the way,
+//! and no arm flips between keyframes.
 
 mod common;
 use common::{hand, load, run};
@@ -100,4 +101,56 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
         );
     }
     assert!(h.reason.contains("assumed: mass 87.500 kg"), "{}", h.reason);
+}
+
+/// Every catalogue scene, the two-hand scene and the edited reach path,
+/// checked on every tick, not only at keyframes: no segment of a hand is
+/// ever more than 0.5 mm inside its object (the planner refuses grasp poses
+/// whose reach path would pass the hand through the object), and no arm
+/// DOF turns more than 65 degrees between keyframes (the shoulder's Euler
+/// pole, the arm straight out sideways, is outside its yaw limits, so a
+/// hanging arm does not spin its yaw and roll).
+#[test]
+fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
+    use grasp::components::{GlobalPose, GraspObject, Hand, Segment, SimClock, Skeleton};
+    use grasp::contact::signed_distance;
+    use grasp::simulation::Simulation;
+    let files = CATALOGUE
+        .iter()
+        .map(|c| c.0)
+        .chain(["two_hands.ron", "edited_reach_path.ron"]);
+    for file in files {
+        let mut sim = Simulation::new(&load(file));
+        let mut deepest = 0f32;
+        while sim.world.resource::<SimClock>().tick < sim.total_ticks {
+            sim.step();
+            let w = &sim.world;
+            for &e in &sim.hands {
+                let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());
+                let object = w.get::<GraspObject>(hand.object).unwrap();
+                let opose = w.get::<GlobalPose>(hand.object).unwrap().0;
+                for &s in &skel.segments {
+                    let seg = &skel.model.segments[w.get::<Segment>(s).unwrap().index];
+                    let pose = w.get::<GlobalPose>(s).unwrap().0;
+                    deepest = deepest.max(-signed_distance(&seg.shape, &pose, &object.shape, &opose));
+                }
+            }
+        }
+        assert!(deepest <= 0.0005, "{file}: a segment {} mm inside", deepest * 1e3);
+        for (name, seq) in sim.sequences() {
+            let arm = seq.skeleton.arm_dofs();
+            let yaw = seq.skeleton.dof_index("shoulder_yaw").unwrap();
+            assert!(seq.skeleton.dof(yaw).max < 90f32.to_radians() && seq.skeleton.dof(yaw).min > -90f32.to_radians());
+            let flip = seq
+                .keyframes
+                .windows(2)
+                .flat_map(|k| arm.clone().map(move |i| (k[1].angles[i] - k[0].angles[i]).abs()))
+                .fold(0f32, f32::max);
+            assert!(
+                flip.to_degrees() <= 65.0,
+                "{file} {name}: an arm DOF turns {} deg between keyframes",
+                flip.to_degrees()
+            );
+        }
+    }
 }
