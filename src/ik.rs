@@ -371,7 +371,7 @@ mod tests {
                 [-20.0, -45.0, -10.0, 40.0, 45.0, 20.0, -10.0],
                 [50.0, -10.0, 30.0, 100.0, 120.0, 0.0, 10.0],
             ];
-            for p in poses {
+            for (k, p) in poses.into_iter().enumerate() {
                 let mut q_goal = m.neutral_state();
                 for (name, deg) in ik_dofs.iter().zip(p) {
                     q_goal[m.dof_index(name).unwrap()] = deg.to_radians();
@@ -380,8 +380,11 @@ mod tests {
                 let mut q = m.neutral_state();
                 q[m.dof_index("elbow_flex").unwrap()] = 1.0;
                 q[m.dof_index("shoulder_pitch").unwrap()] = -0.5;
+                // The first three from the one start posture; the last, far
+                // round (yaw 50, supination 120), needs the restart branches.
+                let restarts: &[&[(&str, f32)]] = if k < 3 { &[] } else { &RESTARTS_DEG };
                 let res = solver
-                    .solve_with_restarts(&m, &base, &mut q, &target, &RESTARTS_DEG)
+                    .solve_with_restarts(&m, &base, &mut q, &target, restarts)
                     .unwrap_or_else(|e| panic!("{side:?} {p:?}: {e:?}"));
                 let got = wrist_pose(&m, &base, &q);
                 let dp = (got.translation - target.translation).length();

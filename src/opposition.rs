@@ -6,6 +6,7 @@
 use crate::contact::{ContactShape, SeparatingAxis, distance_within, farther_than};
 use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
+use crate::posture::PRESHAPE_STEP_RAD;
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::trajectory::Trajectory;
 use glam::{Mat3, Quat, Vec3};
@@ -173,43 +174,73 @@ pub const PATH_THROUGH_OBJECT: &str = "the reach path takes the hand through the
 impl GraspSetting<'_> {
     /// Whether the hand stays out of the object along the reach `path`,
     /// short of its final straight approach (which ends at the object by
-    /// design, and which the grasp searches check): at every `tick_s` the
-    /// hand's digits are placed part way from `from` (the start state) to
-    /// `to` (the planned shape) as Preshape schedules them (over the whole
-    /// reach, or for a lateral pinch, over the path before the approach),
-    /// and every segment must be outside the object. Ticks where the whole
-    /// hand is out of the object's bounding sphere cost one distance.
+    /// design): on every tick (`tick_s`) the wrist moves on and the digits
+    /// move from `from` (the start state) toward `to` (the planned shape) as
+    /// Preshape moves them (0.1 rad steps toward their share of the shape,
+    /// due over the whole reach or, for a `lateral` pinch, over the path
+    /// before the approach, in shape a tick early), and the hand must be out
+    /// of the object as each tick shows it. Preshape refuses steps that
+    /// would take a digit in, and so does this check (it keeps the last shape
+    /// for the tick, where Preshape refuses digit by digit): the path fails
+    /// where the wrist's move takes the hand, in its last shape, into the
+    /// object. Ticks where the whole hand is out of the object's bounding
+    /// sphere cost one distance; segments out of it, one each.
     pub fn reach_is_clear(&self, path: &Trajectory, tick_s: f32, lateral: bool, from: &[f32], to: &[f32]) -> bool {
         let m = self.model;
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let mut q = from.to_vec();
+        let mut stepped = from.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
         let clear_above = hand_radius(m) + self.shape.bounding_radius();
+        // (What the tick shows is the hand after Preshape's step: a step that
+        // keeps it out is taken; one that would enter is refused, and then the
+        // wrist's move alone must keep the hand out.)
         let ticks = (path.duration / tick_s).ceil() as usize;
-        (1..ticks).all(|k| {
+        let object_radius = self.shape.bounding_radius();
+        let radii: Vec<f32> = m.segments.iter().map(|s| s.shape.bounding_radius()).collect();
+        let mut outside = |wrist: &Pose, q: &[f32]| {
+            m.hand_poses_from_wrist(wrist, q, &mut poses);
+            axes.iter_mut().zip(&radii).enumerate().all(|(s, (axis, radius))| {
+                let pose = m.segment_pose(s, &poses);
+                pose.translation.distance(self.pose.translation) > radius + object_radius
+                    || farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
+            })
+        };
+        for k in 1..ticks {
             let t = k as f32 * tick_s;
-            let s = path.s_at(t);
-            if s >= path.approach_s {
-                return true;
-            }
-            let wrist = path.pose_at(t);
-            if wrist.translation.distance(self.pose.translation) > clear_above {
-                return true;
-            }
+            let ahead = t + tick_s;
             let progress = if lateral {
-                s / path.approach_s
+                path.s_at(ahead) / path.approach_s
             } else {
-                t / path.duration
+                ahead / path.duration
             };
             for i in m.digit_dof_range() {
-                q[i] = from[i] + (to[i] - from[i]) * progress.clamp(0.0, 1.0);
+                stepped[i] = if progress >= 1.0 {
+                    to[i]
+                } else {
+                    let behind = from[i] + (to[i] - from[i]) * progress - q[i];
+                    if behind.abs() >= PRESHAPE_STEP_RAD - 1e-6 {
+                        m.dof(i).clamp(q[i] + PRESHAPE_STEP_RAD.copysign(behind))
+                    } else {
+                        q[i]
+                    }
+                };
             }
-            m.hand_poses_from_wrist(&wrist, &q, &mut poses);
-            axes.iter_mut().enumerate().all(|(s, axis)| {
-                let pose = m.segment_pose(s, &poses);
-                farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
-            })
-        })
+            let wrist = path.pose_at(t);
+            if path.s_at(t) >= path.approach_s {
+                break;
+            }
+            if wrist.translation.distance(self.pose.translation) > clear_above {
+                q.copy_from_slice(&stepped);
+                continue;
+            }
+            if stepped != q && outside(&wrist, &stepped) {
+                q.copy_from_slice(&stepped);
+            } else if !outside(&wrist, &q) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Shoulder to wrist with the elbow straight, metres.
@@ -337,11 +368,12 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 
 /// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
 /// tests a wrist pose (with the approach direction and distance that lead
-/// to it): the arm's IK, the reach path; candidates it rejects (with the
-/// reason, which goes into the failure's notes) are skipped.
+/// to it, and the hand's planned shape): the arm's IK, the reach path;
+/// candidates it rejects (with the reason, which goes into the failure's
+/// notes) are skipped.
 pub fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> Result<(), &'static str>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), &'static str>,
 ) -> Result<PalmGrasp, SearchFailure> {
     let m = input.setting.model;
     let spread = max_hand_spread(m);
@@ -413,7 +445,12 @@ pub fn search_palm_grasp(
     // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     for c in &candidates {
-        match arm_can_reach(&c.wrist, -c.face_normal, approach_distance(m, input.preshape)) {
+        match arm_can_reach(
+            &c.wrist,
+            -c.face_normal,
+            approach_distance(m, input.preshape),
+            input.preshape,
+        ) {
             Ok(()) => return Ok(*c),
             Err(why) => notes.push(format!("{}: {why}", c.pair.label)),
         }
@@ -466,7 +503,7 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t, _, _| {
+        let g = search_palm_grasp(&input, |t, _, _, _| {
             ik.solve(&model, &base, &mut q.clone(), t)
                 .map(|_| ())
                 .map_err(|_| NO_ARM_POSTURE)
@@ -559,6 +596,36 @@ mod tests {
         let on_approach = path.pose_at(1.2 - dt).translation;
         assert!(path.s_at(1.2 - dt) > path.approach_s);
         assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &q));
+        // The digits follow Preshape's schedule: a cube where the curled index
+        // tip passes at mid-reach blocks a hand that is curled from the start,
+        // not one that curls over the reach (half way at mid-reach).
+        let mut curled = q.clone();
+        for i in model.digit_dof_range() {
+            if model.dof(i).name.starts_with("index") && model.dof(i).name.ends_with("_flex") {
+                curled[i] = model.dof(i).max;
+            }
+        }
+        let ticks = (path.duration / dt).ceil() as usize;
+        let t = (ticks / 2) as f32 * dt;
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        model.hand_poses_from_wrist(&path.pose_at(t), &curled, &mut poses);
+        let tip = model.segments.iter().position(|s| s.name == "index_distal").unwrap();
+        let small = ContactShape::Cuboid {
+            half_extents: Vec3::splat(0.004),
+        };
+        let at_tip = GraspSetting {
+            shape: &small,
+            pose: Pose::from_translation(model.segment_pose(tip, &poses).translation),
+            ..setting(Vec3::ZERO)
+        };
+        assert!(
+            !at_tip.reach_is_clear(&path, dt, false, &curled, &curled),
+            "curled all the way"
+        );
+        assert!(
+            at_tip.reach_is_clear(&path, dt, false, &q, &curled),
+            "curling over the reach"
+        );
     }
 
     /// `hand_radius` bounds the whole hand's reach from the wrist in any

@@ -10,6 +10,10 @@ use crate::skeleton::{Digit, Side, SkeletonModel};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// Size of one preshaping step, radians (thesis 4.2.4: 0.1 rad): Preshape
+/// moves a digit DOF by this much a tick toward its share of the shape.
+pub const PRESHAPE_STEP_RAD: f32 = 0.1;
+
 /// The default posture library, embedded from `postures/postures.ron`.
 pub const DEFAULT_POSTURES: &str = include_str!("../postures/postures.ron");
 pub const DEFAULT_POSTURES_NAME: &str = "postures/postures.ron";

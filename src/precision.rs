@@ -475,7 +475,7 @@ fn table_rolls(
 /// aligns its pinch line with the pair's opposition vector.
 pub fn search_pinch_grasp(
     input: &PinchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32) -> Result<(), &'static str>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), &'static str>,
 ) -> Result<PinchGrasp, SearchFailure> {
     let m = input.setting.model;
     let geom = PinchGeometry::new(m, input.vf1, input.vf2, input.site);
@@ -757,7 +757,7 @@ pub fn search_pinch_grasp(
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
-        if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach) {
+        if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
             notes.push(format!("{}: {why}", c.pair.label));
             continue;
         }

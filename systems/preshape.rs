@@ -12,8 +12,7 @@ use crate::systems::{HandTiles, load_state, store_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
 
-/// Size of one shaping step, radians (thesis: 0.1 rad).
-pub const PRESHAPE_STEP_RAD: f32 = 0.1;
+pub use crate::posture::PRESHAPE_STEP_RAD;
 
 pub fn preshape(
     clock: Res<SimClock>,

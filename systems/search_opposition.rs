@@ -171,9 +171,24 @@ pub fn search_opposition(
                     preshape: &preshaped,
                     start_state: &q,
                 };
-                search_palm_grasp(&input, |t, d, a| can_reach(&preshaped, t, d, a)).map(|g| {
-                    let (preshape, wrist) =
-                        fit_preshape(model, &q, preshape, g.wrist, g.face_normal, &object.shape, &opose.0);
+                // Each candidate is tested as it will run: its preshape fitted
+                // at the grasp pose and the wrist backed off as fit_preshape
+                // does, the reach path and the approach from there.
+                let mut fitted = None;
+                let filter = |wrist: &Pose, dir: Vec3, _: f32, _: &[f32]| {
+                    let fit = fit_preshape(model, &q, preshape.clone(), *wrist, -dir, &object.shape, &opose.0);
+                    let mut shaped = q.clone();
+                    for &(i, v) in &fit.0 {
+                        shaped[i] = v;
+                    }
+                    let verdict = can_reach(&shaped, &fit.1, dir, approach_distance(model, &shaped));
+                    if verdict.is_ok() {
+                        fitted = Some(fit);
+                    }
+                    verdict
+                };
+                search_palm_grasp(&input, filter).map(|g| {
+                    let (preshape, wrist) = fitted.take().expect("the accepted candidate was fitted");
                     for &(i, v) in &preshape {
                         preshaped[i] = v;
                     }
@@ -207,7 +222,7 @@ pub fn search_opposition(
                     vf2: &vf2,
                     site,
                 };
-                search_pinch_grasp(&input, |t, d, a| can_reach(&open_state, t, d, a)).map(|g| {
+                search_pinch_grasp(&input, |t, d, a, shaped| can_reach(shaped, t, d, a)).map(|g| {
                     let preshape = model.digit_dof_range().map(|i| (i, g.open_state[i])).collect();
                     Found {
                         pair: g.pair,
