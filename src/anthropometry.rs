@@ -87,9 +87,10 @@ pub mod limits_deg {
     pub const WRIST_DEVIATION: [f32; 2] = [-35.0, 20.0];
     /// Forearm rotation from full-ish pronation (palm down = 0) to supination.
     pub const FOREARM_SUPINATION: [f32; 2] = [-20.0, 160.0];
-    /// Shoulder: horizontal adduction (toward the midline) positive, after
-    /// the pitch. Short of 90 either way: at +-90 the yaw-rotated arm lies
-    /// along the pitch axis, the Euler pole of the pitch-yaw-roll order.
+    /// Shoulder yaw, after the pitch: toward the midline positive (horizontal
+    /// adduction for a horizontal arm). Short of 90 either way: at +-90 the
+    /// arm lies along the pitch axis, the Euler pole of the pitch-yaw-roll
+    /// order (clinical horizontal adduction reaches about 130).
     pub const SHOULDER_YAW: [f32; 2] = [-60.0, 85.0];
     /// Shoulder elevation: arm raised forward positive, hanging = -90,
     /// extension behind the body to -140 (clinical: about 50).

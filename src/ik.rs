@@ -56,7 +56,28 @@ pub struct ArmIk {
     pub orientation_weight: f32,
     /// Largest joint change per iteration, radians.
     pub max_step: f32,
+    /// Each step also moves the arm within its redundancy (the task's null
+    /// space: chiefly the elbow's swing about the shoulder-wrist line),
+    /// pushing every DOF inside the outer [`LIMIT_MARGIN`] of its range back
+    /// by this fraction of its depth there, at most [`AVOID_STEP_RAD`],
+    /// until the error is within [`POLISH`] times the tolerances (the last
+    /// steps meet the target on the task alone). 0
+    /// (the default) turns it off; SolveIk's tracking turns it on, so an arm
+    /// keeps clear of its limits as it reaches, where a DOF pinned at a
+    /// limit would later force a sudden swing of the others.
+    pub limit_avoidance: f32,
 }
+
+/// The outer part of a DOF's range, each side, where limit avoidance pushes
+/// back (a fraction of the range).
+pub const LIMIT_MARGIN: f32 = 0.15;
+
+/// Largest limit-avoidance move of a DOF per step, radians.
+pub const AVOID_STEP_RAD: f32 = 0.05;
+
+/// Limit avoidance stops once the error is within this many times the
+/// tolerances.
+pub const POLISH: f32 = 10.0;
 
 impl Default for ArmIk {
     fn default() -> Self {
@@ -69,6 +90,7 @@ impl Default for ArmIk {
             damping: 0.01,
             orientation_weight: 0.1,
             max_step: 0.2,
+            limit_avoidance: 0.0,
         }
     }
 }
@@ -282,6 +304,35 @@ impl ArmIk {
             for (s, j) in step.iter_mut().zip(&jac[..n]) {
                 *s = j.iter().zip(&y).map(|(a, b)| *a as f64 * b).sum::<f64>() as f32;
             }
+            if self.limit_avoidance > 0.0
+                && (pos_err > POLISH * self.position_tolerance || ang_err > POLISH * self.angle_tolerance)
+            {
+                // Not while polishing (the last steps meet the target exactly):
+                // z - J^T (J J^T + lambda^2 I)^-1 J z, no task motion to first order.
+                let mut z = [0f64; MAX_ARM_DOFS];
+                for (c, zc) in z.iter_mut().enumerate().take(n) {
+                    let dof = model.dof(dofs[c]);
+                    let margin = LIMIT_MARGIN * (dof.max - dof.min);
+                    let at = q[dofs[c]];
+                    let inside = (dof.min + margin - at).max(0.0) - (at - (dof.max - margin)).max(0.0);
+                    if free[c] {
+                        *zc = f64::from((self.limit_avoidance * inside).clamp(-AVOID_STEP_RAD, AVOID_STEP_RAD));
+                    }
+                }
+                if z.iter().any(|v| *v != 0.0) {
+                    let mut jz = [0f64; 6];
+                    for (j, zc) in jac[..n].iter().zip(&z) {
+                        for r in 0..6 {
+                            jz[r] += f64::from(j[r]) * zc;
+                        }
+                    }
+                    let y = solve_spd6(a, jz);
+                    for c in 0..n {
+                        let back = jac[c].iter().zip(&y).map(|(a, b)| f64::from(*a) * b).sum::<f64>();
+                        step[c] += (z[c] - back) as f32;
+                    }
+                }
+            }
             let largest = step.iter().fold(0f32, |m, s| m.max(s.abs()));
             let scale = if largest > self.max_step {
                 self.max_step / largest
@@ -394,6 +445,59 @@ mod tests {
                 assert_eq!(m.limit_violations(&q, 1e-6), 0);
             }
         }
+    }
+
+    /// Tracking a target that drives the wrist's flexion to its limit (the
+    /// path is forward kinematics of a joint path, so each target is
+    /// reachable): with limit avoidance every tick still meets the target to
+    /// the tolerances, and the arm's mean depth in the outer margins of its
+    /// ranges is at least 10% less than without it (measured: 18%; the
+    /// arm's one redundant direction can do only so much).
+    #[test]
+    fn limit_avoidance_keeps_the_arm_off_its_limits_at_no_cost_in_accuracy() {
+        let m = model(Side::Right);
+        let base = Pose::from_translation(Vec3::new(0.0, 0.4, 0.18));
+        let arm = m.arm_dofs();
+        let depth = |q: &[f32]| -> f32 {
+            arm.clone()
+                .map(|i| {
+                    let d = m.dof(i);
+                    let margin = LIMIT_MARGIN * (d.max - d.min);
+                    (d.min + margin - q[i]).max(0.0) + (q[i] - (d.max - margin)).max(0.0)
+                })
+                .sum()
+        };
+        let mut deepest = [0f32; 2]; // mean depth, without and with
+        for (k, gain) in [0.0, 0.5].into_iter().enumerate() {
+            let solver = ArmIk {
+                limit_avoidance: gain,
+                ..ArmIk::default()
+            };
+            let mut q = m.neutral_state();
+            let set = |q: &mut [f32], name: &str, deg: f32| q[m.dof_index(name).unwrap()] = deg.to_radians();
+            set(&mut q, "shoulder_pitch", -40.0);
+            set(&mut q, "elbow_flex", 70.0);
+            set(&mut q, "wrist_flex", 30.0);
+            for step in 0..=60 {
+                let f = step as f32 / 60.0;
+                let mut goal = m.neutral_state();
+                set(&mut goal, "shoulder_pitch", -40.0 + 20.0 * f);
+                set(&mut goal, "shoulder_yaw", 10.0 * f);
+                set(&mut goal, "elbow_flex", 70.0 + 20.0 * f);
+                set(&mut goal, "forearm_supination", 40.0 * f);
+                set(&mut goal, "wrist_flex", 30.0 + 44.5 * f);
+                let target = wrist_pose(&m, &base, &goal);
+                let r = solver.solve(&m, &base, &mut q, &target).expect("tracked");
+                assert!(r.position_error_m < solver.position_tolerance && r.angle_error_rad < solver.angle_tolerance);
+                deepest[k] += depth(&q) / 61.0;
+            }
+        }
+        assert!(
+            deepest[1] < 0.9 * deepest[0],
+            "mean depth in the margins: {} rad with avoidance, {} without",
+            deepest[1],
+            deepest[0]
+        );
     }
 
     #[test]

@@ -32,7 +32,10 @@ pub fn solve_ik(
         &mut HandState,
     )>,
 ) {
-    let ik = ArmIk::default();
+    let ik = ArmIk {
+        limit_avoidance: 0.5,
+        ..ArmIk::default()
+    };
     hands
         .par_iter_many_unique_mut(tiles.current())
         .for_each_init(Vec::new, |q, item| {

@@ -107,9 +107,11 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
 /// checked on every tick, not only at keyframes: no segment of a hand is
 /// ever more than 0.5 mm inside its object (the planner refuses grasp poses
 /// whose reach path would pass the hand through the object), and no arm
-/// DOF turns more than 65 degrees between keyframes (the shoulder's Euler
+/// DOF turns more than 50 degrees between keyframes (the shoulder's Euler
 /// pole, the arm straight out sideways, is outside its yaw limits, so a
-/// hanging arm does not spin its yaw and roll).
+/// hanging arm does not spin its yaw and roll, and the tracking IK keeps
+/// the arm off its limits; measured: at most 48 degrees, the edited path's
+/// forearm, 29 degrees elsewhere; 160 before either).
 #[test]
 fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
     use grasp::components::{GlobalPose, GraspObject, Hand, Segment, SimClock, Skeleton};
@@ -147,7 +149,7 @@ fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
                 .flat_map(|k| arm.clone().map(move |i| (k[1].angles[i] - k[0].angles[i]).abs()))
                 .fold(0f32, f32::max);
             assert!(
-                flip.to_degrees() <= 65.0,
+                flip.to_degrees() <= 50.0,
                 "{file} {name}: an arm DOF turns {} deg between keyframes",
                 flip.to_degrees()
             );
