@@ -61,10 +61,10 @@ pub struct ArmIk {
     /// pushing every DOF inside the outer [`LIMIT_MARGIN`] of its range back
     /// by this fraction of its depth there, at most [`AVOID_STEP_RAD`],
     /// until the error is within [`POLISH`] times the tolerances (the last
-    /// steps meet the target on the task alone). 0
-    /// (the default) turns it off; SolveIk's tracking turns it on, so an arm
-    /// keeps clear of its limits as it reaches, where a DOF pinned at a
-    /// limit would later force a sudden swing of the others.
+    /// steps meet the target on the task alone). 0 (the default) turns it
+    /// off; SolveIk's tracking turns it on, so an arm keeps clear of its
+    /// limits as it reaches, where a DOF pinned at a limit would later force
+    /// a sudden swing of the others.
     pub limit_avoidance: f32,
 }
 
@@ -311,10 +311,7 @@ impl ArmIk {
                 // z - J^T (J J^T + lambda^2 I)^-1 J z, no task motion to first order.
                 let mut z = [0f64; MAX_ARM_DOFS];
                 for (c, zc) in z.iter_mut().enumerate().take(n) {
-                    let dof = model.dof(dofs[c]);
-                    let margin = LIMIT_MARGIN * (dof.max - dof.min);
-                    let at = q[dofs[c]];
-                    let inside = (dof.min + margin - at).max(0.0) - (at - (dof.max - margin)).max(0.0);
+                    let inside = model.dof(dofs[c]).into_margin(q[dofs[c]], LIMIT_MARGIN);
                     if free[c] {
                         *zc = f64::from((self.limit_avoidance * inside).clamp(-AVOID_STEP_RAD, AVOID_STEP_RAD));
                     }
@@ -460,11 +457,7 @@ mod tests {
         let arm = m.arm_dofs();
         let depth = |q: &[f32]| -> f32 {
             arm.clone()
-                .map(|i| {
-                    let d = m.dof(i);
-                    let margin = LIMIT_MARGIN * (d.max - d.min);
-                    (d.min + margin - q[i]).max(0.0) + (q[i] - (d.max - margin)).max(0.0)
-                })
+                .map(|i| m.dof(i).into_margin(q[i], LIMIT_MARGIN).abs())
                 .sum()
         };
         let mut deepest = [0f32; 2]; // mean depth, without and with

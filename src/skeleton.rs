@@ -64,6 +64,14 @@ impl Dof {
     pub fn clamp(&self, angle: f32) -> f32 {
         angle.clamp(self.min, self.max)
     }
+
+    /// How far `angle` lies inside the outer `fraction` of the range at
+    /// either end, radians: positive near the lower limit, negative near
+    /// the upper, 0 in between.
+    pub fn into_margin(&self, angle: f32, fraction: f32) -> f32 {
+        let margin = fraction * (self.max - self.min);
+        (self.min + margin - angle).max(0.0) - (angle - (self.max - margin)).max(0.0)
+    }
 }
 
 /// A joint of the skeleton: a frame placed at `offset` in its parent's frame,
