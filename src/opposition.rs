@@ -444,6 +444,7 @@ pub fn search_palm_grasp(
     }
     // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    let mut path_blocked = 0;
     for c in &candidates {
         match arm_can_reach(
             &c.wrist,
@@ -452,7 +453,10 @@ pub fn search_palm_grasp(
             input.preshape,
         ) {
             Ok(()) => return Ok(*c),
-            Err(why) => notes.push(format!("{}: {why}", c.pair.label)),
+            Err(why) => {
+                path_blocked += usize::from(why == PATH_THROUGH_OBJECT);
+                notes.push(format!("{}: {why}", c.pair.label));
+            }
         }
     }
     let why = notes.join("; ");
@@ -460,6 +464,9 @@ pub fn search_palm_grasp(
         Err(SearchFailure::TooWide(why))
     } else if !any_reach {
         Err(SearchFailure::Unreachable(why))
+    } else if path_blocked == candidates.len() {
+        // The arm reaches every candidate, but each path enters the object.
+        Err(SearchFailure::Blocked(why))
     } else {
         Err(SearchFailure::NoArmPosture(why))
     }
@@ -474,6 +481,14 @@ mod tests {
 
     /// A 5 x 16 x 5 cm box standing on the table in front of a right hand resting beside it.
     fn search(prefer: FacePreference) -> (PalmGrasp, Vec3) {
+        search_refusing(prefer, None).expect("graspable")
+    }
+
+    /// As `search`, with every candidate refused for `refuse` when given.
+    fn search_refusing(
+        prefer: FacePreference,
+        refuse: Option<&'static str>,
+    ) -> Result<(PalmGrasp, Vec3), SearchFailure> {
         let model = build_skeleton(
             &HandDimensions::TYPICAL_ADULT,
             &ArmDimensions::TYPICAL_ADULT,
@@ -503,13 +518,28 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t, _, _, _| {
-            ik.solve(&model, &base, &mut q.clone(), t)
+        let g = search_palm_grasp(&input, |t, _, _, _| match refuse {
+            Some(why) => Err(why),
+            None => ik
+                .solve(&model, &base, &mut q.clone(), t)
                 .map(|_| ())
-                .map_err(|_| NO_ARM_POSTURE)
-        })
-        .expect("graspable");
-        (g, start.translation - pose.translation)
+                .map_err(|_| NO_ARM_POSTURE),
+        })?;
+        Ok((g, start.translation - pose.translation))
+    }
+
+    /// Every candidate refused for its path is a blocked grasp; refused by
+    /// the arm, one with no arm posture. Either way the notes say why.
+    #[test]
+    fn a_grasp_whose_every_path_enters_the_object_is_blocked() {
+        match search_refusing(FacePreference::Any, Some(PATH_THROUGH_OBJECT)) {
+            Err(SearchFailure::Blocked(why)) => assert!(why.contains(PATH_THROUGH_OBJECT), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        match search_refusing(FacePreference::Any, Some(NO_ARM_POSTURE)) {
+            Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(NO_ARM_POSTURE), "{why}"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

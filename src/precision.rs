@@ -622,6 +622,8 @@ pub fn search_pinch_grasp(
     }
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     let mut blocked = 0;
+    // Candidates the arm filter refused, and of those, for their path.
+    let (mut refused, mut path_blocked) = (0, 0);
     let mut fallback: Option<(u8, PinchGrasp)> = None;
     for c in &candidates {
         let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
@@ -758,6 +760,8 @@ pub fn search_pinch_grasp(
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
         if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
+            refused += 1;
+            path_blocked += usize::from(why == crate::opposition::PATH_THROUGH_OBJECT);
             notes.push(format!("{}: {why}", c.pair.label));
             continue;
         }
@@ -800,6 +804,9 @@ pub fn search_pinch_grasp(
         Err(SearchFailure::Blocked(why))
     } else if !any_reach {
         Err(SearchFailure::Unreachable(why))
+    } else if refused > 0 && path_blocked == refused {
+        // The arm reaches the candidates it was asked about, but each path enters the object.
+        Err(SearchFailure::Blocked(why))
     } else {
         Err(SearchFailure::NoArmPosture(why))
     }
