@@ -191,13 +191,10 @@ impl GraspSetting<'_> {
         let mut q = from.to_vec();
         let mut stepped = from.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
-        let clear_above = hand_radius(m) + self.shape.bounding_radius();
-        // (What the tick shows is the hand after Preshape's step: a step that
-        // keeps it out is taken; one that would enter is refused, and then the
-        // wrist's move alone must keep the hand out.)
-        let ticks = (path.duration / tick_s).ceil() as usize;
         let object_radius = self.shape.bounding_radius();
+        let clear_above = hand_radius(m) + object_radius;
         let radii: Vec<f32> = m.segments.iter().map(|s| s.shape.bounding_radius()).collect();
+        let ticks = (path.duration / tick_s).ceil() as usize;
         let mut outside = |wrist: &Pose, q: &[f32]| {
             m.hand_poses_from_wrist(wrist, q, &mut poses);
             axes.iter_mut().zip(&radii).enumerate().all(|(s, (axis, radius))| {
@@ -234,6 +231,9 @@ impl GraspSetting<'_> {
                 q.copy_from_slice(&stepped);
                 continue;
             }
+            // What the tick shows is the hand after Preshape's step: a step
+            // that keeps it out is taken; one that would enter is refused,
+            // and then the wrist's move alone must keep the hand out.
             if stepped != q && outside(&wrist, &stepped) {
                 q.copy_from_slice(&stepped);
             } else if !outside(&wrist, &q) {
