@@ -141,6 +141,12 @@ pub fn palm_half_depth(hand: &HandDimensions) -> f32 {
     m.iter().sum::<f32>() / m.len() as f32 * hand.breadth
 }
 
+/// The skeleton of a typical adult ([`HandDimensions::TYPICAL_ADULT`],
+/// [`ArmDimensions::TYPICAL_ADULT`]).
+pub fn typical_adult(side: Side) -> SkeletonModel {
+    build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side)
+}
+
 /// Builds the 7-DOF arm and 24-DOF hand (thesis fig. 4.3). The skeleton's root
 /// is the shoulder; its world pose is given separately when posing.
 pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) -> SkeletonModel {
@@ -308,20 +314,12 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
 mod tests {
     use super::*;
 
-    fn typical() -> SkeletonModel {
-        build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Right,
-        )
-    }
-
     /// `dof(i)` (a binary search over the joints) is the i-th DOF in state
     /// order, on both sides, with the fixed joints in between.
     #[test]
     fn dof_lookup_matches_state_order() {
         for side in [Side::Right, Side::Left] {
-            let m = build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side);
+            let m = typical_adult(side);
             assert_eq!(m.dofs().count(), m.dof_count);
             for (i, d) in m.dofs().enumerate() {
                 assert!(
@@ -339,7 +337,7 @@ mod tests {
     #[test]
     fn packed_kinematics_match_the_joint_definitions() {
         for side in [Side::Right, Side::Left] {
-            let m = build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side);
+            let m = typical_adult(side);
             for step in 0..=8 {
                 let u = step as f32 / 8.0;
                 let q: Vec<f32> = m.dofs().map(|d| d.min + (d.max - d.min) * u).collect();
@@ -370,7 +368,7 @@ mod tests {
     /// its packed tables on first use: same poses as the original.
     #[test]
     fn a_deserialised_model_has_its_kinematics() {
-        let m = typical();
+        let m = typical_adult(Side::Right);
         let back: SkeletonModel = ron::from_str(&ron::to_string(&m).unwrap()).unwrap();
         assert_eq!(back, m);
         let q = m.neutral_state();
@@ -383,7 +381,7 @@ mod tests {
 
     #[test]
     fn flat_hand_reproduces_hand_length() {
-        let m = typical();
+        let m = typical_adult(Side::Right);
         let mut poses = Vec::new();
         m.joint_poses(&Pose::IDENTITY, &m.neutral_state(), &mut poses);
         let wrist = poses[m.wrist].translation;
@@ -397,7 +395,7 @@ mod tests {
 
     #[test]
     fn counts_match_fig_4_3() {
-        let m = typical();
+        let m = typical_adult(Side::Right);
         let hand_joints = m.joints.len() - m.wrist;
         assert_eq!(hand_joints, 16, "wrist + thumb CMC/MCP/IP + 4 x MCP/PIP/DIP");
         assert_eq!(m.hand_dof_count(), 24);
@@ -410,12 +408,8 @@ mod tests {
 
     #[test]
     fn left_hand_mirrors_right() {
-        let r = typical();
-        let l = build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Left,
-        );
+        let r = typical_adult(Side::Right);
+        let l = typical_adult(Side::Left);
         let mut q = r.neutral_state();
         for (i, a) in q.iter_mut().enumerate() {
             *a = (0.1 + 0.01 * i as f32).min(0.3);
@@ -432,7 +426,7 @@ mod tests {
 
     #[test]
     fn thumb_rests_radial_and_abducts_volar() {
-        let m = typical();
+        let m = typical_adult(Side::Right);
         let mut q = m.neutral_state();
         let mut poses = Vec::new();
         m.joint_poses(&Pose::IDENTITY, &q, &mut poses);

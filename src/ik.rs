@@ -375,12 +375,8 @@ fn solve_spd6(a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::hand_model::typical_adult;
     use crate::skeleton::Side;
-
-    fn model(side: Side) -> SkeletonModel {
-        build_skeleton(&HandDimensions::TYPICAL_ADULT, &ArmDimensions::TYPICAL_ADULT, side)
-    }
 
     #[test]
     fn cholesky_solves_spd_system() {
@@ -401,7 +397,7 @@ mod tests {
     #[test]
     fn reaches_poses_generated_by_forward_kinematics() {
         for side in [Side::Right, Side::Left] {
-            let m = model(side);
+            let m = typical_adult(side);
             let base = Pose::from_translation(Vec3::new(0.0, 0.4, 0.18));
             let solver = ArmIk::default();
             let ik_dofs = [
@@ -452,7 +448,7 @@ mod tests {
     /// arm's one redundant direction can do only so much).
     #[test]
     fn limit_avoidance_keeps_the_arm_off_its_limits_at_no_cost_in_accuracy() {
-        let m = model(Side::Right);
+        let m = typical_adult(Side::Right);
         let base = Pose::from_translation(Vec3::new(0.0, 0.4, 0.18));
         let arm = m.arm_dofs();
         let depth = |q: &[f32]| -> f32 {
@@ -495,7 +491,7 @@ mod tests {
 
     #[test]
     fn unreachable_target_is_an_error_not_a_panic() {
-        let m = model(Side::Right);
+        let m = typical_adult(Side::Right);
         let base = Pose::IDENTITY;
         let mut q = m.neutral_state();
         let far = Pose::from_translation(Vec3::new(1.5, 0.0, 0.0));

@@ -6,7 +6,7 @@
 use crate::contact::{ContactShape, SeparatingAxis, distance_within, farther_than};
 use crate::knowledge::{FacePreference, ShapeKind};
 use crate::pose::{Pose, rotation_angle_between};
-use crate::posture::PRESHAPE_STEP_RAD;
+use crate::posture::{preshape_progress, preshape_step};
 use crate::skeleton::{Digit, SkeletonModel};
 use crate::trajectory::Trajectory;
 use glam::{Mat3, Quat, Vec3};
@@ -205,22 +205,13 @@ impl GraspSetting<'_> {
         };
         for k in 1..ticks {
             let t = k as f32 * tick_s;
-            let ahead = t + tick_s;
-            let progress = if lateral {
-                path.s_at(ahead) / path.approach_s
-            } else {
-                ahead / path.duration
-            };
+            let progress = preshape_progress(path, t + tick_s, lateral);
             for i in m.digit_dof_range() {
                 stepped[i] = if progress >= 1.0 {
                     to[i]
                 } else {
-                    let behind = from[i] + (to[i] - from[i]) * progress - q[i];
-                    if behind.abs() >= PRESHAPE_STEP_RAD - 1e-6 {
-                        m.dof(i).clamp(q[i] + PRESHAPE_STEP_RAD.copysign(behind))
-                    } else {
-                        q[i]
-                    }
+                    let due = from[i] + (to[i] - from[i]) * progress;
+                    preshape_step(q[i], due).map_or(q[i], |a| m.dof(i).clamp(a))
                 };
             }
             let wrist = path.pose_at(t);
@@ -475,7 +466,7 @@ pub fn search_palm_grasp(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::hand_model::typical_adult;
     use crate::ik::ArmIk;
     use crate::skeleton::Side;
 
@@ -489,11 +480,7 @@ mod tests {
         prefer: FacePreference,
         refuse: Option<&'static str>,
     ) -> Result<(PalmGrasp, Vec3), SearchFailure> {
-        let model = build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Right,
-        );
+        let model = typical_adult(Side::Right);
         let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
         let start = crate::simulation::start_pose(&model, (0.28, 0.22), 0.0);
         let shape = ContactShape::Cuboid {
@@ -587,11 +574,7 @@ mod tests {
     #[test]
     fn a_reach_path_through_the_object_is_refused() {
         use crate::trajectory::{ReachSpec, Trajectory};
-        let model = build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Right,
-        );
+        let model = typical_adult(Side::Right);
         let start = crate::simulation::start_pose(&model, (0.25, 0.25), 0.0);
         let end = Pose::new(Vec3::new(0.45, 0.12, 0.0), Quat::from_rotation_z(-0.5));
         let spec = ReachSpec {
@@ -663,11 +646,7 @@ mod tests {
     /// state, checked by each segment's farthest point in 26 directions.
     #[test]
     fn hand_radius_bounds_every_posture() {
-        let model = build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Left,
-        );
+        let model = typical_adult(Side::Left);
         let bound = hand_radius(&model);
         let wrist = Pose::IDENTITY;
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];

@@ -373,7 +373,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::hand_model::typical_adult;
     use crate::skeleton::Side;
     use glam::Vec3;
 
@@ -381,11 +381,7 @@ mod tests {
     /// to hold: the finger stops on the table, 0.25 to 0.35 mm above its top.
     #[test]
     fn a_finger_that_meets_the_table_stops_there() {
-        let model = build_skeleton(
-            &HandDimensions::TYPICAL_ADULT,
-            &ArmDimensions::TYPICAL_ADULT,
-            Side::Right,
-        );
+        let model = typical_adult(Side::Right);
         let wrist = crate::simulation::start_pose(&model, (0.3, 0.2), 0.0);
         let far_object = ContactShape::Sphere { radius: 0.01 };
         let scene = WrapScene {

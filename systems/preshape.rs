@@ -6,13 +6,12 @@
 
 use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton};
 use crate::contact::SeparatingAxis;
+use crate::posture::{preshape_progress, preshape_step};
 use crate::precision::NON_CONTACT_CLEARANCE_M;
 use crate::skeleton::Digit;
 use crate::systems::{HandTiles, load_state, store_state};
 use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 use bevy_ecs::prelude::*;
-
-pub use crate::posture::PRESHAPE_STEP_RAD;
 
 pub fn preshape(
     clock: Res<SimClock>,
@@ -43,12 +42,7 @@ pub fn preshape(
             // shape by the pinch search, a power preshape by fit_preshape), and
             // the closing starts from it, so it is complete one tick ahead
             // (FollowTrajectory ends the reach on the tick the hand arrives).
-            let t = clock.time() + clock.dt;
-            let progress = if lateral {
-                (traj.s_at(t) / traj.approach_s).clamp(0.0, 1.0)
-            } else {
-                (t / traj.duration).clamp(0.0, 1.0)
-            };
+            let progress = preshape_progress(traj, clock.time() + clock.dt, lateral);
             load_state(&state, q);
             let model = &skel.model;
             let scene = WrapScene::new(model, &hand.base, q, &object.shape, opose.0);
@@ -97,17 +91,14 @@ pub fn preshape(
             }
             for &(i, goal) in &plan.preshape {
                 let due = goal * progress;
-                let behind = due - q[i];
-                if behind.abs() < PRESHAPE_STEP_RAD - 1e-6 {
-                    continue;
-                }
-                let step = PRESHAPE_STEP_RAD.copysign(behind);
-                let old = q[i];
-                let Some(d) = model.digit_of_dof(i) else {
-                    q[i] = model.dof(i).clamp(old + step);
+                let Some(stepped) = preshape_step(q[i], due) else {
                     continue;
                 };
-                q[i] = model.dof(i).clamp(old + step);
+                let old = q[i];
+                q[i] = model.dof(i).clamp(stepped);
+                let Some(d) = model.digit_of_dof(i) else {
+                    continue;
+                };
                 if !digit_clear_of(&scene, d, q, 0, berth(d), &mut axes[d.row()]) {
                     // Too close: keep the step only if it backs away.
                     let after = digit_clearance(&scene, d, q, 0).0;

@@ -138,7 +138,8 @@ pub fn search_opposition(
         // and the default reach path to it (an edited path is the scene's
         // own) keeps the hand, shaping from `start_q` to `shaped`, out of
         // the object.
-        let lateral = ContactSite::of(choice.opposition, posture.contact) == ContactSite::Side;
+        let site = ContactSite::of(choice.opposition, posture.contact);
+        let lateral = site == ContactSite::Side;
         let can_reach = |shaped: &[f32], target: &Pose, approach_dir: Vec3, approach_distance: f32| {
             let mut trial = start_q.clone();
             if ik
@@ -211,7 +212,6 @@ pub fn search_opposition(
                     );
                     continue;
                 };
-                let site = ContactSite::of(choice.opposition, posture.contact);
                 let posture_state = posture.state(model, &q);
                 let open_state = posture.open_state(model, &q);
                 let input = PinchInput {
@@ -269,7 +269,6 @@ pub fn search_opposition(
                 closing.push(*d);
             }
         }
-        let site = ContactSite::of(choice.opposition, posture.contact);
         let mode = |d: Digit| match (found.pinch.is_some(), d, choice.grasp.thumb()) {
             (true, _, _) => closing_mode(d, site),
             (false, Digit::Thumb, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,

@@ -3,7 +3,7 @@
 //! VF2 follows the palm-width quarters; rule and posture files with errors are
 //! rejected with file:line:column or the field, from the command line too.
 
-use grasp::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
+use grasp::hand_model::typical_adult;
 use grasp::knowledge::{
     KnowledgeBase, Level, ObjectFacts, Opposition, ShapeSpec, TaskQuery, ThumbPosture, VfMapping, vf2_fingers,
 };
@@ -12,12 +12,7 @@ use grasp::skeleton::{Digit, Side};
 use std::process::Command;
 
 fn palm_width() -> f32 {
-    build_skeleton(
-        &HandDimensions::TYPICAL_ADULT,
-        &ArmDimensions::TYPICAL_ADULT,
-        Side::Right,
-    )
-    .palm_width()
+    typical_adult(Side::Right).palm_width()
 }
 
 #[test]
