@@ -375,9 +375,12 @@ pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
 /// One sub-world's hands and hand-ticks, or why its scene could not be built.
 type PartResult = Result<(Vec<BatchHand>, u64), GraspError>;
 
-/// Hands per sub-world in a batch: about 2.5 MiB of hand state, which stays
-/// in this machine's 8 MiB L3 cache (a World of 1,000 hands does not: each
-/// hand ticks about 1.4x slower).
+/// Hands per sub-world in a batch, the unit of work a thread takes: about
+/// 2.5 MiB of hand state, which stays in this machine's 8 MiB L3 cache
+/// across ticks (one World's tiles keep a tile's hands in the cache within
+/// a tick, but a World of 10,000 still reads each hand from memory once a
+/// tick, about 1.2x slower per hand), and small enough to keep the threads
+/// evenly loaded.
 pub const SUBWORLD_HANDS: usize = 100;
 
 /// As `run`, adding every hand-tick stepped to `done` as it goes (for a
