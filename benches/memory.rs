@@ -3,7 +3,7 @@
 //! (keyframes are the hand's output and grow with its duration).
 
 use grasp::batch::BatchSpec;
-use grasp::simulation::Simulation;
+use grasp::ecs::simulation::Simulation;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
@@ -41,7 +41,7 @@ fn main() {
         let after = LIVE.load(Ordering::Relaxed);
         let keyframes: usize = sim
             .world
-            .query::<&grasp::components::Recording>()
+            .query::<&grasp::ecs::components::Recording>()
             .iter(&sim.world)
             .map(|r| r.keyframes.iter().map(|k| k.angles.capacity() * 4 + 48).sum::<usize>())
             .sum();

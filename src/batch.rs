@@ -3,14 +3,15 @@
 //! from (seed, id) alone, run many hands to a World, split into shards by
 //! id for many machines and into sub-worlds for the cores of one.
 
+use crate::ecs::simulation::Simulation;
 use crate::error::{GraspError, parse_ron};
-use crate::hand_model::HandDimensions;
-use crate::knowledge::{KnowledgeBase, ShapeSpec};
-use crate::posture::PostureLibrary;
-use crate::report::HandReport;
-use crate::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec};
-use crate::simulation::Simulation;
-use crate::skeleton::Side;
+use crate::geometry::shapes::ShapeSpec;
+use crate::io::report::HandReport;
+use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec};
+use crate::knowledge::KnowledgeBase;
+use crate::knowledge::postures::PostureLibrary;
+use crate::model::hand::HandDimensions;
+use crate::model::skeleton::Side;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -369,7 +370,8 @@ pub fn run(spec: &BatchSpec, shard: Shard, threads: usize) -> Result<(Vec<BatchH
 
 /// Hand-ticks a run of `spec`'s `shard` steps in all.
 pub fn hand_ticks(spec: &BatchSpec, shard: Shard) -> u64 {
-    crate::scene::tick_count(spec.timing.duration_s, spec.timing.tick_rate_hz) * shard.ids(spec.count).count() as u64
+    crate::io::scene::tick_count(spec.timing.duration_s, spec.timing.tick_rate_hz)
+        * shard.ids(spec.count).count() as u64
 }
 
 /// One sub-world's hands and hand-ticks, or why its scene could not be built.
@@ -547,8 +549,8 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &std::path::Path) -> Result<Batch
     }
     let first = first.expect("merge has at least one directory");
     let summary = summarize(&first.name, first.seed, Shard::ALL, &hands, ticks, wall_s);
-    crate::error::write_atomic(&out.join("hands.jsonl"), to_jsonl(&hands).as_bytes())?;
-    crate::error::write_atomic(
+    crate::io::files::write_atomic(&out.join("hands.jsonl"), to_jsonl(&hands).as_bytes())?;
+    crate::io::files::write_atomic(
         &out.join("summary.json"),
         serde_json::to_string_pretty(&summary)
             .expect("summary serialises")

@@ -62,21 +62,3 @@ pub fn parse_ron<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, Gra
         message: e.code.to_string(),
     })
 }
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then rename.
-pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), GraspError> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(d) = dir {
-        std::fs::create_dir_all(d).map_err(|e| GraspError::io(d, e))?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| GraspError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        GraspError::io(path, e)
-    })
-}

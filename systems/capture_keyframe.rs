@@ -4,12 +4,12 @@
 //! Every tick, for a hand on an edited reach path, how close its wrist comes
 //! to each control point.
 
-use crate::components::{
+use crate::ecs::components::{
     GlobalPose, GraspObject, Hand, HandState, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
 };
-use crate::contact::{height_above_table, penetration_depth};
-use crate::sequence::Keyframe;
-use crate::systems::HandTiles;
+use crate::ecs::tiles::HandTiles;
+use crate::geometry::contact::{height_above_table, penetration_depth};
+use crate::io::sequence::Keyframe;
 use bevy_ecs::prelude::*;
 
 /// Tolerance on joint limits when counting violations, radians.

@@ -1,8 +1,8 @@
 //! Stage 3, FollowTrajectory: move each reaching hand's desired wrist pose along
 //! its timed spline; on arrival the hand starts enclosing.
 
-use crate::components::{GraspPlan, Phase, SimClock, WristTarget};
-use crate::systems::HandTiles;
+use crate::ecs::components::{GraspPlan, Phase, SimClock, WristTarget};
+use crate::ecs::tiles::HandTiles;
 use bevy_ecs::prelude::*;
 
 pub fn follow_trajectory(

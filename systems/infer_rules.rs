@@ -4,13 +4,13 @@
 //! hand: VF1 (palm or thumb), VF2 (fingers, or the index's side) and, for
 //! palm opposition, VF3 (the thumb closing over the object).
 
-use crate::components::{
+use crate::ecs::components::{
     FailureKind, GraspChoice, GraspObject, Hand, Inferred, Knowledge, Phase, Skeleton, Task, VfMember, VfRole,
     VirtualFinger,
 };
+use crate::ecs::tiles::HandTiles;
 use crate::knowledge::Opposition;
-use crate::skeleton::Digit;
-use crate::systems::HandTiles;
+use crate::model::skeleton::Digit;
 use bevy_ecs::prelude::*;
 
 pub fn infer_rules(

@@ -4,13 +4,13 @@
 //! For pad and side grasps the goal is the opened pinch posture, so the hand
 //! opens wider than the object before it closes (maximum grip aperture).
 
-use crate::components::{GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton};
-use crate::contact::SeparatingAxis;
-use crate::posture::{preshape_progress, preshape_step};
-use crate::precision::NON_CONTACT_CLEARANCE_M;
-use crate::skeleton::Digit;
-use crate::systems::{HandTiles, load_state, store_state};
-use crate::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
+use crate::ecs::components::{GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton};
+use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::geometry::contact::SeparatingAxis;
+use crate::model::skeleton::Digit;
+use crate::motion::preshape::{preshape_progress, preshape_step};
+use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
+use crate::plan::pinch::NON_CONTACT_CLEARANCE_M;
 use bevy_ecs::prelude::*;
 
 pub fn preshape(
@@ -37,7 +37,7 @@ pub fn preshape(
             let lateral = plan
                 .pinch
                 .as_ref()
-                .is_some_and(|p| p.geometry.site == crate::precision::ContactSite::Side);
+                .is_some_and(|p| p.geometry.site == crate::plan::pinch::ContactSite::Side);
             // The planned shape was checked at the grasp pose (a pinch's open
             // shape by the pinch search, a power preshape by fit_preshape), and
             // the closing starts from it, so it is complete one tick ahead

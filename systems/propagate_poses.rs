@@ -6,8 +6,8 @@
 //! base did not change since this system last ran over its tile (a hand
 //! holding still) keeps what it has.
 
-use crate::components::{GlobalPose, Hand, HandState, Joint, Skeleton};
-use crate::systems::HandTiles;
+use crate::ecs::components::{GlobalPose, Hand, HandState, Joint, Skeleton};
+use crate::ecs::tiles::HandTiles;
 use bevy_ecs::change_detection::Tick;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemChangeTick;

@@ -5,23 +5,20 @@
 //! opposition vector for pad and side opposition), and lay out the reach path,
 //! the hand shaping while reaching, and the digits that close.
 
-use crate::components::{
+use crate::ecs::components::{
     FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, HandState, IkStatus, Phase, PinchPlan,
     Postures, SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
 };
-use crate::contact::{ContactShape, SeparatingAxis, penetration_depth};
-use crate::ik::{ArmIk, RESTARTS_DEG};
+use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::geometry::pose::Pose;
 use crate::knowledge::{Opposition, ThumbPosture};
-use crate::opposition::{
-    GraspSetting, NO_ARM_POSTURE, PATH_THROUGH_OBJECT, SearchFailure, SearchInput, approach_distance, search_palm_grasp,
-};
-use crate::pose::Pose;
-use crate::posture::Posture;
-use crate::precision::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
-use crate::skeleton::{Digit, SkeletonModel};
-use crate::systems::{HandTiles, load_state, store_state};
-use crate::trajectory::{ReachSpec, Trajectory};
-use crate::wrap::{CONTACT_GAP_M, DigitWrap, WrapMode, WrapScene, digit_clear_of};
+use crate::model::arm_ik::{ArmIk, RESTARTS_DEG};
+use crate::model::skeleton::Digit;
+use crate::motion::trajectory::{ReachSpec, Trajectory};
+use crate::motion::wrap::{DigitWrap, WrapMode};
+use crate::plan::palm::{SearchInput, approach_distance, fit_preshape, power_preshape, search_palm_grasp};
+use crate::plan::pinch::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
+use crate::plan::setting::{GraspSetting, NO_ARM_POSTURE, PATH_THROUGH_OBJECT, SearchFailure};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
@@ -42,7 +39,7 @@ type Unplanned<'a> = (
 
 /// What either search found, in the terms the plan needs.
 struct Found {
-    pair: crate::opposition::OpposablePair,
+    pair: crate::geometry::shapes::OpposablePair,
     /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
     face_normal: Vec3,
     preferred: bool,
@@ -309,111 +306,5 @@ fn digits_of(children: Option<&Children>, role: VfRole, vfs: &Query<&VirtualFing
         .filter(|v| v.role == role)
         .flat_map(|v| v.members.iter())
         .filter_map(|m| VfMember::digit(*m))
-        .collect()
-}
-
-/// Halvings of a digit's preshape when it would enter the object.
-const EASE_STEPS: usize = 10;
-
-/// Fits the preshaped hand to the object at the grasp pose, so that it
-/// arrives touching and not inside: a digit whose posture angles would take
-/// it within CONTACT_GAP_M of the object or the table (where Preshape would
-/// refuse the steps) keeps the largest fraction of them (from its start
-/// angles, to 1/2^10) that does not, and then, if a segment is still
-/// inside (a proximal phalanx lower than the palm on a thick bar), the wrist
-/// backs off along the face normal `n` by the deepest overlap, up to three
-/// times (one slide clears a flat face; the arm's reach was checked before
-/// the back-off, a few millimetres away). Returns the eased preshape and the
-/// wrist pose. The wrap closes the digits from there.
-pub fn fit_preshape(
-    model: &SkeletonModel,
-    start: &[f32],
-    preshape: Vec<(usize, f32)>,
-    wrist: Pose,
-    n: Vec3,
-    object: &ContactShape,
-    object_pose: &Pose,
-) -> (Vec<(usize, f32)>, Pose) {
-    let scene = WrapScene {
-        model,
-        wrist,
-        object,
-        object_pose: *object_pose,
-        posture: &[],
-    };
-    let mut shaped = start.to_vec();
-    let mut eased = preshape.clone();
-    for d in Digit::ALL {
-        let mine: Vec<usize> = (0..preshape.len())
-            .filter(|&k| model.digit_of_dof(preshape[k].0) == Some(d))
-            .collect();
-        if mine.is_empty() {
-            continue;
-        }
-        let mut axes = [SeparatingAxis::default(); 3];
-        let mut clear_at = |f: f32| {
-            for &k in &mine {
-                let (i, goal) = preshape[k];
-                shaped[i] = start[i] + (goal - start[i]) * f;
-            }
-            digit_clear_of(&scene, d, &shaped, 0, CONTACT_GAP_M, &mut axes)
-        };
-        if clear_at(1.0) {
-            continue;
-        }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..EASE_STEPS {
-            let mid = 0.5 * (lo + hi);
-            if clear_at(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        for &k in &mine {
-            let (i, goal) = preshape[k];
-            eased[k] = (i, start[i] + (goal - start[i]) * lo);
-        }
-    }
-    for &(i, v) in &eased {
-        shaped[i] = v;
-    }
-    let mut wrist = wrist;
-    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
-    let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
-    for _ in 0..BACK_OFF_PASSES {
-        model.hand_poses_from_wrist(&wrist, &shaped, &mut poses);
-        let deepest = (0..model.segments.len())
-            .map(|s| {
-                let pose = model.segment_pose(s, &poses);
-                penetration_depth(&model.segments[s].shape, &pose, object, object_pose, &mut axes[s])
-            })
-            .fold(0.0, f32::max);
-        if deepest <= 0.0 {
-            break;
-        }
-        wrist.translation += n * (deepest + BACK_OFF_MARGIN_M);
-    }
-    (eased, wrist)
-}
-
-/// Passes of [`fit_preshape`]'s back-off (each slides by the deepest overlap).
-const BACK_OFF_PASSES: usize = 3;
-/// Extra slide of each back-off pass, metres.
-const BACK_OFF_MARGIN_M: f32 = 5e-5;
-
-/// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
-/// for the closing digits (VF2's fingers and VF3's thumb); the others stay extended.
-pub fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]) -> Vec<(usize, f32)> {
-    let moving = |i: usize| model.digit_of_dof(i).is_some_and(|d| digits.contains(&d));
-    posture
-        .angles
-        .iter()
-        .filter_map(|(name, a)| {
-            model
-                .dof_index(name)
-                .filter(|&i| moving(i))
-                .map(|i| (i, model.dof(i).clamp(*a)))
-        })
         .collect()
 }

@@ -11,9 +11,9 @@
 //! [`RESTART_EVERY_TICKS`] ticks while it keeps missing: in between, the arm
 //! follows the nearest posture it has, and stays on its branch.
 
-use crate::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Skeleton, WristTarget};
-use crate::ik::{ArmIk, IkError, RESTARTS_DEG};
-use crate::systems::{HandTiles, load_state, store_state};
+use crate::ecs::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Skeleton, WristTarget};
+use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::model::arm_ik::{ArmIk, IkError, RESTARTS_DEG};
 use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried

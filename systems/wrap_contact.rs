@@ -3,12 +3,12 @@
 //! joint for power grasps, toward the library posture for pad and side grasps.
 //! The hand holds when every closing digit has stopped.
 
-use crate::components::{
+use crate::ecs::components::{
     FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
 };
-use crate::skeleton::Digit;
-use crate::systems::{HandTiles, load_state, store_state};
-use crate::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
+use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::model::skeleton::Digit;
+use crate::motion::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(

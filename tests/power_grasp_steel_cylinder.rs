@@ -3,8 +3,8 @@
 
 mod common;
 use common::*;
-use grasp::anthropometry::DIP_PER_PIP;
-use grasp::report::HandReport;
+use grasp::io::report::HandReport;
+use grasp::model::anthropometry::DIP_PER_PIP;
 
 /// Whether a segment whose name starts with `prefix` is within 1 mm of the object.
 fn touching(h: &HandReport, prefix: &str) -> bool {

@@ -5,10 +5,10 @@
 mod common;
 use bevy_ecs::system::RunSystemOnce;
 use common::{hand, load, load_text, run, scene_path, sequence};
-use grasp::components::{GraspPlan, Skeleton, VfMember, VfRole, VirtualFinger};
-use grasp::report::HandReport;
-use grasp::simulation::Simulation;
-use grasp::skeleton::{Digit, SkeletonModel};
+use grasp::ecs::components::{GraspPlan, Skeleton, VfMember, VfRole, VirtualFinger};
+use grasp::ecs::simulation::Simulation;
+use grasp::io::report::HandReport;
+use grasp::model::skeleton::{Digit, SkeletonModel};
 
 /// Within this of the object a segment touches it, metres.
 const TOUCH_M: f32 = 0.001;
@@ -261,14 +261,14 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
     // phalanx nearest the key lies toward the thumb (-z of a right hand's
     // phalanx frame), not on its pad (-y) or its back.
     let world = &sim.world;
-    let skel = world.get::<grasp::components::Skeleton>(sim.hands[0]).unwrap();
-    let seg = skel.model.digits[grasp::skeleton::Digit::Index.row()].segments[1];
+    let skel = world.get::<grasp::ecs::components::Skeleton>(sim.hands[0]).unwrap();
+    let seg = skel.model.digits[grasp::model::skeleton::Digit::Index.row()].segments[1];
     let seg_pose = world
-        .get::<grasp::components::GlobalPose>(skel.segments[seg])
+        .get::<grasp::ecs::components::GlobalPose>(skel.segments[seg])
         .unwrap()
         .0;
     let obj = &scene.objects[0];
-    let p = grasp::contact::proximity(&skel.model.segments[seg].shape, &seg_pose, &obj.shape, &obj.pose);
+    let p = grasp::geometry::contact::proximity(&skel.model.segments[seg].shape, &seg_pose, &obj.shape, &obj.pose);
     let local = seg_pose.inverse().transform_point(p.point_a);
     assert!(
         local.z < -0.004 && local.z.abs() > local.y.abs(),

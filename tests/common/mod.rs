@@ -1,10 +1,10 @@
 //! Shared helpers for the system-level tests: load a scene, step the schedule.
 #![allow(dead_code)]
 
-use grasp::report::{HandReport, Report};
-use grasp::scene::Scene;
-use grasp::sequence::Sequence;
-use grasp::simulation::Simulation;
+use grasp::ecs::simulation::Simulation;
+use grasp::io::report::{HandReport, Report};
+use grasp::io::scene::Scene;
+use grasp::io::sequence::Sequence;
 use std::path::Path;
 
 /// Runs the `grasp` binary with `args`; its exit status and output.
@@ -24,7 +24,7 @@ pub fn load(name: &str) -> Scene {
 }
 
 pub fn load_text(text: &str) -> Scene {
-    Scene::from_ron(text, "inline.ron", grasp::scene::Libraries::embedded()).expect("scene validates")
+    Scene::from_ron(text, "inline.ron", grasp::io::scene::Libraries::embedded()).expect("scene validates")
 }
 
 /// Runs a scene to the end and returns the simulation for inspection.

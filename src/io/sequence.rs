@@ -2,10 +2,10 @@
 //! (the role of fig. 4.7's script) plus keyframes of the joint state vector and
 //! root translation at constant intervals, and the objects' poses. RON on disk.
 
-use crate::contact::ContactShape;
 use crate::error::{GraspError, parse_ron};
-use crate::pose::Pose;
-use crate::skeleton::SkeletonModel;
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::model::skeleton::SkeletonModel;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 

@@ -4,37 +4,14 @@
 //! angles the precision algorithm shapes toward, and the power preshapes.
 
 use crate::error::{GraspError, parse_ron};
-use crate::hand_model::typical_adult;
 use crate::knowledge::Opposition;
-use crate::skeleton::{Digit, Side, SkeletonModel};
+use crate::model::hand::typical_adult;
+use crate::model::skeleton::{Digit, Side, SkeletonModel};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Size of one preshaping step, radians (thesis 4.2.4: 0.1 rad): Preshape
-/// moves a digit DOF by this much a tick toward its share of the shape.
-pub const PRESHAPE_STEP_RAD: f32 = 0.1;
-
-/// How much of its planned shape a hand is due to have at time `t` of its
-/// reach `path`, 0 to 1: spread over the whole reach or, for a `lateral`
-/// pinch (whose anvil, the index, is in place before the straight
-/// approach), over the path before the approach.
-pub fn preshape_progress(path: &crate::trajectory::Trajectory, t: f32, lateral: bool) -> f32 {
-    if lateral {
-        (path.s_at(t) / path.approach_s).clamp(0.0, 1.0)
-    } else {
-        (t / path.duration).clamp(0.0, 1.0)
-    }
-}
-
-/// One preshaping step of a DOF at `at` toward `due`: [`PRESHAPE_STEP_RAD`]
-/// toward it (not clamped to the limits), or None within a step of it.
-pub fn preshape_step(at: f32, due: f32) -> Option<f32> {
-    let behind = due - at;
-    (behind.abs() >= PRESHAPE_STEP_RAD - 1e-6).then(|| at + PRESHAPE_STEP_RAD.copysign(behind))
-}
-
 /// The default posture library, embedded from `postures/postures.ron`.
-pub const DEFAULT_POSTURES: &str = include_str!("../postures/postures.ron");
+pub const DEFAULT_POSTURES: &str = include_str!("../../postures/postures.ron");
 pub const DEFAULT_POSTURES_NAME: &str = "postures/postures.ron";
 
 /// Tolerance on joint limits when validating a posture, degrees.

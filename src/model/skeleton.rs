@@ -2,8 +2,8 @@
 //! rotations, DOF axes and limits), ellipsoid segments, and forward kinematics
 //! over a flat joint-angle state vector. Pure data and maths; no World.
 
-use crate::contact::ContactShape;
-use crate::pose::Pose;
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;

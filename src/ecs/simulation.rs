@@ -2,25 +2,23 @@
 //! entities), steps the schedule tick by tick, and collects the report and the
 //! keyframe sequences.
 
-use crate::components::*;
-use crate::contact::{SeparatingAxis, approximate_distance, farther_than};
-use crate::hand_model::build_skeleton;
-use crate::pose::Pose;
-use crate::precision::pinch_alignment_deg;
-use crate::report::{ContactReport, DigitReport, HandReport, Report};
-use crate::scene::Scene;
-use crate::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
-use crate::skeleton::SkeletonModel;
-use crate::systems::{HandTiles, TILE_HANDS, build_schedule};
+use crate::ecs::components::*;
+use crate::geometry::contact::{SeparatingAxis, approximate_distance, farther_than};
+use crate::geometry::pose::Pose;
+use crate::io::report::{ContactReport, DigitReport, HandReport, Report};
+use crate::io::scene::Scene;
+use crate::io::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
+use crate::model::hand::{build_skeleton, start_pose};
+use crate::plan::pinch::pinch_alignment_deg;
+
+use crate::ecs::tiles::{HandTiles, TILE_HANDS};
+use crate::systems::build_schedule;
 use bevy_ecs::prelude::*;
-use glam::{Quat, Vec3};
+
 use std::sync::Arc;
 
 /// A segment this close to the object at the end counts as a contact, metres.
 pub const CONTACT_REPORT_M: f32 = 0.001;
-/// Clearance of the lowest segment above the table in the start posture, metres.
-pub const START_CLEARANCE_M: f32 = 0.0005;
-
 /// A running scene.
 pub struct Simulation {
     pub world: World,
@@ -32,17 +30,6 @@ pub struct Simulation {
     pub objects: Vec<Entity>,
     /// Ticks in the whole run (inclusive of tick 0).
     pub total_ticks: u64,
-}
-
-/// Start wrist pose: palm down, fingers along `yaw`, lowest segment just above the table.
-pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
-    let rotation = Quat::from_rotation_y(yaw);
-    let wrist = Pose::new(Vec3::new(xz.0, 0.0, xz.1), rotation);
-    let q = model.neutral_state();
-    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
-    model.hand_poses_from_wrist(&wrist, &q, &mut poses);
-    let lowest = -model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
-    Pose::new(Vec3::new(xz.0, START_CLEARANCE_M - lowest, xz.1), rotation)
 }
 
 impl Simulation {
@@ -152,7 +139,7 @@ impl Simulation {
             scene_name: scene.name.clone(),
             hands,
             objects,
-            total_ticks: crate::scene::tick_count(scene.duration_s, scene.tick_hz),
+            total_ticks: crate::io::scene::tick_count(scene.duration_s, scene.tick_hz),
         }
     }
 

@@ -3,10 +3,10 @@
 //! the moving joint carries, and a segment that touches stops the joints
 //! proximal to it ("proximal stiffening"). Pure functions over a state vector.
 
-use crate::anthropometry::DIP_PER_PIP;
-use crate::contact::{ContactShape, SeparatingAxis, approximate_distance, farther_than, height_above_table};
-use crate::pose::Pose;
-use crate::skeleton::{Digit, PackedSegment, SkeletonModel};
+use crate::geometry::contact::{ContactShape, SeparatingAxis, approximate_distance, farther_than, height_above_table};
+use crate::geometry::pose::Pose;
+use crate::model::anthropometry::DIP_PER_PIP;
+use crate::model::skeleton::{Digit, PackedSegment, SkeletonModel};
 use serde::Serialize;
 
 /// A contact is declared when a moving segment comes this close, metres.
@@ -118,7 +118,7 @@ impl<'a> WrapScene<'a> {
     pub fn new(model: &'a SkeletonModel, base: &Pose, q: &[f32], object: &'a ContactShape, object_pose: Pose) -> Self {
         WrapScene {
             model,
-            wrist: crate::ik::wrist_pose(model, base, q),
+            wrist: crate::model::arm_ik::wrist_pose(model, base, q),
             object,
             object_pose,
             posture: &[],
@@ -373,8 +373,8 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::typical_adult;
-    use crate::skeleton::Side;
+    use crate::model::hand::typical_adult;
+    use crate::model::skeleton::Side;
     use glam::Vec3;
 
     /// A flat hand resting palm down on the table closes its index with nothing
@@ -382,7 +382,7 @@ mod tests {
     #[test]
     fn a_finger_that_meets_the_table_stops_there() {
         let model = typical_adult(Side::Right);
-        let wrist = crate::simulation::start_pose(&model, (0.3, 0.2), 0.0);
+        let wrist = crate::model::hand::start_pose(&model, (0.3, 0.2), 0.0);
         let far_object = ContactShape::Sphere { radius: 0.01 };
         let scene = WrapScene {
             model: &model,

@@ -2,8 +2,8 @@
 //! elbow 1, wrist 3) so the wrist frame meets a target position AND orientation
 //! (thesis section 5.3.2). A plain solver struct; it never sees the World.
 
-use crate::pose::{Pose, rotation_angle_between};
-use crate::skeleton::SkeletonModel;
+use crate::geometry::pose::{Pose, rotation_angle_between};
+use crate::model::skeleton::SkeletonModel;
 use glam::{Quat, Vec3};
 use thiserror::Error;
 
@@ -375,8 +375,8 @@ fn solve_spd6(a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::typical_adult;
-    use crate::skeleton::Side;
+    use crate::model::hand::typical_adult;
+    use crate::model::skeleton::Side;
 
     #[test]
     fn cholesky_solves_spd_system() {

@@ -3,10 +3,10 @@
 //! (wrist joint): +x distal along metacarpal III, +y dorsal, palm normal -y,
 //! radial side -z for a right hand (+z for a left), origin at the distal wrist crease.
 
-use crate::anthropometry::{self as anth, limits_deg as lim};
-use crate::contact::ContactShape;
-use crate::pose::Pose;
-use crate::skeleton::{Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::model::anthropometry::{self as anth, limits_deg as lim};
+use crate::model::skeleton::{Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -308,6 +308,20 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         dof_count: b.dof_count,
         packed: Default::default(),
     }
+}
+
+/// Clearance of the lowest segment above the table in the start posture, metres.
+pub const START_CLEARANCE_M: f32 = 0.0005;
+
+/// Start wrist pose: palm down, fingers along `yaw`, lowest segment just above the table.
+pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
+    let rotation = Quat::from_rotation_y(yaw);
+    let wrist = Pose::new(Vec3::new(xz.0, 0.0, xz.1), rotation);
+    let q = model.neutral_state();
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    model.hand_poses_from_wrist(&wrist, &q, &mut poses);
+    let lowest = -model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
+    Pose::new(Vec3::new(xz.0, START_CLEARANCE_M - lowest, xz.1), rotation)
 }
 
 #[cfg(test)]

@@ -2,19 +2,20 @@
 //! their validation into a runtime `Scene` (radians, poses). The authored form
 //! is kept apart from the runtime form; `Scene::from_ron` is the only bridge.
 
-use crate::contact::ContactShape;
 use crate::error::{GraspError, parse_ron};
-use crate::hand_model::{ArmDimensions, HandDimensions};
-pub use crate::knowledge::ShapeSpec;
-use crate::knowledge::{KnowledgeBase, ObjectFacts, ShapeKind, TaskQuery};
-use crate::pose::Pose;
-use crate::posture::PostureLibrary;
-use crate::skeleton::Side;
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::geometry::shapes::ShapeKind;
+pub use crate::geometry::shapes::ShapeSpec;
+use crate::knowledge::postures::PostureLibrary;
+use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
+use crate::model::hand::{ArmDimensions, HandDimensions};
+use crate::model::skeleton::Side;
 use glam::{EulerRot, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The demo scene embedded in the binary (`grasp run` with no argument).
-pub const DEMO_SCENE: &str = include_str!("../scenes/lift_steel_cylinder.ron");
+pub const DEMO_SCENE: &str = include_str!("../../scenes/lift_steel_cylinder.ron");
 pub const DEMO_SCENE_NAME: &str = "scenes/lift_steel_cylinder.ron";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -321,7 +322,7 @@ impl Scene {
             }
             let rotation = Quat::from_euler(EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
             let pose = Pose::new(Vec3::new(px, py, pz), rotation);
-            let bottom = crate::contact::height_above_table(&shape, &pose);
+            let bottom = crate::geometry::contact::height_above_table(&shape, &pose);
             if bottom < -1e-4 {
                 return Err(GraspError::invalid(
                     origin,

@@ -3,92 +3,19 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::contact::{ContactShape, SeparatingAxis, distance_within, farther_than};
-use crate::knowledge::{FacePreference, ShapeKind};
-use crate::pose::{Pose, rotation_angle_between};
-use crate::posture::{preshape_progress, preshape_step};
-use crate::skeleton::{Digit, SkeletonModel};
-use crate::trajectory::Trajectory;
+use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
+use crate::geometry::pose::{Pose, rotation_angle_between};
+use crate::geometry::shapes::{OpposablePair, ShapeKind, half_extent};
+use crate::knowledge::postures::Posture;
+use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
+use crate::plan::setting::{GraspSetting, PATH_THROUGH_OBJECT, ROTATION_COST_M_PER_RAD, SearchFailure};
 use glam::{Mat3, Quat, Vec3};
 
-/// Metres of wrist travel one radian of hand rotation costs in the ranking.
-pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
 /// Least height of the preshaped hand above the table at a palm grasp, metres.
 pub const PALM_TABLE_CLEARANCE_M: f32 = 0.01;
 /// Gap left between the palm and the object at the grasp pose, metres.
 pub const PALM_GAP_M: f32 = 0.0002;
-
-/// A pair of parallel opposable surfaces.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OpposablePair {
-    /// Unit axis between the two surfaces, world.
-    pub axis: Vec3,
-    /// Distance between the surfaces (the opposition vector's magnitude), metres.
-    pub width: f32,
-    /// Which pair: "x", "y", "z" of a box; "axial", "radial_facing", "radial_across" of a cylinder.
-    pub label: &'static str,
-}
-
-/// Half extent of the object along a world direction, metres.
-pub fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
-    (shape.support_point(pose, dir) - pose.translation).dot(dir)
-}
-
-/// A cylinder whose axis has at most this vertical component lies on its side.
-pub const LYING_AXIS_Y: f32 = 0.3;
-
-/// The three pairs. For a cylinder the two radial pairs are oriented so one
-/// faces `toward` (the hand's start), since its round side has no faces of its own.
-pub fn opposable_pairs(kind: ShapeKind, shape: &ContactShape, pose: &Pose, toward: Vec3) -> [OpposablePair; 3] {
-    let axes = [
-        pose.rotation * Vec3::X,
-        pose.rotation * Vec3::Y,
-        pose.rotation * Vec3::Z,
-    ];
-    let width = |a: Vec3| 2.0 * half_extent(shape, pose, a);
-    match kind {
-        ShapeKind::Cuboid => {
-            let l = ["x", "y", "z"];
-            std::array::from_fn(|i| OpposablePair {
-                axis: axes[i],
-                width: width(axes[i]),
-                label: l[i],
-            })
-        }
-        ShapeKind::Cylinder => {
-            let axial = axes[1];
-            let mut to = toward - pose.translation;
-            if axial.y.abs() < LYING_AXIS_Y {
-                // A lying cylinder: the facing pair is level, the other one
-                // upright (it rests on the table), whatever the hand's height.
-                to.y = 0.0;
-            }
-            let mut facing = to - axial * to.dot(axial);
-            if facing.length_squared() < 1e-10 {
-                facing = axes[0];
-            }
-            let facing = facing.normalize();
-            let across = axial.cross(facing).normalize();
-            [
-                OpposablePair {
-                    axis: axial,
-                    width: width(axial),
-                    label: "axial",
-                },
-                OpposablePair {
-                    axis: facing,
-                    width: width(facing),
-                    label: "radial_facing",
-                },
-                OpposablePair {
-                    axis: across,
-                    width: width(across),
-                    label: "radial_across",
-                },
-            ]
-        }
-    }
-}
 
 /// Largest distance from the thumb tip to any finger tip with the hand fully
 /// open (thesis 4.2.2: the hand's spread), metres.
@@ -110,18 +37,6 @@ pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Why no pair can be grasped.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum SearchFailure {
-    Unreachable(String),
-    TooWide(String),
-    /// Narrower than the posture can pinch.
-    TooNarrow(String),
-    /// Every pose would touch the object with a part that must not, or the table.
-    Blocked(String),
-    NoArmPosture(String),
-}
-
 /// The chosen pair and where the wrist must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PalmGrasp {
@@ -134,131 +49,6 @@ pub struct PalmGrasp {
     pub wrist: Pose,
     /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians.
     pub cost: f32,
-}
-
-/// The hand, arm and object a grasp search works on.
-#[derive(Clone, Copy)]
-pub struct GraspSetting<'a> {
-    pub model: &'a SkeletonModel,
-    /// Shoulder base frame, world.
-    pub base: Pose,
-    pub start_wrist: Pose,
-    pub kind: ShapeKind,
-    pub shape: &'a ContactShape,
-    pub pose: Pose,
-    /// Which faces the task favours.
-    pub prefer: FacePreference,
-}
-
-/// A bound on how far any part of the hand reaches from the wrist, whatever
-/// its angles: along each segment's chain of joints, the offsets, the
-/// segment's place on its joint and its bounding radius, metres.
-pub fn hand_radius(m: &SkeletonModel) -> f32 {
-    let mut chain = vec![0f32; m.joints.len()];
-    for j in m.wrist + 1..m.joints.len() {
-        if let Some(p) = m.joints[j].parent {
-            chain[j] = chain[p] + m.joints[j].offset.length();
-        }
-    }
-    m.segments
-        .iter()
-        .map(|s| chain[s.joint] + s.local.translation.length() + s.shape.bounding_radius())
-        .fold(0.0, f32::max)
-}
-
-/// Why a candidate the arm's IK cannot meet is skipped.
-pub const NO_ARM_POSTURE: &str = "no arm posture within joint limits";
-/// Why a candidate whose reach path enters the object is skipped.
-pub const PATH_THROUGH_OBJECT: &str = "the reach path takes the hand through the object";
-
-impl GraspSetting<'_> {
-    /// Whether the hand stays out of the object along the reach `path`,
-    /// short of its final straight approach (which ends at the object by
-    /// design): on every tick (`tick_s`) the wrist moves on and the digits
-    /// move from `from` (the start state) toward `to` (the planned shape) as
-    /// Preshape moves them (0.1 rad steps toward their share of the shape,
-    /// due over the whole reach or, for a `lateral` pinch, over the path
-    /// before the approach, in shape a tick early), and the hand must be out
-    /// of the object as each tick shows it. Preshape refuses steps that
-    /// would take a digit in, and so does this check (it keeps the last shape
-    /// for the tick, where Preshape refuses digit by digit): the path fails
-    /// where the wrist's move takes the hand, in its last shape, into the
-    /// object. Ticks where the whole hand is out of the object's bounding
-    /// sphere cost one distance; segments out of it, one each.
-    pub fn reach_is_clear(&self, path: &Trajectory, tick_s: f32, lateral: bool, from: &[f32], to: &[f32]) -> bool {
-        let m = self.model;
-        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-        let mut q = from.to_vec();
-        let mut stepped = from.to_vec();
-        let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
-        let object_radius = self.shape.bounding_radius();
-        let clear_above = hand_radius(m) + object_radius;
-        let radii: Vec<f32> = m.segments.iter().map(|s| s.shape.bounding_radius()).collect();
-        let ticks = (path.duration / tick_s).ceil() as usize;
-        let mut outside = |wrist: &Pose, q: &[f32]| {
-            m.hand_poses_from_wrist(wrist, q, &mut poses);
-            axes.iter_mut().zip(&radii).enumerate().all(|(s, (axis, radius))| {
-                let pose = m.segment_pose(s, &poses);
-                pose.translation.distance(self.pose.translation) > radius + object_radius
-                    || farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
-            })
-        };
-        for k in 1..ticks {
-            let t = k as f32 * tick_s;
-            let progress = preshape_progress(path, t + tick_s, lateral);
-            for i in m.digit_dof_range() {
-                stepped[i] = if progress >= 1.0 {
-                    to[i]
-                } else {
-                    let due = from[i] + (to[i] - from[i]) * progress;
-                    preshape_step(q[i], due).map_or(q[i], |a| m.dof(i).clamp(a))
-                };
-            }
-            let wrist = path.pose_at(t);
-            if path.s_at(t) >= path.approach_s {
-                break;
-            }
-            if wrist.translation.distance(self.pose.translation) > clear_above {
-                q.copy_from_slice(&stepped);
-                continue;
-            }
-            // What the tick shows is the hand after Preshape's step: a step
-            // that keeps it out is taken; one that would enter is refused,
-            // and then the wrist's move alone must keep the hand out.
-            if stepped != q && outside(&wrist, &stepped) {
-                q.copy_from_slice(&stepped);
-            } else if !outside(&wrist, &q) {
-                return false;
-            }
-        }
-        true
-    }
-
-    /// Shoulder to wrist with the elbow straight, metres.
-    pub fn arm_reach(&self) -> f32 {
-        let m = self.model;
-        m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length()
-    }
-    /// The shoulder joint's centre, world.
-    pub fn shoulder(&self) -> Vec3 {
-        self.base
-            .transform_point(self.model.joints[self.model.arm_joints[0]].offset)
-    }
-    /// The object's three opposable pairs (cylinder radial pairs face the hand's start).
-    pub fn pairs(&self) -> [OpposablePair; 3] {
-        opposable_pairs(self.kind, self.shape, &self.pose, self.start_wrist.translation)
-    }
-    /// Whether the object rests on the table.
-    pub fn resting(&self) -> bool {
-        crate::contact::height_above_table(self.shape, &self.pose) < 0.001
-    }
-    /// Whether a hand whose back faces `n` comes from the hand's side or from
-    /// above, not round the object's far side.
-    pub fn from_near_side(&self, n: Vec3) -> bool {
-        let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
-        let to_hand = horizontal(self.start_wrist.translation - self.pose.translation);
-        horizontal(n).length() <= 0.5 || horizontal(n).dot(to_hand) >= -1e-3 * to_hand.length()
-    }
 }
 
 /// Inputs of the palm-opposition search.
@@ -463,12 +253,121 @@ pub fn search_palm_grasp(
     }
 }
 
+/// Halvings of a digit's preshape when it would enter the object.
+const EASE_STEPS: usize = 10;
+
+/// Fits the preshaped hand to the object at the grasp pose, so that it
+/// arrives touching and not inside: a digit whose posture angles would take
+/// it within CONTACT_GAP_M of the object or the table (where Preshape would
+/// refuse the steps) keeps the largest fraction of them (from its start
+/// angles, to 1/2^10) that does not, and then, if a segment is still
+/// inside (a proximal phalanx lower than the palm on a thick bar), the wrist
+/// backs off along the face normal `n` by the deepest overlap, up to three
+/// times (one slide clears a flat face; the arm's reach was checked before
+/// the back-off, a few millimetres away). Returns the eased preshape and the
+/// wrist pose. The wrap closes the digits from there.
+pub fn fit_preshape(
+    model: &SkeletonModel,
+    start: &[f32],
+    preshape: Vec<(usize, f32)>,
+    wrist: Pose,
+    n: Vec3,
+    object: &ContactShape,
+    object_pose: &Pose,
+) -> (Vec<(usize, f32)>, Pose) {
+    let scene = WrapScene {
+        model,
+        wrist,
+        object,
+        object_pose: *object_pose,
+        posture: &[],
+    };
+    let mut shaped = start.to_vec();
+    let mut eased = preshape.clone();
+    for d in Digit::ALL {
+        let mine: Vec<usize> = (0..preshape.len())
+            .filter(|&k| model.digit_of_dof(preshape[k].0) == Some(d))
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let mut axes = [SeparatingAxis::default(); 3];
+        let mut clear_at = |f: f32| {
+            for &k in &mine {
+                let (i, goal) = preshape[k];
+                shaped[i] = start[i] + (goal - start[i]) * f;
+            }
+            digit_clear_of(&scene, d, &shaped, 0, CONTACT_GAP_M, &mut axes)
+        };
+        if clear_at(1.0) {
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..EASE_STEPS {
+            let mid = 0.5 * (lo + hi);
+            if clear_at(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        for &k in &mine {
+            let (i, goal) = preshape[k];
+            eased[k] = (i, start[i] + (goal - start[i]) * lo);
+        }
+    }
+    for &(i, v) in &eased {
+        shaped[i] = v;
+    }
+    let mut wrist = wrist;
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
+    for _ in 0..BACK_OFF_PASSES {
+        model.hand_poses_from_wrist(&wrist, &shaped, &mut poses);
+        let deepest = (0..model.segments.len())
+            .map(|s| {
+                let pose = model.segment_pose(s, &poses);
+                penetration_depth(&model.segments[s].shape, &pose, object, object_pose, &mut axes[s])
+            })
+            .fold(0.0, f32::max);
+        if deepest <= 0.0 {
+            break;
+        }
+        wrist.translation += n * (deepest + BACK_OFF_MARGIN_M);
+    }
+    (eased, wrist)
+}
+
+/// Passes of [`fit_preshape`]'s back-off (each slides by the deepest overlap).
+const BACK_OFF_PASSES: usize = 3;
+/// Extra slide of each back-off pass, metres.
+const BACK_OFF_MARGIN_M: f32 = 5e-5;
+
+/// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
+/// for the closing digits (VF2's fingers and VF3's thumb); the others stay extended.
+pub fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]) -> Vec<(usize, f32)> {
+    let moving = |i: usize| model.digit_of_dof(i).is_some_and(|d| digits.contains(&d));
+    posture
+        .angles
+        .iter()
+        .filter_map(|(name, a)| {
+            model
+                .dof_index(name)
+                .filter(|&i| moving(i))
+                .map(|i| (i, model.dof(i).clamp(*a)))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::typical_adult;
-    use crate::ik::ArmIk;
-    use crate::skeleton::Side;
+    use crate::geometry::contact::ContactShape;
+    use crate::knowledge::FacePreference;
+    use crate::model::arm_ik::ArmIk;
+    use crate::model::hand::typical_adult;
+    use crate::model::skeleton::Side;
+    use crate::plan::setting::NO_ARM_POSTURE;
 
     /// A 5 x 16 x 5 cm box standing on the table in front of a right hand resting beside it.
     fn search(prefer: FacePreference) -> (PalmGrasp, Vec3) {
@@ -482,7 +381,7 @@ mod tests {
     ) -> Result<(PalmGrasp, Vec3), SearchFailure> {
         let model = typical_adult(Side::Right);
         let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
-        let start = crate::simulation::start_pose(&model, (0.28, 0.22), 0.0);
+        let start = crate::model::hand::start_pose(&model, (0.28, 0.22), 0.0);
         let shape = ContactShape::Cuboid {
             half_extents: Vec3::new(0.025, 0.08, 0.025),
         };
@@ -566,113 +465,5 @@ mod tests {
             let (g, _) = search(prefer);
             assert!(g.face_normal.y > -0.7, "{prefer:?}: {}", g.face_normal);
         }
-    }
-
-    /// The reach-path check: a 4 cm cube on the path, where the hand passes
-    /// mid-reach, makes it fail; the same cube 40 cm aside, or on the
-    /// final approach (which ends at the object by design), does not.
-    #[test]
-    fn a_reach_path_through_the_object_is_refused() {
-        use crate::trajectory::{ReachSpec, Trajectory};
-        let model = typical_adult(Side::Right);
-        let start = crate::simulation::start_pose(&model, (0.25, 0.25), 0.0);
-        let end = Pose::new(Vec3::new(0.45, 0.12, 0.0), Quat::from_rotation_z(-0.5));
-        let spec = ReachSpec {
-            start,
-            end,
-            apex_height: 0.3,
-            approach_distance: 0.05,
-            approach_dir: -Vec3::Y,
-            duration: 1.2,
-        };
-        let path = Trajectory::reach(&spec).unwrap();
-        let shape = ContactShape::Cuboid {
-            half_extents: Vec3::splat(0.02),
-        };
-        let setting = |centre: Vec3| GraspSetting {
-            model: &model,
-            base: Pose::from_translation(Vec3::new(0.0, 0.4, 0.18)),
-            start_wrist: start,
-            kind: ShapeKind::Cuboid,
-            shape: &shape,
-            pose: Pose::from_translation(centre),
-            prefer: FacePreference::Any,
-        };
-        let q = model.neutral_state();
-        let dt = 1.0 / 60.0;
-        let mid = path.pose_at(0.6).translation;
-        assert!(
-            !setting(mid).reach_is_clear(&path, dt, false, &q, &q),
-            "through the hand at mid-reach"
-        );
-        assert!(setting(mid + Vec3::new(0.0, 0.0, 0.4)).reach_is_clear(&path, dt, false, &q, &q));
-        let on_approach = path.pose_at(1.2 - dt).translation;
-        assert!(path.s_at(1.2 - dt) > path.approach_s);
-        assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &q));
-        // The digits follow Preshape's schedule: a cube where the curled index
-        // tip passes at mid-reach blocks a hand that is curled from the start,
-        // not one that curls over the reach (half way at mid-reach).
-        let mut curled = q.clone();
-        for i in model.digit_dof_range() {
-            if model.dof(i).name.starts_with("index") && model.dof(i).name.ends_with("_flex") {
-                curled[i] = model.dof(i).max;
-            }
-        }
-        let ticks = (path.duration / dt).ceil() as usize;
-        let t = (ticks / 2) as f32 * dt;
-        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
-        model.hand_poses_from_wrist(&path.pose_at(t), &curled, &mut poses);
-        let tip = model.segments.iter().position(|s| s.name == "index_distal").unwrap();
-        let small = ContactShape::Cuboid {
-            half_extents: Vec3::splat(0.004),
-        };
-        let at_tip = GraspSetting {
-            shape: &small,
-            pose: Pose::from_translation(model.segment_pose(tip, &poses).translation),
-            ..setting(Vec3::ZERO)
-        };
-        assert!(
-            !at_tip.reach_is_clear(&path, dt, false, &curled, &curled),
-            "curled all the way"
-        );
-        assert!(
-            at_tip.reach_is_clear(&path, dt, false, &q, &curled),
-            "curling over the reach"
-        );
-    }
-
-    /// `hand_radius` bounds the whole hand's reach from the wrist in any
-    /// state within the limits: the extremes of every DOF and the neutral
-    /// state, checked by each segment's farthest point in 26 directions.
-    #[test]
-    fn hand_radius_bounds_every_posture() {
-        let model = typical_adult(Side::Left);
-        let bound = hand_radius(&model);
-        let wrist = Pose::IDENTITY;
-        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
-        let mut farthest = 0f32;
-        for pick in [0.0, 0.5, 1.0, 0.25, 0.75] {
-            let mut q = model.neutral_state();
-            for i in model.digit_dof_range() {
-                let d = model.dof(i);
-                q[i] = d.min + (d.max - d.min) * pick;
-            }
-            model.hand_poses_from_wrist(&wrist, &q, &mut poses);
-            for x in [-1.0f32, 0.0, 1.0] {
-                for y in [-1.0f32, 0.0, 1.0] {
-                    for z in [-1.0f32, 0.0, 1.0] {
-                        let dir = Vec3::new(x, y, z).normalize_or_zero();
-                        if dir == Vec3::ZERO {
-                            continue;
-                        }
-                        farthest = farthest.max(model.reach_along(&poses, 0..model.segments.len(), dir));
-                    }
-                }
-            }
-        }
-        assert!(
-            farthest > 0.1 && farthest <= bound,
-            "farthest {farthest} m, bound {bound} m"
-        );
     }
 }

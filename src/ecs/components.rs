@@ -1,18 +1,17 @@
 //! ECS components and resources: small plain data. Hands, joints, segments,
 //! objects and virtual fingers are entities; the logic lives in systems/.
 
-use crate::contact::{ContactShape, SeparatingAxis};
-use crate::knowledge::{
-    FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, ShapeKind, TaskAttributes, TaskQuery,
-};
-use crate::opposition::OpposablePair;
-use crate::pose::Pose;
-use crate::posture::PostureLibrary;
-use crate::precision::PinchGeometry;
-use crate::sequence::Keyframe;
-use crate::skeleton::{Digit, JointDef, SkeletonModel};
-use crate::trajectory::Trajectory;
-use crate::wrap::DigitWrap;
+use crate::geometry::contact::{ContactShape, SeparatingAxis};
+use crate::geometry::pose::Pose;
+use crate::geometry::shapes::OpposablePair;
+use crate::geometry::shapes::ShapeKind;
+use crate::io::sequence::Keyframe;
+use crate::knowledge::postures::PostureLibrary;
+use crate::knowledge::{FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery};
+use crate::model::skeleton::{Digit, JointDef, SkeletonModel};
+use crate::motion::trajectory::Trajectory;
+use crate::motion::wrap::DigitWrap;
+use crate::plan::pinch::PinchGeometry;
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use std::sync::Arc;
@@ -282,12 +281,12 @@ pub struct IkMet {
     pub target: Pose,
     pub base: Pose,
     /// The arm's DOFs (the first of the state vector), zero past their count.
-    pub arm: [f32; crate::ik::MAX_ARM_DOFS],
+    pub arm: [f32; crate::model::arm_ik::MAX_ARM_DOFS],
 }
 
 impl IkMet {
     pub fn new(target: Pose, base: Pose, q: &[f32], arm_dofs: usize) -> IkMet {
-        let mut arm = [0.0; crate::ik::MAX_ARM_DOFS];
+        let mut arm = [0.0; crate::model::arm_ik::MAX_ARM_DOFS];
         arm[..arm_dofs].copy_from_slice(&q[..arm_dofs]);
         IkMet { target, base, arm }
     }

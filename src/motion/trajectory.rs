@@ -3,7 +3,7 @@
 //! the palm normal; held as a cubic Hermite spline, timed with a minimum-jerk
 //! profile, with the hand's orientation turned by quaternion slerp.
 
-use crate::pose::Pose;
+use crate::geometry::pose::Pose;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -277,7 +277,7 @@ mod tests {
         assert!((tr.pose_at(0.0).translation - spec().start.translation).length() < 1e-6);
         assert!((tr.pose_at(1.2).translation - spec().end.translation).length() < 1e-6);
         let r = tr.pose_at(1.2).rotation;
-        assert!(crate::pose::rotation_angle_between(r, spec().end.rotation) < 1e-3);
+        assert!(crate::geometry::pose::rotation_angle_between(r, spec().end.rotation) < 1e-3);
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! The `grasp` command line: run a scene, or check it without running.
 
-use crate::error::{GraspError, write_atomic};
+use crate::ecs::simulation::Simulation;
+use crate::error::GraspError;
+use crate::io::files::{read, write_atomic};
+use crate::io::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
+use crate::io::sequence::{Sample, Sequence};
+use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts};
-use crate::posture::PostureLibrary;
-use crate::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
-use crate::sequence::{Sample, Sequence};
-use crate::simulation::Simulation;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -306,10 +307,6 @@ fn positive(value: f32, flag: &str) -> Result<f32, GraspError> {
     }
 }
 
-fn read(path: &Path) -> Result<String, GraspError> {
-    std::fs::read_to_string(path).map_err(|e| GraspError::io(path, e))
-}
-
 /// Reads a knowledge base file.
 pub fn load_knowledge(path: &Path) -> Result<KnowledgeBase, GraspError> {
     KnowledgeBase::from_ron(&read(path)?, &path.display().to_string())
@@ -349,7 +346,7 @@ pub fn explain(scene: &Scene) -> String {
     let mut out = String::new();
     for h in &scene.hands {
         let o = &scene.objects[h.object];
-        let model = crate::hand_model::build_skeleton(&h.hand, &h.arm, h.side);
+        let model = crate::model::hand::build_skeleton(&h.hand, &h.arm, h.side);
         let facts: &ObjectFacts = &o.facts;
         out += &format!(
             "hand {} -> object {} ({:?} {:.4} x {:.4} x {:.4} m, mass {}, material {})\n",
@@ -425,7 +422,7 @@ pub fn explain(scene: &Scene) -> String {
 
 /// Runs a scene and writes DIR/report.ron (+ .json), DIR/<hand>.seq.ron
 /// (+ DIR/scene.glb).
-pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<crate::report::Report, GraspError> {
+pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<crate::io::report::Report, GraspError> {
     let mut sim = Simulation::new(scene);
     sim.run();
     let report = sim.report();
@@ -435,7 +432,7 @@ pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<cr
     }
     if gltf && !sequences.is_empty() {
         let all: Vec<&Sequence> = sequences.iter().map(|(_, s)| s).collect();
-        write_atomic(&out.join("scene.glb"), &crate::export::to_glb(&all))?;
+        write_atomic(&out.join("scene.glb"), &crate::io::export::to_glb(&all))?;
     }
     if json {
         write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
@@ -471,8 +468,8 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             let sequences = seqs.iter().map(|p| load_sequence(p)).collect::<Result<Vec<_>, _>>()?;
             let all: Vec<&Sequence> = sequences.iter().collect();
             let bytes = match (out.extension().and_then(|e| e.to_str()), all.as_slice()) {
-                (Some("glb"), _) => crate::export::to_glb(&all),
-                (Some("bvh"), [one]) => crate::export::to_bvh(one).into_bytes(),
+                (Some("glb"), _) => crate::io::export::to_glb(&all),
+                (Some("bvh"), [one]) => crate::io::export::to_bvh(one).into_bytes(),
                 (Some("bvh"), _) => {
                     return Err(GraspError::invalid(
                         "command line",
@@ -503,11 +500,11 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             let sequence = load_sequence(&seq)?;
             let times: Vec<f32> = match (time, strip) {
                 (Some(t), _) => vec![seconds(t)?],
-                (None, Some(n)) if n == 0 || n > crate::render::MAX_FRAMES => {
+                (None, Some(n)) if n == 0 || n > crate::io::render::MAX_FRAMES => {
                     return Err(GraspError::invalid(
                         "command line",
                         "--strip",
-                        format!("must be 1 to {} frames, got {n}", crate::render::MAX_FRAMES),
+                        format!("must be 1 to {} frames, got {n}", crate::io::render::MAX_FRAMES),
                     ));
                 }
                 (None, Some(n)) => {
@@ -524,12 +521,12 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
                 }
                 (None, None) => vec![sequence.duration()],
             };
-            let opts = crate::render::RenderOptions {
+            let opts = crate::io::render::RenderOptions {
                 width: width.unwrap_or(600 * times.len() as u32),
                 height: height.unwrap_or(1200),
                 times,
             };
-            let picture = crate::render::render(&sequence, &opts)
+            let picture = crate::io::render::render(&sequence, &opts)
                 .map_err(|e| GraspError::invalid("command line", "--width/--height", e.to_string()))?;
             write_atomic(&out, &picture.png())?;
             println!("wrote {} ({} x {})", out.display(), opts.width, opts.height);

@@ -10,9 +10,9 @@
 //! in the front and side views the table top (y = 0) and what is below it
 //! are grey.
 
-use crate::contact::ContactShape;
-use crate::pose::Pose;
-use crate::sequence::Sequence;
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::io::sequence::Sequence;
 use glam::{Vec2, Vec3};
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Rect, Transform};
 

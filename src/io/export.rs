@@ -10,9 +10,9 @@
 //! rotation channel per joint and a translation channel for each hand's root,
 //! sampled at the keyframes (LINEAR). Metres, +Y up, right-handed, as glTF wants.
 
-use crate::contact::ContactShape;
-use crate::pose::Pose;
-use crate::sequence::Sequence;
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::io::sequence::Sequence;
 use glam::{Quat, Vec3};
 use gltf_json as json;
 use json::validation::{Checked, USize64};

@@ -8,7 +8,7 @@ use parry3d::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d::shape::SupportMap;
 use serde::{Deserialize, Serialize};
 
-use crate::pose::Pose;
+use crate::geometry::pose::Pose;
 
 /// Millimetres per metre: the scale applied to every shape and relative translation before
 /// calling parry, whose f32 GJK/EPA use absolute tolerances tuned for magnitudes around 1-100.

@@ -7,13 +7,15 @@
 //! magnitude; the hand is then turned by quaternion so the pinch line lies
 //! along the opposition vector, with the pinch line's midpoint at the object.
 
-use crate::contact::{ContactShape, height_above_table, signed_distance};
-use crate::knowledge::{Opposition, ShapeKind};
-use crate::opposition::{GraspSetting, OpposablePair, ROTATION_COST_M_PER_RAD, SearchFailure, half_extent};
-use crate::pose::{Pose, rotation_angle_between};
-use crate::posture::PadContact;
-use crate::skeleton::{Digit, SkeletonModel};
-use crate::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
+use crate::geometry::contact::{ContactShape, height_above_table, signed_distance};
+use crate::geometry::pose::{Pose, rotation_angle_between};
+use crate::geometry::shapes::ShapeKind;
+use crate::geometry::shapes::{OpposablePair, half_extent};
+use crate::knowledge::Opposition;
+use crate::knowledge::postures::PadContact;
+use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
+use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, SearchFailure};
 use glam::{Quat, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
@@ -367,7 +369,7 @@ fn is_clear(
         }
         let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
         match seg.kind {
-            crate::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => d >= 0.0,
+            crate::model::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => d >= 0.0,
             _ => d >= NON_CONTACT_CLEARANCE_M,
         }
     })
@@ -761,7 +763,7 @@ pub fn search_pinch_grasp(
         let approach = pinch_approach_distance(input, &wrist, &open_state);
         if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
             refused += 1;
-            path_blocked += usize::from(why == crate::opposition::PATH_THROUGH_OBJECT);
+            path_blocked += usize::from(why == crate::plan::setting::PATH_THROUGH_OBJECT);
             notes.push(format!("{}: {why}", c.pair.label));
             continue;
         }
@@ -906,9 +908,9 @@ pub fn pinch_alignment_deg(model: &SkeletonModel, geom: &PinchGeometry, wrist: &
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand_model::{ArmDimensions, HandDimensions, build_skeleton};
-    use crate::posture::PostureLibrary;
-    use crate::skeleton::Side;
+    use crate::knowledge::postures::PostureLibrary;
+    use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::model::skeleton::Side;
 
     fn model(side: Side, hand: HandDimensions) -> SkeletonModel {
         build_skeleton(&hand, &ArmDimensions::TYPICAL_ADULT, side)
