@@ -5,7 +5,7 @@
 
 use crate::ecs::simulation::Simulation;
 use crate::error::{GraspError, parse_ron};
-use crate::geometry::shapes::ShapeSpec;
+use crate::geometry::shapes::{ShapeDraw, ShapeSpec};
 use crate::io::report::HandReport;
 use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec};
 use crate::knowledge::KnowledgeBase;
@@ -91,18 +91,12 @@ pub struct HandPopulation {
     pub start_m: (f32, f32),
 }
 
-/// An object shape with drawn dimensions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ShapePopulation {
-    Cylinder { radius_m: Sampled, height_m: Sampled },
-    Cuboid { x_m: Sampled, y_m: Sampled, z_m: Sampled },
-}
-
 /// Objects to draw from: one of them per hand, standing on the table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectPopulation {
-    pub shape: ShapePopulation,
+    /// Its shape, each dimension drawn.
+    pub shape: ShapeDraw<Sampled>,
     /// Centre on the table (x, z) for a right hand, metres.
     pub x_m: Sampled,
     pub z_m: Sampled,
@@ -215,16 +209,8 @@ impl BatchSpec {
         let kb = KnowledgeBase::default_base();
         for (k, o) in spec.objects.iter().enumerate() {
             let f = |name: &str| format!("objects[{k}].{name}");
-            match &o.shape {
-                ShapePopulation::Cylinder { radius_m, height_m } => {
-                    radius_m.check(&f("shape.radius_m"), origin)?;
-                    height_m.check(&f("shape.height_m"), origin)?;
-                }
-                ShapePopulation::Cuboid { x_m, y_m, z_m } => {
-                    x_m.check(&f("shape.x_m"), origin)?;
-                    y_m.check(&f("shape.y_m"), origin)?;
-                    z_m.check(&f("shape.z_m"), origin)?;
-                }
+            for (name, dimension) in o.shape.fields() {
+                dimension.check(&f(&format!("shape.{name}")), origin)?;
             }
             o.x_m.check(&f("x_m"), origin)?;
             o.z_m.check(&f("z_m"), origin)?;
@@ -257,19 +243,8 @@ impl BatchSpec {
         let breadth = h.hand_breadth_m.draw(&mut rng).min(0.95 * length);
         let (upper, fore) = (h.upper_arm_m.draw(&mut rng), h.forearm_m.draw(&mut rng));
         let o = &self.objects[rng.below(self.objects.len())];
-        let shape = match &o.shape {
-            ShapePopulation::Cylinder { radius_m, height_m } => ShapeSpec::Cylinder {
-                radius_m: radius_m.draw(&mut rng),
-                height_m: height_m.draw(&mut rng),
-            },
-            ShapePopulation::Cuboid { x_m, y_m, z_m } => ShapeSpec::Cuboid {
-                size_m: (x_m.draw(&mut rng), y_m.draw(&mut rng), z_m.draw(&mut rng)),
-            },
-        };
-        let half_height = match shape {
-            ShapeSpec::Cylinder { height_m, .. } => 0.5 * height_m,
-            ShapeSpec::Cuboid { size_m, .. } => 0.5 * size_m.1,
-        };
+        let shape = o.shape.draw(|d| d.draw(&mut rng));
+        let half_height = shape.standing_half_height_m();
         let (x, z, yaw) = (o.x_m.draw(&mut rng), o.z_m.draw(&mut rng), o.yaw_deg.draw(&mut rng));
         let task = o.tasks[rng.below(o.tasks.len())].clone();
         let object = ObjectSpec {

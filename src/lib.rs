@@ -10,6 +10,7 @@ pub mod io;
 pub mod knowledge;
 pub mod model;
 pub mod motion;
+pub mod names;
 pub mod plan;
 #[path = "../systems/mod.rs"]
 pub mod systems;

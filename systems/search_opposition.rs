@@ -116,7 +116,6 @@ pub fn search_opposition(
             model,
             base: hand.base,
             start_wrist: hand.start,
-            kind: object.kind,
             shape: &object.shape,
             pose: opose.0,
             prefer: choice.prefer_faces,

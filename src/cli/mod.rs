@@ -359,10 +359,12 @@ pub fn explain(scene: &Scene) -> String {
             facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
             facts.material.as_deref().unwrap_or("not given"),
         );
-        let pairs: Vec<String> = facts
-            .surface_pairs
+        // The pairs the opposition search sees: the object where it stands,
+        // a cylinder's round side facing the hand's start.
+        let start = crate::model::hand::start_pose(&model, h.start_xz, h.start_yaw);
+        let pairs: Vec<String> = crate::geometry::shapes::opposable_pairs(&o.shape, &o.pose, start.translation)
             .iter()
-            .map(|p| format!("{} {:.4} m", p.label, p.width_m))
+            .map(|p| format!("{} {:.4} m", p.id, p.width))
             .collect();
         out += &format!("  opposable surface pairs: {}\n", pairs.join(", "));
         out += &format!(

@@ -4,7 +4,6 @@
 use crate::geometry::contact::{ContactShape, SeparatingAxis};
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::OpposablePair;
-use crate::geometry::shapes::ShapeKind;
 use crate::io::sequence::Keyframe;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery};
@@ -99,7 +98,7 @@ pub struct GlobalPose(pub Pose);
 #[derive(Component, Clone, Debug)]
 pub struct GraspObject {
     pub name: String,
-    pub kind: ShapeKind,
+    /// The authored shape's contact form (its kind and sizes are in `facts`).
     pub shape: ContactShape,
     /// What the rules know of it.
     pub facts: ObjectFacts,

@@ -58,7 +58,6 @@ impl Simulation {
                     .spawn((
                         GraspObject {
                             name: o.name.clone(),
-                            kind: o.kind,
                             shape: o.shape,
                             facts: o.facts.clone(),
                         },
@@ -285,7 +284,7 @@ impl Simulation {
             path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
             rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
             rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
-            opposition_pair: plan.map(|p| p.pair.label.to_string()).unwrap_or_default(),
+            opposition_pair: plan.map(|p| p.pair.id.to_string()).unwrap_or_default(),
             face_preference: choice.map(|c| c.prefer_faces.name().to_string()).unwrap_or_default(),
             preferred_face: plan.is_some_and(|p| p.preferred_face),
             pinch_alignment_deg: pinch.map(|p| p.0),

@@ -5,7 +5,6 @@
 use crate::error::{GraspError, parse_ron};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::ShapeKind;
 pub use crate::geometry::shapes::ShapeSpec;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
@@ -118,7 +117,7 @@ fn default_close_speed() -> f32 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneObject {
     pub name: String,
-    pub kind: ShapeKind,
+    /// The authored shape's contact form (its kind and sizes are in `facts`).
     pub shape: ContactShape,
     /// World pose of the object's centre.
     pub pose: Pose,
@@ -289,30 +288,10 @@ impl Scene {
                     format!("duplicate object name {:?}", o.name),
                 ));
             }
-            let (kind, shape) = match o.shape {
-                ShapeSpec::Cylinder { radius_m, height_m } => {
-                    c.positive(&f("shape.radius_m"), radius_m, "metres")?;
-                    c.positive(&f("shape.height_m"), height_m, "metres")?;
-                    (
-                        ShapeKind::Cylinder,
-                        ContactShape::Cylinder {
-                            radius: radius_m,
-                            half_height: 0.5 * height_m,
-                        },
-                    )
-                }
-                ShapeSpec::Cuboid { size_m: (x, y, z) } => {
-                    for (axis, v) in [("x", x), ("y", y), ("z", z)] {
-                        c.positive(&f(&format!("shape.size_m.{axis}")), v, "metres")?;
-                    }
-                    (
-                        ShapeKind::Cuboid,
-                        ContactShape::Cuboid {
-                            half_extents: Vec3::new(x, y, z) * 0.5,
-                        },
-                    )
-                }
-            };
+            for (name, v) in o.shape.dimensions() {
+                c.positive(&f(&format!("shape.{name}")), v, "metres")?;
+            }
+            let shape = o.shape.contact_shape();
             let (px, py, pz) = o.position_m;
             c.finite(&f("position_m"), &[px, py, pz])?;
             let (rx, ry, rz) = o.rotation_deg;
@@ -335,7 +314,6 @@ impl Scene {
             }
             objects.push(SceneObject {
                 name: o.name.clone(),
-                kind,
                 shape,
                 pose,
                 facts: ObjectFacts::of(&o.shape, o.mass_kg, o.material.clone()),

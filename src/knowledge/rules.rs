@@ -6,7 +6,7 @@
 //! what is known (thesis 6.2.3) and every assumption is reported.
 
 use crate::error::{GraspError, parse_ron};
-use crate::geometry::shapes::{ShapeKind, ShapeSpec, SurfacePair};
+use crate::geometry::shapes::{ShapeKind, ShapeSpec};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::terms::*;
 use crate::model::skeleton::Digit;
@@ -160,9 +160,6 @@ pub struct ObjectFacts {
     pub volume_m3: f32,
     pub mass_kg: Option<f32>,
     pub material: Option<String>,
-    /// Its three pairs of opposable surfaces (thesis 4.1: a cylinder counts as a
-    /// box), each with the width between its faces, metres.
-    pub surface_pairs: [SurfacePair; 3],
 }
 
 impl ObjectFacts {
@@ -173,7 +170,6 @@ impl ObjectFacts {
             thickness_m,
             width_m,
             length_m,
-            surface_pairs: shape.surface_pairs(),
             volume_m3: shape.volume_m3(),
             mass_kg,
             material,
@@ -351,11 +347,7 @@ impl KnowledgeBase {
             }
         }
         for (name, t) in &kb.tasks {
-            let shape_ok = match t.object.shape {
-                ShapeSpec::Cylinder { radius_m, height_m } => radius_m > 0.0 && height_m > 0.0,
-                ShapeSpec::Cuboid { size_m: (x, y, z) } => x > 0.0 && y > 0.0 && z > 0.0,
-            };
-            if !shape_ok {
+            if !t.object.shape.dimensions().iter().all(|(_, v)| *v > 0.0) {
                 return bad(
                     format!("tasks.{name}.object.shape"),
                     "dimensions must be positive".into(),

@@ -5,7 +5,7 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
 use crate::geometry::pose::{Pose, rotation_angle_between};
-use crate::geometry::shapes::{OpposablePair, ShapeKind, half_extent};
+use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
@@ -162,11 +162,6 @@ pub fn search_palm_grasp(
     let shoulder = input.setting.shoulder();
     let start = input.setting.start_wrist;
     let pairs = input.setting.pairs();
-    let axes = [
-        input.setting.pose.rotation * Vec3::X,
-        input.setting.pose.rotation * Vec3::Y,
-        input.setting.pose.rotation * Vec3::Z,
-    ];
     let thumb_x = thumb_reach_x(m, input.start_state, input.preshape);
     let mut candidates = Vec::new();
     let (mut any_fit, mut any_reach) = (false, false);
@@ -174,7 +169,7 @@ pub fn search_palm_grasp(
     let resting = input.setting.resting();
     for (pair, n) in pairs.iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
         if resting && n.y < -0.7 {
-            notes.push(format!("{}: face rests on the table", pair.label));
+            notes.push(format!("{}: face rests on the table", pair.id));
             continue;
         }
         // The palm comes from the hand's side or from above, never round the far side.
@@ -182,15 +177,10 @@ pub fn search_palm_grasp(
             continue;
         }
         let preferred = input.setting.prefer.admits(n);
-        // Hand z runs along the other box axes (for a cylinder's radial faces: its axis).
-        let z_options: Vec<Vec3> = match (input.setting.kind, pair.label) {
-            (ShapeKind::Cylinder, "radial_facing" | "radial_across") => vec![axes[1], -axes[1]],
-            _ => axes
-                .iter()
-                .filter(|a| a.dot(pair.axis).abs() < 0.5)
-                .flat_map(|a| [*a, -*a])
-                .collect(),
-        };
+        // Hand z (the finger row) runs along the face: along either of a flat
+        // face's axes, along a round face's straight direction (a cylinder's axis).
+        let straight = if pair.curved { &pair.along[..1] } else { &pair.along[..] };
+        let z_options: Vec<Vec3> = straight.iter().flat_map(|a| [*a, -*a]).collect();
         for z in z_options {
             let wrist = palm_on_face(input, n, z, thumb_x);
             let x = wrist.rotation * Vec3::X;
@@ -198,7 +188,7 @@ pub fn search_palm_grasp(
             if pair.width > spread || wrap > spread {
                 notes.push(format!(
                     "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
-                    pair.label, pair.width, wrap, spread
+                    pair.id, pair.width, wrap, spread
                 ));
                 continue;
             }
@@ -207,7 +197,7 @@ pub fn search_palm_grasp(
             if dist > reach {
                 notes.push(format!(
                     "{}: wrist target {:.3} m from the shoulder, arm reach {:.3} m",
-                    pair.label, dist, reach
+                    pair.id, dist, reach
                 ));
                 continue;
             }
@@ -236,7 +226,7 @@ pub fn search_palm_grasp(
             Ok(()) => return Ok(*c),
             Err(why) => {
                 path_blocked += usize::from(why == PATH_THROUGH_OBJECT);
-                notes.push(format!("{}: {why}", c.pair.label));
+                notes.push(format!("{}: {why}", c.pair.id));
             }
         }
     }
@@ -396,7 +386,6 @@ mod tests {
                 model: &model,
                 base,
                 start_wrist: start,
-                kind: ShapeKind::Cuboid,
                 shape: &shape,
                 pose,
                 prefer,

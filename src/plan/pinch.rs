@@ -9,7 +9,6 @@
 
 use crate::geometry::contact::{ContactShape, height_above_table, signed_distance};
 use crate::geometry::pose::{Pose, rotation_angle_between};
-use crate::geometry::shapes::ShapeKind;
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::Opposition;
 use crate::knowledge::postures::PadContact;
@@ -375,24 +374,12 @@ fn is_clear(
     })
 }
 
-/// Unit directions along which a face of `pair` extends: for a box its other
-/// two axes, for a cylinder's round side its axis and the tangent; both signs.
-fn face_axes(kind: ShapeKind, pair: OpposablePair, pose: &Pose) -> Vec<Vec3> {
-    let axes = [
-        pose.rotation * Vec3::X,
-        pose.rotation * Vec3::Y,
-        pose.rotation * Vec3::Z,
-    ];
-    let mut out: Vec<Vec3> = match kind {
-        ShapeKind::Cylinder if pair.label != "axial" => {
-            let y = axes[1];
-            vec![y, y.cross(pair.axis).normalize()]
-        }
-        _ => axes.iter().copied().filter(|a| a.dot(pair.axis).abs() < 0.5).collect(),
-    };
-    let negated: Vec<Vec3> = out.iter().map(|a| -*a).collect();
-    out.extend(negated);
-    out
+/// Unit directions along which a face of `pair` extends (a box's other two
+/// axes, a cylinder's axis and the tangent of its round side), then the same
+/// negated.
+fn face_axes(pair: &OpposablePair) -> [Vec3; 4] {
+    let [a, b] = pair.along;
+    [a, b, -a, -b]
 }
 
 /// The rotation taking hand direction `u` to `a` and (the part of) hand `z`
@@ -517,7 +504,7 @@ pub fn search_pinch_grasp(
             continue;
         }
         if resting && pair.axis.y.abs() > 0.7 {
-            notes.push(format!("{}: one of its faces rests on the table", pair.label));
+            notes.push(format!("{}: one of its faces rests on the table", pair.id));
             continue;
         }
         let width = pair.width + 2.0 * TARGET_GAP_M;
@@ -529,14 +516,14 @@ pub fn search_pinch_grasp(
                         wide.get_or_insert(true);
                         format!(
                             "{}: width {:.4} m exceeds the posture's widest pinch {max:.4} m",
-                            pair.label, pair.width
+                            pair.id, pair.width
                         )
                     }
                     PinchFailure::TooNarrow { min, .. } => {
                         wide = Some(false);
                         format!(
                             "{}: width {:.4} m is below the posture's narrowest pinch {min:.4} m",
-                            pair.label, pair.width
+                            pair.id, pair.width
                         )
                     }
                 });
@@ -562,7 +549,7 @@ pub fn search_pinch_grasp(
         if depth > depth_limit {
             notes.push(format!(
                 "{}: pinch midpoint {depth:.3} m from the palm, deeper than the hand {depth_limit:.3} m",
-                pair.label
+                pair.id
             ));
             continue;
         }
@@ -588,7 +575,7 @@ pub fn search_pinch_grasp(
                 let a = k as f32 * std::f32::consts::TAU / ROLL_STEPS as f32;
                 (Quat::from_axis_angle(axis, a) * align).normalize()
             });
-            let along_faces = face_axes(input.setting.kind, pair, &input.setting.pose)
+            let along_faces = face_axes(&pair)
                 .into_iter()
                 .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
             let low = if resting {
@@ -710,7 +697,7 @@ pub fn search_pinch_grasp(
         if dist > reach {
             notes.push(format!(
                 "{}: wrist target {dist:.3} m from the shoulder, arm reach {reach:.3} m",
-                c.pair.label
+                c.pair.id
             ));
             continue;
         }
@@ -764,7 +751,7 @@ pub fn search_pinch_grasp(
         if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
             refused += 1;
             path_blocked += usize::from(why == crate::plan::setting::PATH_THROUGH_OBJECT);
-            notes.push(format!("{}: {why}", c.pair.label));
+            notes.push(format!("{}: {why}", c.pair.id));
             continue;
         }
         let grasp = PinchGrasp {

@@ -5,7 +5,7 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than};
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::{OpposablePair, ShapeKind, opposable_pairs};
+use crate::geometry::shapes::{OpposablePair, opposable_pairs};
 use crate::knowledge::FacePreference;
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{preshape_progress, preshape_step};
@@ -32,7 +32,6 @@ pub struct GraspSetting<'a> {
     /// Shoulder base frame, world.
     pub base: Pose,
     pub start_wrist: Pose,
-    pub kind: ShapeKind,
     pub shape: &'a ContactShape,
     pub pose: Pose,
     /// Which faces the task favours.
@@ -134,8 +133,8 @@ impl GraspSetting<'_> {
             .transform_point(self.model.joints[self.model.arm_joints[0]].offset)
     }
     /// The object's three opposable pairs (cylinder radial pairs face the hand's start).
-    pub fn pairs(&self) -> [OpposablePair; 3] {
-        opposable_pairs(self.kind, self.shape, &self.pose, self.start_wrist.translation)
+    pub fn pairs(&self) -> Vec<OpposablePair> {
+        opposable_pairs(self.shape, &self.pose, self.start_wrist.translation)
     }
     /// Whether the object rests on the table.
     pub fn resting(&self) -> bool {
@@ -182,7 +181,6 @@ mod tests {
             model: &model,
             base: Pose::from_translation(Vec3::new(0.0, 0.4, 0.18)),
             start_wrist: start,
-            kind: ShapeKind::Cuboid,
             shape: &shape,
             pose: Pose::from_translation(centre),
             prefer: FacePreference::Any,
