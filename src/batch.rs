@@ -450,8 +450,11 @@ fn summarize(name: &str, seed: u64, shard: Shard, hands: &[BatchHand], ticks: u6
     let mut outcomes = BTreeMap::new();
     let mut grasps = BTreeMap::new();
     for h in hands {
-        *outcomes.entry(h.report.outcome.clone()).or_insert(0) += 1;
-        *grasps.entry(h.report.grasp.clone()).or_insert(0) += 1;
+        // Keyed by the names the report writes ("" when no rule fired).
+        *outcomes.entry(h.report.outcome.to_string()).or_insert(0) += 1;
+        *grasps
+            .entry(h.report.grasp.map(|g| g.to_string()).unwrap_or_default())
+            .or_insert(0) += 1;
     }
     BatchSummary {
         name: name.to_string(),

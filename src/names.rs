@@ -22,3 +22,56 @@ macro_rules! display_by_serde_name {
     )+};
 }
 pub(crate) use display_by_serde_name;
+
+/// Serde `with` module: an enum value written as its name string (in RON
+/// too, where an enum value would otherwise be a bare identifier) and read
+/// back from it.
+pub mod as_name {
+    use serde::de::{DeserializeOwned, IntoDeserializer};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<T: Serialize, S: Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&super::name_of(value))
+    }
+
+    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+        parse(&String::deserialize(d)?)
+    }
+
+    /// The value named `name`.
+    pub(crate) fn parse<T: DeserializeOwned, E: serde::de::Error>(name: &str) -> Result<T, E> {
+        T::deserialize(IntoDeserializer::<E>::into_deserializer(name))
+    }
+}
+
+/// Serde `with` module: an optional enum value written as its name, or as
+/// the empty string when there is none.
+pub mod as_name_or_empty {
+    use serde::de::DeserializeOwned;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&value.as_ref().map(super::name_of).unwrap_or_default())
+    }
+
+    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
+        let name = String::deserialize(d)?;
+        (!name.is_empty()).then(|| super::as_name::parse(&name)).transpose()
+    }
+}
+
+/// Serde `with` module: an optional enum value written as an optional name.
+pub mod as_optional_name {
+    use serde::de::DeserializeOwned;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        value.as_ref().map(super::name_of).serialize(s)
+    }
+
+    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
+        Option::<String>::deserialize(d)?
+            .map(|name| super::as_name::parse(&name))
+            .transpose()
+    }
+}

@@ -5,11 +5,12 @@
 //! palm opposition, VF3 (the thumb closing over the object).
 
 use crate::ecs::components::{
-    FailureKind, GraspChoice, GraspObject, Hand, Inferred, Knowledge, Phase, Skeleton, Task, VfMember, VfRole,
-    VirtualFinger,
+    GraspChoice, GraspObject, Hand, Inferred, Knowledge, Phase, Skeleton, Task, VfRole, VirtualFinger,
 };
 use crate::ecs::tiles::HandTiles;
+use crate::io::report::FailureKind;
 use crate::knowledge::Opposition;
+use crate::knowledge::VfMember;
 use crate::model::skeleton::Digit;
 use bevy_ecs::prelude::*;
 

@@ -6,24 +6,30 @@
 //! the hand shaping while reaching, and the digits that close.
 
 use crate::ecs::components::{
-    FailureKind, GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, HandState, IkStatus, Phase, PinchPlan,
-    Postures, SimClock, Skeleton, VfMember, VfRole, VirtualFinger, WrapState, WristTarget,
+    GlobalPose, GraspChoice, GraspObject, GraspPlan, Hand, HandState, IkStatus, Phase, PinchPlan, Postures, SimClock,
+    Skeleton, VfRole, VirtualFinger, WrapState, WristTarget,
 };
 use crate::ecs::tiles::{HandTiles, load_state, store_state};
 use crate::geometry::pose::Pose;
+use crate::io::report::FailureKind;
+use crate::knowledge::VfMember;
 use crate::knowledge::{Opposition, ThumbPosture};
 use crate::model::arm_ik::{ArmIk, RESTARTS_DEG};
-use crate::model::skeleton::Digit;
+use crate::model::skeleton::{ArmDof, Digit};
 use crate::motion::trajectory::{ReachSpec, Trajectory};
 use crate::motion::wrap::{DigitWrap, WrapMode};
 use crate::plan::palm::{SearchInput, approach_distance, fit_preshape, power_preshape, search_palm_grasp};
 use crate::plan::pinch::{ContactSite, PinchGeometry, PinchInput, closing_mode, search_pinch_grasp};
-use crate::plan::setting::{GraspSetting, NO_ARM_POSTURE, PATH_THROUGH_OBJECT, SearchFailure};
+use crate::plan::setting::{GraspSetting, Refusal, SearchFailure};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
-/// Arm posture the start pose is solved from (radians by DOF name).
-const ARM_GUESS: [(&str, f32); 3] = [("shoulder_pitch", -0.6), ("elbow_flex", 1.2), ("shoulder_yaw", 0.2)];
+/// Arm posture the start pose is solved from, radians.
+const ARM_GUESS: [(ArmDof, f32); 3] = [
+    (ArmDof::ShoulderPitch, -0.6),
+    (ArmDof::ElbowFlex, 1.2),
+    (ArmDof::ShoulderYaw, 0.2),
+];
 
 /// Hands waiting for a plan.
 type Unplanned<'a> = (
@@ -83,10 +89,8 @@ pub fn search_opposition(
         };
         let model = &skel.model;
         load_state(&state, &mut q);
-        for (name, v) in ARM_GUESS {
-            if let Some(i) = model.dof_index(name) {
-                q[i] = v;
-            }
+        for (dof, v) in ARM_GUESS {
+            q[model.arm_dof(dof)] = v;
         }
         let fail = |kind: FailureKind, reason: String| Phase::Failed { kind, reason };
         // The start posture is solved to the end (no stall detection): a hand
@@ -142,7 +146,7 @@ pub fn search_opposition(
                 .solve_with_restarts(model, &hand.base, &mut trial, target, &RESTARTS_DEG)
                 .is_err()
             {
-                return Err(NO_ARM_POSTURE);
+                return Err(Refusal::NoArmPosture);
             }
             if !hand.path.is_empty() {
                 return Ok(());
@@ -150,7 +154,7 @@ pub fn search_opposition(
             // A path that cannot be built fails the plan with its own reason.
             match Trajectory::reach(&reach_spec(target, approach_dir, approach_distance)) {
                 Ok(path) if !setting.reach_is_clear(&path, clock.dt, lateral, &start_q, shaped) => {
-                    Err(PATH_THROUGH_OBJECT)
+                    Err(Refusal::PathThroughObject)
                 }
                 _ => Ok(()),
             }

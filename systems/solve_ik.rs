@@ -13,7 +13,7 @@
 
 use crate::ecs::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Skeleton, WristTarget};
 use crate::ecs::tiles::{HandTiles, load_state, store_state};
-use crate::model::arm_ik::{ArmIk, IkError, RESTARTS_DEG};
+use crate::model::arm_ik::{ArmIk, ArmPostureDeg, IkError, RESTARTS_DEG};
 use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried
@@ -49,7 +49,7 @@ pub fn solve_ik(
             let unchanged = IkMet::new(target.pose, hand.base, &state.0, arm_dofs);
             if status.met != Some(unchanged) {
                 load_state(&state, q);
-                let restarts: &[&[(&str, f32)]] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
+                let restarts: &[&ArmPostureDeg] = if status.missed_ticks.is_multiple_of(RESTART_EVERY_TICKS) {
                     &RESTARTS_DEG
                 } else {
                     &[]

@@ -4,9 +4,10 @@
 //! The hand holds when every closing digit has stopped.
 
 use crate::ecs::components::{
-    FailureKind, GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
+    GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
 };
 use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::io::report::FailureKind;
 use crate::model::skeleton::Digit;
 use crate::motion::wrap::{DigitWrap, StopCause, WrapScene, wrap_tick};
 use bevy_ecs::prelude::*;
@@ -51,11 +52,8 @@ pub fn wrap_contact(
                         .digits
                         .iter()
                         .map(|d| {
-                            format!(
-                                "{} by {}",
-                                d.digit.name(),
-                                d.stopped_by.map_or("nothing", StopCause::name)
-                            )
+                            let by = d.stopped_by.map_or("nothing".to_string(), |c| c.to_string());
+                            format!("{} by {by}", d.digit)
                         })
                         .collect();
                     Phase::Failed {

@@ -3,7 +3,7 @@
 //! reported while the batch goes on, and bad specs are refused up front.
 
 mod common;
-use common::{assert_clean, scene_path};
+use common::{FailureKind, Outcome, assert_clean, scene_path};
 use grasp::batch::{BatchSpec, Shard, merge, run, to_jsonl};
 use grasp::ecs::simulation::Simulation;
 use std::path::PathBuf;
@@ -76,7 +76,7 @@ fn every_hand_of_the_study_grasps_without_entering_its_object() {
     for h in &hands {
         let r = &h.report;
         let id = h.id;
-        assert_eq!(r.outcome, "grasped", "hand {id}: {}", r.reason);
+        assert_eq!(r.outcome, Outcome::Grasped, "hand {id}: {}", r.reason);
         assert_clean(r, &format!("hand {id}"));
         let touches = |prefix: &str| {
             r.contacts
@@ -89,7 +89,7 @@ fn every_hand_of_the_study_grasps_without_entering_its_object() {
             r.contacts
         );
         assert!(
-            r.vf2.iter().any(|f| touches(f)),
+            r.vf2.iter().any(|f| touches(&f.to_string())),
             "hand {id}: no VF2 finger touches: {:?}",
             r.contacts
         );
@@ -147,7 +147,10 @@ fn a_failing_hand_is_reported_and_the_batch_goes_on() {
     let grasped = summary.outcomes.get("grasped").copied().unwrap_or(0);
     assert!(far > 0 && grasped > 0, "{:?}", summary.outcomes);
     assert_eq!(far + grasped, 30);
-    for h in hands.iter().filter(|h| h.report.outcome == "unreachable") {
+    for h in hands
+        .iter()
+        .filter(|h| h.report.outcome == Outcome::Failed(FailureKind::Unreachable))
+    {
         assert!(!h.report.reason.is_empty(), "hand {} says why", h.id);
     }
 }

@@ -6,7 +6,8 @@
 
 mod common;
 use common::{hand, load, run};
-use grasp::knowledge::{KnowledgeBase, Opposition};
+use grasp::io::report::{FailureKind, Outcome};
+use grasp::knowledge::{KnowledgeBase, Level, Opposition, VfMember};
 
 /// (scene, goal).
 const CATALOGUE: [(&str, &str); 10] = [
@@ -31,20 +32,20 @@ fn every_catalogue_scene_makes_the_expected_choice_and_holds_cleanly() {
         let (_, report) = run(&scene);
         let h = hand(&report, "right");
         let e = &kb.task(goal).unwrap().expected;
-        assert_eq!(h.opposition, e.opposition.name(), "{file}");
-        assert_eq!(h.thumb, e.thumb.name(), "{file}");
+        assert_eq!(h.opposition, Some(e.opposition), "{file}");
+        assert_eq!(h.thumb, Some(e.thumb), "{file}");
         assert_eq!(h.posture, e.posture, "{file}");
-        let vf2: Vec<String> = e
+        let vf2: Vec<VfMember> = e
             .vf2
             .iter()
-            .map(|d| match e.opposition {
-                Opposition::Side => format!("{}_side", d.name()),
-                _ => d.name().to_string(),
+            .map(|&d| match e.opposition {
+                Opposition::Side => VfMember::DigitSide(d),
+                _ => VfMember::Digit(d),
             })
             .collect();
         assert_eq!(h.vf2, vf2, "{file}");
         assert!(!h.rule.is_empty(), "{file}: a rule fired");
-        assert_eq!(h.outcome, "grasped", "{file}: {}", h.reason);
+        assert_eq!(h.outcome, Outcome::Grasped, "{file}: {}", h.reason);
         assert!(
             h.max_penetration_m <= 0.0005,
             "{file}: {} mm",
@@ -63,10 +64,9 @@ fn every_catalogue_scene_makes_the_expected_choice_and_holds_cleanly() {
             assert!(touches("thumb"), "{file}: thumb touches: {:?}", h.contacts);
             for d in grasp::model::skeleton::Digit::FINGERS {
                 assert_eq!(
-                    touches(d.name()),
+                    touches(&d.to_string()),
                     e.vf2.contains(&d),
-                    "{file}: {} touches iff in VF2: {:?}",
-                    d.name(),
+                    "{file}: {d} touches iff in VF2: {:?}",
                     h.contacts
                 );
             }
@@ -87,9 +87,9 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
         .replace("task: Goal(\"lift_heavy_box\")", "task: Attributes((precision: High))");
     let (_, report) = run(&common::load_text(&text));
     let h = hand(&report, "right");
-    assert_eq!(h.outcome, "no_rule", "{}", h.reason);
+    assert_eq!(h.outcome, Outcome::Failed(FailureKind::NoRule), "{}", h.reason);
     assert!((h.mass_kg - 700.0 * 0.125).abs() < 0.01, "{}", h.mass_kg);
-    assert_eq!((h.force.as_str(), h.precision.as_str()), ("High", "High"));
+    assert_eq!((h.force, h.precision), (Some(Level::High), Some(Level::High)));
     assert_eq!(h.assumptions.len(), 2, "{:?}", h.assumptions);
     let kb = KnowledgeBase::default_base();
     for r in &kb.rules {

@@ -2,7 +2,7 @@
 //! default parabola; the wrist passes through each and the sequence records them.
 
 mod common;
-use common::{hand, load, load_text, scene_path, sequence};
+use common::{Outcome, hand, load, load_text, scene_path, sequence};
 use glam::Vec3;
 use grasp::ecs::components::{GlobalPose, SimClock, Skeleton};
 use grasp::ecs::simulation::Simulation;
@@ -52,7 +52,7 @@ fn the_wrist_passes_within_a_millimetre_of_each_control_point() {
         }
         let report = sim.report();
         let h = hand(&report, "right");
-        assert_eq!(h.outcome, "grasped", "{name}: {}", h.reason);
+        assert_eq!(h.outcome, Outcome::Grasped, "{name}: {}", h.reason);
         let miss = h.path_miss_m.expect("an edited path reports its miss");
         assert!(miss <= 0.001, "{name}: reported miss {miss} m");
         assert_eq!(

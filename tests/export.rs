@@ -116,9 +116,9 @@ fn engine_tips(sim: &Simulation) -> Vec<(String, String, Vec3)> {
             let chain = &skel.model.digits[d.row()];
             let distal = sim.world.get::<GlobalPose>(skel.joints[chain.joints[2]]).unwrap().0;
             let tip = if moved.len() > 1 {
-                format!("{hand}_{}_tip", d.name())
+                format!("{hand}_{d}_tip")
             } else {
-                format!("{}_tip", d.name())
+                format!("{d}_tip")
             };
             out.push((hand.clone(), tip, distal.transform_point(chain.tip)));
         }
@@ -305,7 +305,7 @@ fn the_bvh_parses_back_with_the_same_joints_frames_and_end_pose() {
             assert!(
                 d < 1e-4,
                 "{file}: the {} tip {want} is {d} m from every End Site",
-                c.digit.name()
+                c.digit
             );
         }
         // The root carries the shoulder position.

@@ -3,8 +3,12 @@
 
 mod common;
 use common::*;
+use grasp::geometry::shapes::PairId;
 use grasp::io::report::HandReport;
+use grasp::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture, VfMember};
 use grasp::model::anthropometry::DIP_PER_PIP;
+use grasp::model::skeleton::Digit;
+use grasp::motion::wrap::StopCause;
 
 /// Whether a segment whose name starts with `prefix` is within 1 mm of the object.
 fn touching(h: &HandReport, prefix: &str) -> bool {
@@ -21,14 +25,14 @@ fn touching_fingers(h: &HandReport) -> usize {
         .count()
 }
 
-fn assert_power_grasp(h: &HandReport, thumb: &str, grasp: &str) {
-    assert_eq!(h.outcome, "grasped", "{}", h.reason);
-    assert_eq!(h.opposition, "palm");
-    assert_eq!(h.thumb, thumb);
-    assert_eq!(h.grasp, grasp);
-    assert_eq!(h.vf2, ["index", "middle", "ring", "little"]);
+fn assert_power_grasp(h: &HandReport, thumb: ThumbPosture, grasp: GraspKind) {
+    assert_eq!(h.outcome, Outcome::Grasped, "{}", h.reason);
+    assert_eq!(h.opposition, Some(Opposition::Palm));
+    assert_eq!(h.thumb, Some(thumb));
+    assert_eq!(h.grasp, Some(grasp));
+    assert_eq!(h.vf2, Digit::FINGERS.map(VfMember::Digit));
     assert!(
-        touching(h, "thumb_distal") || thumb == "abducted" && touching(h, "thumb_"),
+        touching(h, "thumb_distal") || thumb == ThumbPosture::Abducted && touching(h, "thumb_"),
         "thumb touches: {:?}",
         h.contacts
     );
@@ -53,13 +57,13 @@ fn lift_steel_cylinder_coal_hammer_grip() {
     let h = hand(&report, "right");
     assert_eq!(h.rule, "cylinder_precision_small_dimensions_large_palm");
     // The lifting rule prefers a side face: the palm meets the bar's round side.
-    assert_eq!(h.face_preference, "side");
+    assert_eq!(h.face_preference, Some(FacePreference::Side));
     assert!(
-        h.preferred_face && h.opposition_pair.starts_with("radial"),
-        "{}",
+        h.preferred_face && matches!(h.opposition_pair, Some(PairId::RadialFacing | PairId::RadialAcross)),
+        "{:?}",
         h.opposition_pair
     );
-    assert_power_grasp(h, "abducted", "power_thumb_abducted");
+    assert_power_grasp(h, ThumbPosture::Abducted, GraspKind::PowerThumbAbducted);
     // The abducted thumb wraps: its distal segment touches the bar.
     assert!(
         h.contacts.iter().any(|c| c.segment == "thumb_distal"),
@@ -72,7 +76,7 @@ fn lift_steel_cylinder_coal_hammer_grip() {
     let model = &seq.skeleton;
     let mut checked = 0;
     for d in &h.digits {
-        if d.digit == "thumb" || !d.coupling_kept {
+        if d.digit == Digit::Thumb || !d.coupling_kept {
             continue;
         }
         let pip = last.angles[model.dof_index(&format!("{}_pip_flex", d.digit)).unwrap()];
@@ -93,17 +97,17 @@ fn steered_task_uses_the_adducted_thumb() {
     let (_, report) = run(&scene);
     let h = hand(&report, "right");
     assert_eq!(h.rule, "steered_power_grip_thumb_adducted");
-    assert_power_grasp(h, "adducted", "power_thumb_adducted");
+    assert_power_grasp(h, ThumbPosture::Adducted, GraspKind::PowerThumbAdducted);
     // Adducted: MCP and IP stay fully extended, only the CMC flexed.
-    let thumb = h.digits.iter().find(|d| d.digit == "thumb").unwrap();
-    assert_eq!(thumb.stopped_by.as_deref(), Some("object"));
+    let thumb = h.digits.iter().find(|d| d.digit == Digit::Thumb).unwrap();
+    assert_eq!(thumb.stopped_by, Some(StopCause::Object));
 }
 
 #[test]
 fn adducted_thumb_keeps_mcp_and_ip_extended() {
     let scene = steel_cylinder_with_task("task: Attributes((force: Medium, precision: Medium))");
     let (sim, report) = run(&scene);
-    assert_eq!(hand(&report, "right").thumb, "adducted");
+    assert_eq!(hand(&report, "right").thumb, Some(ThumbPosture::Adducted));
     let seq = sequence(&sim, "right");
     let last = seq.keyframes.last().unwrap();
     for dof in ["thumb_mcp_flex", "thumb_ip_flex"] {
@@ -116,8 +120,8 @@ fn adducted_thumb_keeps_mcp_and_ip_extended() {
 fn heavy_box_power_grasp() {
     let (_, report) = run(&load("lift_heavy_box.ron"));
     let h = hand(&report, "right");
-    assert_eq!(h.outcome, "grasped", "{}", h.reason);
-    assert_eq!(h.opposition, "palm");
+    assert_eq!(h.outcome, Outcome::Grasped, "{}", h.reason);
+    assert_eq!(h.opposition, Some(Opposition::Palm));
     assert!(h.max_penetration_m <= 0.0005, "{}", h.max_penetration_m);
     assert!(h.min_table_clearance_m >= -0.0005);
     assert_eq!(h.joint_limit_violations, 0);

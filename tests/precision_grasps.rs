@@ -4,11 +4,13 @@
 
 mod common;
 use bevy_ecs::system::RunSystemOnce;
-use common::{hand, load, load_text, run, scene_path, sequence};
-use grasp::ecs::components::{GraspPlan, Skeleton, VfMember, VfRole, VirtualFinger};
+use common::{FailureKind, Outcome, hand, load, load_text, run, scene_path, sequence};
+use grasp::ecs::components::{GraspPlan, Skeleton, VfRole, VirtualFinger};
 use grasp::ecs::simulation::Simulation;
 use grasp::io::report::HandReport;
+use grasp::knowledge::{GraspKind, Level, Opposition, ThumbPosture, VfMember};
 use grasp::model::skeleton::{Digit, SkeletonModel};
+use grasp::motion::wrap::StopCause;
 
 /// Within this of the object a segment touches it, metres.
 const TOUCH_M: f32 = 0.001;
@@ -23,17 +25,17 @@ fn digit_touches(h: &HandReport, digit: &str) -> bool {
 /// fingers touch within 1 mm; the palm and the other fingers do not;
 /// penetration at most 0.5 mm; pinch alignment within 5 degrees; no joint
 /// outside its limits at any keyframe.
-fn assert_pad_grasp(sim: &Simulation, h: &HandReport, vf2: &[&str]) {
-    assert_eq!(h.outcome, "grasped", "{}: {}", h.name, h.reason);
-    assert_eq!(h.opposition, "pad");
-    assert_eq!(h.grasp, "precision");
-    assert_eq!(h.thumb, "abducted");
-    assert_eq!(h.vf1, ["thumb"]);
-    assert_eq!(h.vf2, vf2);
+fn assert_pad_grasp(sim: &Simulation, h: &HandReport, vf2: &[Digit]) {
+    assert_eq!(h.outcome, Outcome::Grasped, "{}: {}", h.name, h.reason);
+    assert_eq!(h.opposition, Some(Opposition::Pad));
+    assert_eq!(h.grasp, Some(GraspKind::Precision));
+    assert_eq!(h.thumb, Some(ThumbPosture::Abducted));
+    assert_eq!(h.vf1, [VfMember::Digit(Digit::Thumb)]);
+    assert_eq!(h.vf2, vf2.iter().map(|&d| VfMember::Digit(d)).collect::<Vec<_>>());
     assert!(digit_touches(h, "thumb"), "thumb touches: {:?}", h.contacts);
-    for d in ["index", "middle", "ring", "little"] {
+    for d in Digit::FINGERS {
         assert_eq!(
-            digit_touches(h, d),
+            digit_touches(h, &d.to_string()),
             vf2.contains(&d),
             "{d} touches iff in VF2 {vf2:?}: {:?}",
             h.contacts
@@ -76,10 +78,10 @@ fn moving_a_glass_pinches_it_with_thumb_index_and_middle() {
     let h = hand(&report, "right");
     assert_eq!(h.rule, "cylinder_precision_large_pad");
     assert_eq!(h.posture, "prismatic_3");
-    assert_pad_grasp(&sim, h, &["index", "middle"]);
+    assert_pad_grasp(&sim, h, &[Digit::Index, Digit::Middle]);
     // Each closing digit stopped on the object.
     for d in &h.digits {
-        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{}", d.digit);
+        assert_eq!(d.stopped_by, Some(StopCause::Object), "{}", d.digit);
     }
 }
 
@@ -169,20 +171,20 @@ fn the_task_not_the_glass_decides_power_or_precision() {
     let (_, b) = run(&moving);
     let (a, b) = (hand(&a, "right"), hand(&b, "right"));
     assert_eq!(
-        (a.outcome.as_str(), a.opposition.as_str()),
-        ("grasped", "palm"),
+        (a.outcome, a.opposition),
+        (Outcome::Grasped, Some(Opposition::Palm)),
         "{}",
         a.reason
     );
-    assert_eq!(a.grasp, "power_thumb_abducted");
+    assert_eq!(a.grasp, Some(GraspKind::PowerThumbAbducted));
     assert!(
         a.contacts.iter().any(|c| c.segment == "palm"),
         "the palm holds the glass"
     );
     assert!(a.max_penetration_m <= 0.0005 && a.min_table_clearance_m >= 0.0);
     assert_eq!(
-        (b.outcome.as_str(), b.opposition.as_str()),
-        ("grasped", "pad"),
+        (b.outcome, b.opposition),
+        (Outcome::Grasped, Some(Opposition::Pad)),
         "{}",
         b.reason
     );
@@ -201,8 +203,8 @@ fn missing_mass_and_task_attributes_are_inferred_and_reported() {
     // 2500 kg/m^3 x pi r^2 h of the glass's outer volume.
     let expected = 2500.0 * std::f32::consts::PI * 0.021 * 0.021 * 0.10;
     assert!((h.mass_kg - expected).abs() < 1e-3, "{} vs {expected}", h.mass_kg);
-    assert_eq!(h.force, "Low", "0.35 kg is below the Medium threshold");
-    assert_eq!(h.precision, "High", "given");
+    assert_eq!(h.force, Some(Level::Low), "0.35 kg is below the Medium threshold");
+    assert_eq!(h.precision, Some(Level::High), "given");
     assert_eq!(h.assumptions.len(), 2, "{:?}", h.assumptions);
     assert!(h.assumptions[0].contains("glass 2500"), "{:?}", h.assumptions);
     assert!(
@@ -210,7 +212,7 @@ fn missing_mass_and_task_attributes_are_inferred_and_reported() {
         "{:?}",
         h.assumptions
     );
-    assert_eq!(h.opposition, "pad");
+    assert_eq!(h.opposition, Some(Opposition::Pad));
 }
 
 #[test]
@@ -224,7 +226,7 @@ fn a_left_hand_pinches_the_mirrored_glass_too() {
         .replace("start_m: (0.26, 0.25)", "start_m: (0.26, -0.25)");
     let (sim, report) = run(&load_text(&text));
     let h = hand(&report, "right");
-    assert_pad_grasp(&sim, h, &["index", "middle"]);
+    assert_pad_grasp(&sim, h, &[Digit::Index, Digit::Middle]);
 }
 
 #[test]
@@ -232,12 +234,15 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
     let scene = load("turn_key.ron");
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
-    assert_eq!(h.outcome, "grasped", "{}", h.reason);
+    assert_eq!(h.outcome, Outcome::Grasped, "{}", h.reason);
     assert_eq!(h.rule, "thin_flat_object_lateral_pinch");
-    assert_eq!((h.opposition.as_str(), h.grasp.as_str()), ("side", "lateral_pinch"));
-    assert_eq!(h.thumb, "adducted");
-    assert_eq!(h.vf1, ["thumb"]);
-    assert_eq!(h.vf2, ["index_side"]);
+    assert_eq!(
+        (h.opposition, h.grasp),
+        (Some(Opposition::Side), Some(GraspKind::LateralPinch))
+    );
+    assert_eq!(h.thumb, Some(ThumbPosture::Adducted));
+    assert_eq!(h.vf1, [VfMember::Digit(Digit::Thumb)]);
+    assert_eq!(h.vf2, [VfMember::DigitSide(Digit::Index)]);
     let touching = |seg: &str| h.contacts.iter().any(|c| c.segment == seg && c.distance_m <= TOUCH_M);
     assert!(
         touching("thumb_distal"),
@@ -283,21 +288,21 @@ fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
     let h = hand(&report, "right");
     assert_eq!(h.rule, "cylinder_precision_large_pad");
     assert_eq!(h.posture, "prismatic_4");
-    assert_pad_grasp(&sim, h, &["index", "middle", "ring"]);
+    assert_pad_grasp(&sim, h, &[Digit::Index, Digit::Middle, Digit::Ring]);
 }
 
 /// A pinch off the table: the fired rule and posture, the pad-grasp checks,
 /// only the distal segments of the thumb and the VF2 fingers touching, each
 /// stopped by the object, and no part of the hand below the table at any
 /// keyframe.
-fn assert_picked_off_the_table(file: &str, rule: &str, posture: &str, vf2: &[&str]) {
+fn assert_picked_off_the_table(file: &str, rule: &str, posture: &str, vf2: &[Digit]) {
     let scene = load(file);
     let (sim, report) = run(&scene);
     let h = hand(&report, "right");
     assert_eq!(h.rule, rule, "{file}");
     assert_eq!(h.posture, posture, "{file}");
     assert_pad_grasp(&sim, h, vf2);
-    let tips: Vec<String> = std::iter::once(&"thumb")
+    let tips: Vec<String> = std::iter::once(&Digit::Thumb)
         .chain(vf2)
         .map(|d| format!("{d}_distal"))
         .collect();
@@ -310,7 +315,7 @@ fn assert_picked_off_the_table(file: &str, rule: &str, posture: &str, vf2: &[&st
         h.min_table_clearance_m
     );
     for d in &h.digits {
-        assert_eq!(d.stopped_by.as_deref(), Some("object"), "{file}: {}", d.digit);
+        assert_eq!(d.stopped_by, Some(StopCause::Object), "{file}: {}", d.digit);
     }
 }
 
@@ -321,7 +326,7 @@ fn a_coin_is_picked_off_the_table_by_a_tip_pinch() {
         "pick_up_coin.ron",
         "small_thin_object_tip_pinch",
         "tip_pinch",
-        &["index"],
+        &[Digit::Index],
     );
 }
 
@@ -332,7 +337,7 @@ fn a_pencil_lying_on_the_table_is_picked_up_by_a_tip_pinch() {
         "pick_up_pencil.ron",
         "small_thin_object_tip_pinch",
         "tip_pinch",
-        &["index"],
+        &[Digit::Index],
     );
 }
 
@@ -343,7 +348,7 @@ fn a_small_cube_is_picked_off_the_table_by_a_tripod() {
         "pick_up_small_cube.ron",
         "cube_pad_by_quarters",
         "tripod",
-        &["index", "middle"],
+        &[Digit::Index, Digit::Middle],
     );
 }
 
@@ -356,8 +361,8 @@ fn a_glass_wider_than_the_pinch_can_open_fails_too_wide_and_says_why() {
         .replace("radius_m: 0.021", "radius_m: 0.05");
     let (_, report) = run(&load_text(&text));
     let h = hand(&report, "right");
-    assert_eq!(h.opposition, "pad");
-    assert_eq!(h.outcome, "too_wide", "{}", h.reason);
+    assert_eq!(h.opposition, Some(Opposition::Pad));
+    assert_eq!(h.outcome, Outcome::Failed(FailureKind::TooWide), "{}", h.reason);
     assert!(h.reason.contains("widest pinch"), "{}", h.reason);
     assert!(
         h.contacts.iter().all(|c| c.distance_m > TOUCH_M),

@@ -56,7 +56,7 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
             assert!(
                 shows(*tip, is_hand_colour) >= 1,
                 "{file}: {} tip {tip} is not on the hand",
-                d.name()
+                d
             );
         }
         let centre = scene.objects[0].pose.translation;

@@ -171,10 +171,10 @@ fn the_same_glass_is_power_to_drink_and_precision_to_move() {
         .unwrap()
     };
     let (a, b) = (run(drink), run(moving));
-    assert_eq!(a.decision.opposition.name(), "palm");
-    assert_eq!(a.decision.grasp.name(), "power_thumb_abducted");
-    assert_eq!(b.decision.opposition.name(), "pad");
-    assert_eq!(b.decision.grasp.name(), "precision");
+    assert_eq!(a.decision.opposition.to_string(), "palm");
+    assert_eq!(a.decision.grasp.to_string(), "power_thumb_abducted");
+    assert_eq!(b.decision.opposition.to_string(), "pad");
+    assert_eq!(b.decision.grasp.to_string(), "precision");
     // The precision rule outranks the power rule, so moving's trace is empty
     // and drinking's trace says why the precision rule did not fire.
     assert!(

@@ -7,6 +7,7 @@ use crate::io::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
 use crate::io::sequence::{Sample, Sequence};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts};
+use crate::model::skeleton::Digit;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -382,13 +383,13 @@ pub fn explain(scene: &Scene) -> String {
                 for t in &inf.trace {
                     out += &format!("  did not fire: {t}\n");
                 }
-                let vf2: Vec<&str> = inf.vf2.iter().map(|d| d.name()).collect();
+                let vf2: Vec<String> = inf.vf2.iter().map(Digit::to_string).collect();
                 out += &format!(
                     "  fired: {} -> {} opposition, {}, thumb {}, VF2 [{}], posture {}\n",
                     inf.rule,
-                    inf.decision.opposition.name(),
-                    inf.decision.grasp.name(),
-                    inf.decision.grasp.thumb().name(),
+                    inf.decision.opposition,
+                    inf.decision.grasp,
+                    inf.decision.grasp.thumb(),
                     vf2.join(", "),
                     inf.posture
                 );
@@ -397,11 +398,11 @@ pub fn explain(scene: &Scene) -> String {
                 }
                 if let Some(g) = h.goal.as_deref().and_then(|g| scene.knowledge.task(g)) {
                     let e = &g.expected;
-                    let vf2: Vec<&str> = e.vf2.iter().map(|d| d.name()).collect();
+                    let vf2: Vec<String> = e.vf2.iter().map(Digit::to_string).collect();
                     out += &format!(
                         "  expected: {} opposition, thumb {}, VF2 [{}], posture {} ({})\n",
-                        e.opposition.name(),
-                        e.thumb.name(),
+                        e.opposition,
+                        e.thumb,
                         vf2.join(", "),
                         e.posture,
                         g.source

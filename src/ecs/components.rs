@@ -1,12 +1,16 @@
 //! ECS components and resources: small plain data. Hands, joints, segments,
-//! objects and virtual fingers are entities; the logic lives in systems/.
+//! objects and virtual fingers are entities; the systems (in `systems/`)
+//! read and write them and call the plain functions of the layers below.
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis};
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::OpposablePair;
+use crate::io::report::FailureKind;
 use crate::io::sequence::Keyframe;
 use crate::knowledge::postures::PostureLibrary;
-use crate::knowledge::{FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery};
+use crate::knowledge::{
+    FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery, VfMember,
+};
 use crate::model::skeleton::{Digit, JointDef, SkeletonModel};
 use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::DigitWrap;
@@ -112,32 +116,6 @@ pub struct Task {
     pub goal: Option<String>,
 }
 
-/// Why a hand failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FailureKind {
-    NoRule,
-    Unreachable,
-    TooWide,
-    TooNarrow,
-    Blocked,
-    NotClosed,
-    NotHeld,
-}
-
-impl FailureKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            FailureKind::NoRule => "no_rule",
-            FailureKind::Unreachable => "unreachable",
-            FailureKind::TooWide => "too_wide",
-            FailureKind::TooNarrow => "too_narrow",
-            FailureKind::Blocked => "blocked",
-            FailureKind::NotClosed => "not_closed",
-            FailureKind::NotHeld => "not_held",
-        }
-    }
-}
-
 /// Where a hand is in the pipeline.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub enum Phase {
@@ -180,32 +158,6 @@ pub enum VfRole {
     /// opposition the thumb, which closes over the object against the
     /// task's force (MacKenzie & Iberall 1994).
     Vf3,
-}
-
-/// A hand surface that belongs to a virtual finger.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VfMember {
-    Palm,
-    /// A digit's pad (or, for palm opposition, its palmar surface).
-    Digit(Digit),
-    /// The radial side of a finger (side opposition).
-    DigitSide(Digit),
-}
-
-impl VfMember {
-    pub fn digit(self) -> Option<Digit> {
-        match self {
-            VfMember::Palm => None,
-            VfMember::Digit(d) | VfMember::DigitSide(d) => Some(d),
-        }
-    }
-    pub fn name(self) -> String {
-        match self {
-            VfMember::Palm => "palm".into(),
-            VfMember::Digit(d) => d.name().into(),
-            VfMember::DigitSide(d) => format!("{}_side", d.name()),
-        }
-    }
 }
 
 /// A virtual finger (Iberall): real fingers or the palm acting as one. A child of its hand.

@@ -5,9 +5,10 @@
 use crate::ecs::components::*;
 use crate::geometry::contact::{SeparatingAxis, approximate_distance, farther_than};
 use crate::geometry::pose::Pose;
-use crate::io::report::{ContactReport, DigitReport, HandReport, Report};
+use crate::io::report::{ContactReport, DigitReport, FailureKind, HandReport, Outcome, Report};
 use crate::io::scene::Scene;
 use crate::io::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
+use crate::knowledge::VfMember;
 use crate::model::hand::{build_skeleton, start_pose};
 use crate::plan::pinch::pinch_alignment_deg;
 
@@ -205,9 +206,11 @@ impl Simulation {
         let object = w.get::<GraspObject>(hand.object).expect("object");
         let opose = w.get::<GlobalPose>(hand.object).expect("object pose").0;
         let (outcome, reason) = match phase {
-            Phase::Holding => ("grasped".to_string(), String::new()),
-            Phase::Failed { kind, reason } => (kind.name().to_string(), reason.clone()),
-            other => (format!("{other:?}").to_lowercase(), String::new()),
+            Phase::Holding => (Outcome::Grasped, String::new()),
+            Phase::Failed { kind, reason } => (Outcome::Failed(*kind), reason.clone()),
+            Phase::Planning => (Outcome::Planning, String::new()),
+            Phase::Reaching => (Outcome::Reaching, String::new()),
+            Phase::Enclosing => (Outcome::Enclosing, String::new()),
         };
         let moved = !matches!(phase, Phase::Failed { .. }) || !rec.keyframes.is_empty();
         let contacts = if moved {
@@ -230,13 +233,13 @@ impl Simulation {
         } else {
             Vec::new()
         };
-        let members = |role: VfRole| -> Vec<String> {
+        let members = |role: VfRole| -> Vec<VfMember> {
             w.get::<Children>(e)
                 .into_iter()
                 .flat_map(|c| c.iter())
                 .filter_map(|c| w.get::<VirtualFinger>(c))
                 .filter(|v| v.role == role)
-                .flat_map(|v| v.members.iter().map(|m| m.name()))
+                .flat_map(|v| v.members.iter().copied())
                 .collect()
         };
         let pinch = plan.and_then(|p| p.pinch.as_ref()).map(|pinch| {
@@ -255,8 +258,8 @@ impl Simulation {
                 w.digits
                     .iter()
                     .map(|d| DigitReport {
-                        digit: d.digit.name().to_string(),
-                        stopped_by: d.stopped_by.map(|c| c.name().to_string()),
+                        digit: d.digit,
+                        stopped_by: d.stopped_by,
                         stiffened: d.stiffened,
                         coupling_kept: !d.coupling_broken,
                     })
@@ -270,13 +273,13 @@ impl Simulation {
             outcome,
             reason,
             goal: task.goal.clone().unwrap_or_default(),
-            force: inferred.map(|i| format!("{:?}", i.task.force)).unwrap_or_default(),
-            precision: inferred.map(|i| format!("{:?}", i.task.precision)).unwrap_or_default(),
+            force: inferred.map(|i| i.task.force),
+            precision: inferred.map(|i| i.task.precision),
             mass_kg: inferred.map_or(object.facts.mass_kg.unwrap_or(0.0), |i| i.mass_kg),
             assumptions: inferred.map(|i| i.assumptions.clone()).unwrap_or_default(),
-            opposition: choice.map(|c| c.opposition.name().to_string()).unwrap_or_default(),
-            grasp: choice.map(|c| c.grasp.name().to_string()).unwrap_or_default(),
-            thumb: choice.map(|c| c.grasp.thumb().name().to_string()).unwrap_or_default(),
+            opposition: choice.map(|c| c.opposition),
+            grasp: choice.map(|c| c.grasp),
+            thumb: choice.map(|c| c.grasp.thumb()),
             posture: choice.map(|c| c.posture.clone()).unwrap_or_default(),
             vf1: members(VfRole::Vf1),
             vf2: members(VfRole::Vf2),
@@ -284,8 +287,8 @@ impl Simulation {
             path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
             rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
             rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
-            opposition_pair: plan.map(|p| p.pair.id.to_string()).unwrap_or_default(),
-            face_preference: choice.map(|c| c.prefer_faces.name().to_string()).unwrap_or_default(),
+            opposition_pair: plan.map(|p| p.pair.id),
+            face_preference: choice.map(|c| c.prefer_faces),
             preferred_face: plan.is_some_and(|p| p.preferred_face),
             pinch_alignment_deg: pinch.map(|p| p.0),
             pinch_depth_m: pinch.map(|p| p.1),

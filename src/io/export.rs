@@ -344,7 +344,7 @@ pub fn to_glb(sequences: &[&Sequence]) -> Vec<u8> {
         }
         for chain in &m.digits {
             let n = b.node(
-                &name(&format!("{}_tip", chain.digit.name())),
+                &name(&format!("{}_tip", chain.digit)),
                 &Pose::from_translation(chain.tip),
                 None,
                 None,

@@ -1,12 +1,46 @@
 //! The run report: per hand, what was chosen, what touched, and what was
 //! measured (penetration, joint limits, IK residual). Written as RON and JSON.
 
+use crate::geometry::shapes::PairId;
+use crate::knowledge::{FacePreference, GraspKind, Level, Opposition, ThumbPosture, VfMember};
+use crate::model::skeleton::Digit;
+use crate::motion::wrap::StopCause;
+use crate::names::{as_name, as_name_or_empty, as_optional_name};
 use serde::{Deserialize, Serialize};
+
+/// Why a hand failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    NoRule,
+    Unreachable,
+    TooWide,
+    TooNarrow,
+    Blocked,
+    NotClosed,
+    NotHeld,
+}
+
+/// How a hand ended: `grasped`, or the failure's kind; or, in a report taken
+/// before the scene's end, the phase it is in (`planning`, `reaching`,
+/// `enclosing`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Grasped,
+    Planning,
+    Reaching,
+    Enclosing,
+    #[serde(untagged)]
+    Failed(FailureKind),
+}
+
+crate::names::display_by_serde_name!(FailureKind, Outcome);
 
 /// A segment's distance to the object at the end of the run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactReport {
-    /// e.g. "thumb_distal", "index_middle", "palm".
+    /// The skeleton's segment name, e.g. "thumb_distal", "index_middle", "palm".
     pub segment: String,
     /// Gap to the object surface, metres; negative when penetrating.
     pub distance_m: f32,
@@ -15,9 +49,12 @@ pub struct ContactReport {
 /// How one digit closed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DigitReport {
-    pub digit: String,
-    /// "object", "table" or "limit".
-    pub stopped_by: Option<String>,
+    #[serde(with = "as_name")]
+    pub digit: Digit,
+    /// What stopped its last moving joint: "object", "table", "limit", or
+    /// "nothing" for a lateral pinch's anvil that touches nothing.
+    #[serde(with = "as_optional_name")]
+    pub stopped_by: Option<StopCause>,
     pub stiffened: bool,
     /// False when the DIP moved alone after the middle phalanx touched.
     pub coupling_kept: bool,
@@ -27,41 +64,49 @@ pub struct DigitReport {
 pub struct HandReport {
     pub name: String,
     pub object: String,
-    /// "grasped" or a failure: "unreachable", "too_wide", "no_rule", "not_closed".
-    pub outcome: String,
+    /// "grasped" or a failure: "unreachable", "too_wide", "no_rule", "not_closed", ...
+    #[serde(with = "as_name")]
+    pub outcome: Outcome,
     pub reason: String,
     /// Task goal name, when the task was named.
     pub goal: String,
     /// Task force and precision after inference ("Low", "Medium", "High").
-    pub force: String,
-    pub precision: String,
+    #[serde(with = "as_name_or_empty")]
+    pub force: Option<Level>,
+    #[serde(with = "as_name_or_empty")]
+    pub precision: Option<Level>,
     /// Object mass the rules used (given or inferred), kg.
     pub mass_kg: f32,
     /// What the rules assumed for missing attributes.
     pub assumptions: Vec<String>,
-    /// "palm", "pad", "side" (empty when no rule fired).
-    pub opposition: String,
+    /// "palm", "pad", "side" (empty when no rule fired, as the next two).
+    #[serde(with = "as_name_or_empty")]
+    pub opposition: Option<Opposition>,
     /// "power_thumb_abducted", "power_thumb_adducted", "precision", "lateral_pinch".
-    pub grasp: String,
+    #[serde(with = "as_name_or_empty")]
+    pub grasp: Option<GraspKind>,
     /// "abducted" or "adducted".
-    pub thumb: String,
+    #[serde(with = "as_name_or_empty")]
+    pub thumb: Option<ThumbPosture>,
     /// Library posture the hand shaped toward.
     pub posture: String,
     /// Members of the virtual fingers: "palm", "thumb", "index", "index_side", ...
-    pub vf1: Vec<String>,
-    pub vf2: Vec<String>,
+    pub vf1: Vec<VfMember>,
+    pub vf2: Vec<VfMember>,
     /// The thumb in palm opposition; empty for pad and side.
-    pub vf3: Vec<String>,
+    pub vf3: Vec<VfMember>,
     /// For an edited reach path: the farthest any control point was from the
     /// wrist's closest pass, metres (None for the default parabola).
     pub path_miss_m: Option<f32>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub rule_trace: Vec<String>,
-    /// The opposable pair used, e.g. "radial_facing".
-    pub opposition_pair: String,
+    /// The opposable pair used, e.g. "radial_facing" (empty without a plan).
+    #[serde(with = "as_name_or_empty")]
+    pub opposition_pair: Option<PairId>,
     /// Faces the fired rule prefers: "any", "side" or "top".
-    pub face_preference: String,
+    #[serde(with = "as_name_or_empty")]
+    pub face_preference: Option<FacePreference>,
     /// Whether the palm's face is of the preferred kind.
     pub preferred_face: bool,
     /// Pad and side grasps: angle between the final pinch line and the opposition vector, degrees.
@@ -111,8 +156,8 @@ impl Report {
             "hand", "object", "grasp", "contacts", "max_pen_mm"
         );
         for h in &self.hands {
-            let grasp = if h.outcome == "grasped" {
-                h.grasp.clone()
+            let grasp = if h.outcome == Outcome::Grasped {
+                h.grasp.map(|g| g.to_string()).unwrap_or_default()
             } else {
                 format!("FAILED {}", h.outcome)
             };

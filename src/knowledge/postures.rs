@@ -59,7 +59,9 @@ struct PostureFile {
     postures: BTreeMap<String, PostureSpec>,
 }
 
-/// A validated posture: angles in radians by DOF name.
+/// A validated posture: angles in radians by state index. The names of the
+/// file are resolved once, at load: every skeleton `build_skeleton` makes
+/// has the same state layout, whatever its size or side.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Posture {
     pub name: String,
@@ -68,10 +70,10 @@ pub struct Posture {
     pub opposition: Opposition,
     pub vf2: Vec<Digit>,
     pub contact: PadContact,
-    /// (DOF name, radians), in name order.
-    pub angles: Vec<(String, f32)>,
-    /// Start of the pinch path: (DOF name, radians).
-    pub open: Vec<(String, f32)>,
+    /// (state index, radians), in the order of the DOFs' names.
+    pub angles: Vec<(usize, f32)>,
+    /// Start of the pinch path: (state index, radians), as `angles`.
+    pub open: Vec<(usize, f32)>,
 }
 
 impl Posture {
@@ -87,12 +89,10 @@ impl Posture {
     }
 }
 
-fn with_angles(model: &SkeletonModel, base: &[f32], angles: &[(String, f32)]) -> Vec<f32> {
+fn with_angles(model: &SkeletonModel, base: &[f32], angles: &[(usize, f32)]) -> Vec<f32> {
     let mut q = base.to_vec();
-    for (name, a) in angles {
-        if let Some(i) = model.dof_index(name) {
-            q[i] = model.dof(i).clamp(*a);
-        }
+    for &(i, a) in angles {
+        q[i] = model.dof(i).clamp(a);
     }
     q
 }
@@ -134,7 +134,7 @@ impl PostureLibrary {
                     "Tip needs opposition Pad (the fingertips oppose the thumb tip)",
                 ));
             }
-            let check = |map: &BTreeMap<String, f32>, key: &str| -> Result<Vec<(String, f32)>, GraspError> {
+            let check = |map: &BTreeMap<String, f32>, key: &str| -> Result<Vec<(usize, f32)>, GraspError> {
                 let mut angles = Vec::with_capacity(map.len());
                 for (dof_name, &deg) in map {
                     let f = field(&format!("{key}.{dof_name}"));
@@ -157,7 +157,7 @@ impl PostureLibrary {
                             format!("{deg} degrees is outside the joint's limits [{lo:.0}, {hi:.0}] degrees"),
                         ));
                     }
-                    angles.push((dof_name.clone(), deg.to_radians()));
+                    angles.push((i, deg.to_radians()));
                 }
                 Ok(angles)
             };

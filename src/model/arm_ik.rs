@@ -3,7 +3,7 @@
 //! (thesis section 5.3.2). A plain solver struct; it never sees the World.
 
 use crate::geometry::pose::{Pose, rotation_angle_between};
-use crate::model::skeleton::SkeletonModel;
+use crate::model::skeleton::{ArmDof, SkeletonModel};
 use glam::{Quat, Vec3};
 use thiserror::Error;
 
@@ -95,25 +95,32 @@ impl Default for ArmIk {
     }
 }
 
-/// Arm postures (degrees by DOF name, others 0) the IK restarts from when the
-/// warm start does not converge: other branches of the arm's solutions.
-pub const RESTARTS_DEG: [&[(&str, f32)]; 4] = [
-    &[("shoulder_pitch", -35.0), ("elbow_flex", 70.0), ("shoulder_yaw", 10.0)],
+/// An arm posture as a few DOF angles, degrees; the other arm DOFs 0.
+pub type ArmPostureDeg = [(ArmDof, f32)];
+
+/// Arm postures the IK restarts from when the warm start does not converge:
+/// other branches of the arm's solutions.
+pub const RESTARTS_DEG: [&ArmPostureDeg; 4] = [
     &[
-        ("shoulder_pitch", -35.0),
-        ("elbow_flex", 70.0),
-        ("forearm_supination", 90.0),
+        (ArmDof::ShoulderPitch, -35.0),
+        (ArmDof::ElbowFlex, 70.0),
+        (ArmDof::ShoulderYaw, 10.0),
     ],
     &[
-        ("shoulder_pitch", -20.0),
-        ("elbow_flex", 100.0),
-        ("shoulder_roll", 40.0),
+        (ArmDof::ShoulderPitch, -35.0),
+        (ArmDof::ElbowFlex, 70.0),
+        (ArmDof::ForearmSupination, 90.0),
     ],
     &[
-        ("shoulder_pitch", -50.0),
-        ("elbow_flex", 45.0),
-        ("forearm_supination", 45.0),
-        ("shoulder_yaw", 30.0),
+        (ArmDof::ShoulderPitch, -20.0),
+        (ArmDof::ElbowFlex, 100.0),
+        (ArmDof::ShoulderRoll, 40.0),
+    ],
+    &[
+        (ArmDof::ShoulderPitch, -50.0),
+        (ArmDof::ElbowFlex, 45.0),
+        (ArmDof::ForearmSupination, 45.0),
+        (ArmDof::ShoulderYaw, 30.0),
     ],
 ];
 
@@ -156,7 +163,7 @@ impl ArmIk {
         base: &Pose,
         q: &mut [f32],
         target: &Pose,
-        restarts: &[&[(&str, f32)]],
+        restarts: &[&ArmPostureDeg],
     ) -> Result<IkResidual, IkError> {
         let n = model.arm_dofs().end;
         let mut warm = [0f32; MAX_ARM_DOFS];
@@ -174,10 +181,8 @@ impl ArmIk {
         let mut best: Option<(f32, [f32; MAX_ARM_DOFS], IkResidual)> = None;
         for restart in restarts {
             q[..n].fill(0.0);
-            for (name, deg) in restart.iter() {
-                if let Some(i) = model.dof_index(name) {
-                    q[i] = deg.to_radians();
-                }
+            for &(dof, deg) in restart.iter() {
+                q[model.arm_dof(dof)] = deg.to_radians();
             }
             for (i, a) in q[..n].iter_mut().enumerate() {
                 *a = model.dof(i).clamp(*a);
@@ -426,7 +431,7 @@ mod tests {
                 q[m.dof_index("shoulder_pitch").unwrap()] = -0.5;
                 // The first three from the one start posture; the last, far
                 // round (yaw 50, supination 120), needs the restart branches.
-                let restarts: &[&[(&str, f32)]] = if k < 3 { &[] } else { &RESTARTS_DEG };
+                let restarts: &[&ArmPostureDeg] = if k < 3 { &[] } else { &RESTARTS_DEG };
                 let res = solver
                     .solve_with_restarts(&m, &base, &mut q, &target, restarts)
                     .unwrap_or_else(|e| panic!("{side:?} {p:?}: {e:?}"));

@@ -222,7 +222,7 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
     for digit in Digit::ALL {
         let row = digit.row();
         let lens = anth::SEGMENT_LENGTH_HL[row].map(|f| f * hl);
-        let n = digit.name();
+        let n = digit;
         let (names, dofs, base_y, rest): ([&str; 3], [Vec<Dof>; 3], f32, Quat) = if digit == Digit::Thumb {
             let rest = Quat::from_rotation_y(THUMB_REST_RADIAL_DEG.to_radians());
             // Palmar abduction turns about the palm's distal axis (-x for a right

@@ -15,7 +15,8 @@ pub enum Side {
     Left,
 }
 
-/// The five digits, thumb first.
+/// The five digits, thumb first; named `thumb`, `index`, ... in files,
+/// reports and the skeleton's joint names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Digit {
@@ -30,19 +31,41 @@ impl Digit {
     pub const ALL: [Digit; 5] = [Digit::Thumb, Digit::Index, Digit::Middle, Digit::Ring, Digit::Little];
     pub const FINGERS: [Digit; 4] = [Digit::Index, Digit::Middle, Digit::Ring, Digit::Little];
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Digit::Thumb => "thumb",
-            Digit::Index => "index",
-            Digit::Middle => "middle",
-            Digit::Ring => "ring",
-            Digit::Little => "little",
-        }
-    }
-
     /// Row in the anthropometric tables.
     pub fn row(self) -> usize {
         self as usize
+    }
+}
+
+crate::names::display_by_serde_name!(Digit);
+
+/// The arm's DOFs, by what they do: the shoulder's pitch, yaw and roll (in
+/// that order), the elbow's flexion, the forearm's supination and the
+/// wrist's flexion and deviation. [`SkeletonModel::arm_dof`] gives each one's
+/// state index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ArmDof {
+    ShoulderPitch,
+    ShoulderYaw,
+    ShoulderRoll,
+    ElbowFlex,
+    ForearmSupination,
+    WristFlex,
+    WristDeviation,
+}
+
+impl ArmDof {
+    /// Which arm joint (shoulder 0, elbow 1, wrist 2) and which of its DOFs.
+    fn place(self) -> (usize, usize) {
+        match self {
+            ArmDof::ShoulderPitch => (0, 0),
+            ArmDof::ShoulderYaw => (0, 1),
+            ArmDof::ShoulderRoll => (0, 2),
+            ArmDof::ElbowFlex => (1, 0),
+            ArmDof::ForearmSupination => (2, 0),
+            ArmDof::WristFlex => (2, 1),
+            ArmDof::WristDeviation => (2, 2),
+        }
     }
 }
 
@@ -262,6 +285,25 @@ impl SkeletonModel {
             .flat_map(|j| j.dofs.iter().enumerate().map(|(k, d)| (j.first_dof + k, d)))
             .find(|(_, d)| d.name == name)
             .map(|(i, _)| i)
+    }
+
+    /// State index of an arm DOF.
+    pub fn arm_dof(&self, dof: ArmDof) -> usize {
+        let (joint, k) = dof.place();
+        self.joints[self.arm_joints[joint]].first_dof + k
+    }
+
+    /// State index of the flexion DOF of a digit's chain joint `k` (0 CMC or
+    /// MCP, 1 MCP or PIP, 2 IP or DIP): the joint's last DOF.
+    pub fn flexion_dof(&self, digit: Digit, k: usize) -> usize {
+        let j = &self.joints[self.digits[digit.row()].joints[k]];
+        j.first_dof + j.dofs.len() - 1
+    }
+
+    /// State index of the abduction DOF of a digit's chain joint `k`: the
+    /// first DOF of a joint with two (a finger's MCP, the thumb's CMC and MCP).
+    pub fn abduction_dof(&self, digit: Digit, k: usize) -> usize {
+        self.joints[self.digits[digit.row()].joints[k]].first_dof
     }
 
     /// The DOF at state index `i`.

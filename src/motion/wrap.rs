@@ -7,7 +7,7 @@ use crate::geometry::contact::{ContactShape, SeparatingAxis, approximate_distanc
 use crate::geometry::pose::Pose;
 use crate::model::anthropometry::DIP_PER_PIP;
 use crate::model::skeleton::{Digit, PackedSegment, SkeletonModel};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A contact is declared when a moving segment comes this close, metres.
 pub const CONTACT_GAP_M: f32 = 0.0005;
@@ -40,7 +40,7 @@ pub enum WrapMode {
 }
 
 /// What stopped a digit's last moving joint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopCause {
     Object,
@@ -50,16 +50,7 @@ pub enum StopCause {
     Nothing,
 }
 
-impl StopCause {
-    pub fn name(self) -> &'static str {
-        match self {
-            StopCause::Object => "object",
-            StopCause::Table => "table",
-            StopCause::Limit => "limit",
-            StopCause::Nothing => "nothing",
-        }
-    }
-}
+crate::names::display_by_serde_name!(StopCause);
 
 /// Progress of one digit.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -222,12 +213,6 @@ fn close_by(
     Some(digit_clearance(scene, w.digit, q, from))
 }
 
-/// State index of the flexion DOF of chain joint `k` (its last DOF).
-pub fn flex_dof(model: &SkeletonModel, digit: Digit, k: usize) -> usize {
-    let j = &model.joints[model.digits[digit.row()].joints[k]];
-    j.first_dof + j.dofs.len() - 1
-}
-
 /// World poses of segments `from..3` of a digit in state `q`, with their
 /// chain index and the gap between their bounding sphere and the object's (a
 /// lower bound on their distance to the object).
@@ -296,11 +281,11 @@ pub fn digit_clear_of(
 
 /// Sets the flexion of stage `k` to `angle`, moving a coupled DIP along.
 fn set_stage_angle(model: &SkeletonModel, w: &DigitWrap, q: &mut [f32], k: usize, angle: f32) {
-    let i = flex_dof(model, w.digit, k);
+    let i = model.flexion_dof(w.digit, k);
     let delta = angle - q[i];
     q[i] = angle;
     if w.mode == WrapMode::Finger && k == 1 && !w.coupling_broken {
-        let d = flex_dof(model, w.digit, 2);
+        let d = model.flexion_dof(w.digit, 2);
         q[d] = model.dof(d).clamp(q[d] + DIP_PER_PIP * delta);
     }
 }
@@ -347,7 +332,7 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
         on_contact(w, touched, cause);
         return;
     }
-    let i = flex_dof(m, w.digit, k);
+    let i = m.flexion_dof(w.digit, k);
     let dof = m.dof(i);
     let lo = q[i];
     if lo >= dof.max - 1e-6 {

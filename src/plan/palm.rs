@@ -9,7 +9,7 @@ use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
-use crate::plan::setting::{GraspSetting, PATH_THROUGH_OBJECT, ROTATION_COST_M_PER_RAD, SearchFailure};
+use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, Refusal, SearchFailure};
 use glam::{Mat3, Quat, Vec3};
 
 /// Least height of the preshaped hand above the table at a palm grasp, metres.
@@ -21,13 +21,13 @@ pub const PALM_GAP_M: f32 = 0.0002;
 /// open (thesis 4.2.2: the hand's spread), metres.
 pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
     let mut q = model.neutral_state();
-    for (a, dof) in q.iter_mut().zip(model.dofs()) {
-        if dof.name.ends_with("_mcp_abd") && !dof.name.starts_with("thumb") {
-            *a = dof.max;
-        } else if dof.name == "thumb_cmc_flex" {
-            *a = dof.min;
-        }
+    // The fingers spread as far as they go; the thumb extended radially.
+    for d in Digit::FINGERS {
+        let i = model.abduction_dof(d, 0);
+        q[i] = model.dof(i).max;
     }
+    let i = model.flexion_dof(Digit::Thumb, 0);
+    q[i] = model.dof(i).min;
     let mut poses = Vec::new();
     model.joint_poses(&Pose::IDENTITY, &q, &mut poses);
     let thumb = model.tip_position(Digit::Thumb, &poses);
@@ -154,7 +154,7 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 /// notes) are skipped.
 pub fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), &'static str>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
 ) -> Result<PalmGrasp, SearchFailure> {
     let m = input.setting.model;
     let spread = max_hand_spread(m);
@@ -225,7 +225,7 @@ pub fn search_palm_grasp(
         ) {
             Ok(()) => return Ok(*c),
             Err(why) => {
-                path_blocked += usize::from(why == PATH_THROUGH_OBJECT);
+                path_blocked += usize::from(why == Refusal::PathThroughObject);
                 notes.push(format!("{}: {why}", c.pair.id));
             }
         }
@@ -340,12 +340,8 @@ pub fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]
     posture
         .angles
         .iter()
-        .filter_map(|(name, a)| {
-            model
-                .dof_index(name)
-                .filter(|&i| moving(i))
-                .map(|i| (i, model.dof(i).clamp(*a)))
-        })
+        .filter(|&&(i, _)| moving(i))
+        .map(|&(i, a)| (i, model.dof(i).clamp(a)))
         .collect()
 }
 
@@ -357,7 +353,6 @@ mod tests {
     use crate::model::arm_ik::ArmIk;
     use crate::model::hand::typical_adult;
     use crate::model::skeleton::Side;
-    use crate::plan::setting::NO_ARM_POSTURE;
 
     /// A 5 x 16 x 5 cm box standing on the table in front of a right hand resting beside it.
     fn search(prefer: FacePreference) -> (PalmGrasp, Vec3) {
@@ -365,10 +360,7 @@ mod tests {
     }
 
     /// As `search`, with every candidate refused for `refuse` when given.
-    fn search_refusing(
-        prefer: FacePreference,
-        refuse: Option<&'static str>,
-    ) -> Result<(PalmGrasp, Vec3), SearchFailure> {
+    fn search_refusing(prefer: FacePreference, refuse: Option<Refusal>) -> Result<(PalmGrasp, Vec3), SearchFailure> {
         let model = typical_adult(Side::Right);
         let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
         let start = crate::model::hand::start_pose(&model, (0.28, 0.22), 0.0);
@@ -398,7 +390,7 @@ mod tests {
             None => ik
                 .solve(&model, &base, &mut q.clone(), t)
                 .map(|_| ())
-                .map_err(|_| NO_ARM_POSTURE),
+                .map_err(|_| Refusal::NoArmPosture),
         })?;
         Ok((g, start.translation - pose.translation))
     }
@@ -407,12 +399,14 @@ mod tests {
     /// the arm, one with no arm posture. Either way the notes say why.
     #[test]
     fn a_grasp_whose_every_path_enters_the_object_is_blocked() {
-        match search_refusing(FacePreference::Any, Some(PATH_THROUGH_OBJECT)) {
-            Err(SearchFailure::Blocked(why)) => assert!(why.contains(PATH_THROUGH_OBJECT), "{why}"),
+        let path = Refusal::PathThroughObject;
+        match search_refusing(FacePreference::Any, Some(path)) {
+            Err(SearchFailure::Blocked(why)) => assert!(why.contains(&path.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }
-        match search_refusing(FacePreference::Any, Some(NO_ARM_POSTURE)) {
-            Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(NO_ARM_POSTURE), "{why}"),
+        let arm = Refusal::NoArmPosture;
+        match search_refusing(FacePreference::Any, Some(arm)) {
+            Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(&arm.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }
     }

@@ -14,7 +14,7 @@ use crate::knowledge::Opposition;
 use crate::knowledge::postures::PadContact;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
-use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, SearchFailure};
+use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, Refusal, SearchFailure};
 use glam::{Quat, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
@@ -464,7 +464,7 @@ fn table_rolls(
 /// aligns its pinch line with the pair's opposition vector.
 pub fn search_pinch_grasp(
     input: &PinchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), &'static str>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
     let m = input.setting.model;
     let geom = PinchGeometry::new(m, input.vf1, input.vf2, input.site);
@@ -750,7 +750,7 @@ pub fn search_pinch_grasp(
         let approach = pinch_approach_distance(input, &wrist, &open_state);
         if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
             refused += 1;
-            path_blocked += usize::from(why == crate::plan::setting::PATH_THROUGH_OBJECT);
+            path_blocked += usize::from(why == Refusal::PathThroughObject);
             notes.push(format!("{}: {why}", c.pair.id));
             continue;
         }

@@ -54,10 +54,16 @@ pub fn hand_radius(m: &SkeletonModel) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Why a candidate the arm's IK cannot meet is skipped.
-pub const NO_ARM_POSTURE: &str = "no arm posture within joint limits";
-/// Why a candidate whose reach path enters the object is skipped.
-pub const PATH_THROUGH_OBJECT: &str = "the reach path takes the hand through the object";
+/// Why a search skipped a candidate it found otherwise graspable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    /// The arm's IK meets the wrist pose from no posture within the limits.
+    #[error("no arm posture within joint limits")]
+    NoArmPosture,
+    /// The reach path to it carries the hand through the object.
+    #[error("the reach path takes the hand through the object")]
+    PathThroughObject,
+}
 
 impl GraspSetting<'_> {
     /// Whether the hand stays out of the object along the reach `path`,

@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 
 use grasp::ecs::simulation::Simulation;
+#[allow(unused_imports)]
+pub use grasp::io::report::{FailureKind, Outcome};
 use grasp::io::report::{HandReport, Report};
 use grasp::io::scene::Scene;
 use grasp::io::sequence::Sequence;
