@@ -146,7 +146,7 @@ fn editing_a_virtual_finger_changes_what_the_hand_closes() {
     let thumb_shapes = |plan: &GraspPlan| {
         plan.preshape
             .iter()
-            .any(|&(i, _)| model.digit_of_dof(i) == Some(Digit::Thumb))
+            .any(|p| model.digit_of_dof(p.index) == Some(Digit::Thumb))
     };
     assert!(thumb_shapes(&plan));
     let (plan, _) = plan_after_editing_vfs("lift_steel_cylinder.ron", |vf| {

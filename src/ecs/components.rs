@@ -4,17 +4,15 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis};
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::OpposablePair;
 use crate::io::report::FailureKind;
 use crate::io::sequence::Keyframe;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{
     FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery, VfMember,
 };
-use crate::model::skeleton::{Digit, JointDef, SkeletonModel};
-use crate::motion::trajectory::Trajectory;
+use crate::model::skeleton::{JointDef, SkeletonModel};
 use crate::motion::wrap::DigitWrap;
-use crate::plan::pinch::PinchGeometry;
+pub use crate::plan::{GraspPlan, PinchPlan};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use std::sync::Arc;
@@ -166,41 +164,6 @@ pub struct VirtualFinger {
     pub hand: Entity,
     pub role: VfRole,
     pub members: Vec<VfMember>,
-}
-
-/// The planned grasp (set by SearchOpposition).
-#[derive(Component, Clone, Debug)]
-pub struct GraspPlan {
-    pub pair: OpposablePair,
-    /// Outward normal of the surface the palm meets, world.
-    pub face_normal: Vec3,
-    /// Whether that face is of the kind the task prefers.
-    pub preferred_face: bool,
-    /// Wrist pose at the grasp, world.
-    pub target: Pose,
-    pub trajectory: Trajectory,
-    /// Preshape goal angles by state index (radians), reached in steps while reaching.
-    pub preshape: Vec<(usize, f32)>,
-    /// Digits that close on the object (thumb and VF2).
-    pub closing: Vec<Digit>,
-    /// Pad and side grasps: the pinch (None for palm opposition).
-    pub pinch: Option<PinchPlan>,
-}
-
-/// The precision algorithm's plan (thesis 4.2.3).
-#[derive(Clone, Debug)]
-pub struct PinchPlan {
-    pub geometry: PinchGeometry,
-    /// Opposition vector's unit direction, VF1 toward VF2, world.
-    pub axis: Vec3,
-    /// Fraction of the posture path whose pinch length is the object's width.
-    pub s_contact: f32,
-    /// Fraction shaped to while reaching (the hand opens wider than the object).
-    pub s_open: f32,
-    /// Pinch line midpoint's depth below the palm at contact, metres.
-    pub depth_m: f32,
-    /// Full state of the library posture: the closing digits move toward it.
-    pub posture_state: Vec<f32>,
 }
 
 /// Desired wrist pose this tick (set by FollowTrajectory, met by SolveIk).

@@ -2,7 +2,10 @@
 //! toward its share of the planned shape in fixed steps. The rule is written
 //! once here; the Preshape system and planning's reach-path check both use it.
 
+use crate::geometry::contact::SeparatingAxis;
+use crate::model::skeleton::Digit;
 use crate::motion::trajectory::Trajectory;
+use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_clearance};
 
 /// Size of one preshaping step, radians (thesis 4.2.4: 0.1 rad): Preshape
 /// moves a digit DOF by this much a tick toward its share of the shape.
@@ -25,4 +28,99 @@ pub fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
 pub fn preshape_step(at: f32, due: f32) -> Option<f32> {
     let behind = due - at;
     (behind.abs() >= PRESHAPE_STEP_RAD - 1e-6).then(|| at + PRESHAPE_STEP_RAD.copysign(behind))
+}
+
+/// Least gap kept between the object and the parts of the hand that are not
+/// to touch it (the palm in a pinch, the digits outside the virtual
+/// fingers), metres: at the grasp pose when planning, and by every
+/// preshaping step.
+pub const NON_CONTACT_CLEARANCE_M: f32 = 0.002;
+
+/// One DOF's part of a planned shape: it moves from `from` (its angle when
+/// the reach starts) to `goal`, radians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreshapeDof {
+    /// State index.
+    pub index: usize,
+    pub from: f32,
+    pub goal: f32,
+}
+
+impl PreshapeDof {
+    /// The angle due when `progress` (0 to 1, [`preshape_progress`]) of the
+    /// shape is due, radians.
+    pub fn due(&self, progress: f32) -> f32 {
+        self.from + (self.goal - self.from) * progress
+    }
+}
+
+/// One tick of preshaping a hand in state `q` at `scene`'s wrist: each DOF
+/// of `preshape` takes one [`preshape_step`] toward its angle due at
+/// `progress`, within its limits; a step that brings its digit nearer the
+/// object or the table than the digit's berth ([`CONTACT_GAP_M`] for the
+/// `closing` digits, [`NON_CONTACT_CLEARANCE_M`] for the others) is refused,
+/// unless it backs away. Once the whole shape is due (`progress` 1) each
+/// digit takes its goal at once, or keeps its angles when the goal would
+/// bring it nearer than its berth.
+pub fn preshape_tick(scene: &WrapScene, q: &mut Vec<f32>, preshape: &[PreshapeDof], progress: f32, closing: &[Digit]) {
+    let model = scene.model;
+    // Each digit segment's separating axis, carried between this tick's queries.
+    let mut axes = [[SeparatingAxis::default(); 3]; Digit::ALL.len()];
+    let berth = |d| {
+        if closing.contains(&d) {
+            CONTACT_GAP_M
+        } else {
+            NON_CONTACT_CLEARANCE_M
+        }
+    };
+    if progress >= 1.0 {
+        // The last step puts each digit in its planned shape at once (the
+        // planner checked that shape), so the order of its joints' steps
+        // cannot leave one of them behind.
+        for d in Digit::ALL {
+            let goals = || {
+                preshape
+                    .iter()
+                    .filter(move |p| model.digit_of_dof(p.index) == Some(d))
+                    .map(|p| (p.index, model.dof(p.index).clamp(p.goal)))
+            };
+            // Digits already in shape (every tick of a lateral pinch's approach) cost nothing.
+            if goals().all(|(i, goal)| q[i] == goal) {
+                continue;
+            }
+            let before = q.clone();
+            for (i, goal) in goals() {
+                q[i] = goal;
+            }
+            if !digit_clear_of(scene, d, q, 0, berth(d), &mut axes[d.row()])
+                && digit_clearance(scene, d, q, 0).0 < digit_clearance(scene, d, &before, 0).0
+            {
+                *q = before;
+            }
+        }
+        for p in preshape.iter().filter(|p| model.digit_of_dof(p.index).is_none()) {
+            q[p.index] = model.dof(p.index).clamp(p.goal);
+        }
+        return;
+    }
+    for p in preshape {
+        let i = p.index;
+        let Some(stepped) = preshape_step(q[i], p.due(progress)) else {
+            continue;
+        };
+        let old = q[i];
+        q[i] = model.dof(i).clamp(stepped);
+        let Some(d) = model.digit_of_dof(i) else {
+            continue;
+        };
+        if !digit_clear_of(scene, d, q, 0, berth(d), &mut axes[d.row()]) {
+            // Too close: keep the step only if it backs away.
+            let after = digit_clearance(scene, d, q, 0).0;
+            let new = q[i];
+            q[i] = old;
+            if after >= digit_clearance(scene, d, q, 0).0 {
+                q[i] = new;
+            }
+        }
+    }
 }

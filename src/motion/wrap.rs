@@ -355,6 +355,58 @@ pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32)
     }
 }
 
+/// Largest closing step of a digit's moving joint in one tick, radians (the
+/// thesis's 0.1 rad increments).
+pub const MAX_CLOSE_STEP_RAD: f32 = 0.1;
+
+/// The closing step of one tick of `dt` seconds at `close_speed` radians per
+/// second, at most [`MAX_CLOSE_STEP_RAD`].
+pub fn close_step(close_speed: f32, dt: f32) -> f32 {
+    (close_speed * dt).min(MAX_CLOSE_STEP_RAD)
+}
+
+/// One tick of closing: each digit of `wraps` takes its step of at most
+/// `step` radians ([`wrap_tick`]), in order. WrapContact runs this each tick.
+pub fn close_tick(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], step: f32) {
+    for w in wraps.iter_mut() {
+        wrap_tick(scene, q, w, step);
+    }
+}
+
+/// Closes the digits as WrapContact does, tick after tick, until every one
+/// has stopped or `max_ticks` have run (planning's dry run of a grasp).
+pub fn close_until_stopped(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], step: f32, max_ticks: usize) {
+    for _ in 0..max_ticks {
+        if wraps.iter().all(DigitWrap::done) {
+            break;
+        }
+        close_tick(scene, q, wraps, step);
+    }
+}
+
+/// Whether the stopped digits `wraps` hold the object in opposition: a VF2
+/// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
+/// too. Else, in words, what each digit stopped on.
+pub fn opposition_held(wraps: &[DigitWrap], thumb_opposes: bool) -> Result<(), String> {
+    let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
+    let vf2 = wraps.iter().any(|d| d.digit != Digit::Thumb && on(d));
+    let thumb = !thumb_opposes || wraps.iter().any(|d| d.digit == Digit::Thumb && on(d));
+    if vf2 && thumb {
+        return Ok(());
+    }
+    let stops: Vec<String> = wraps
+        .iter()
+        .map(|d| {
+            let by = d.stopped_by.map_or("nothing".to_string(), |c| c.to_string());
+            format!("{} by {by}", d.digit)
+        })
+        .collect();
+    Err(format!(
+        "the digits closed without opposing each other on the object: {}",
+        stops.join(", ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

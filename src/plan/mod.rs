@@ -1,6 +1,301 @@
-//! Grasp planning: the opposition search for palm grasps and the precision
-//! algorithm for pad and side grasps, each candidate tested as it will run.
+//! Grasp planning as a library: a [`PlanRequest`] (one hand, its object, the
+//! rules' choice, its virtual fingers, the scene's timing) in, a [`Planned`]
+//! grasp or a typed [`PlanFailure`] out; no World. The SearchOpposition
+//! system gathers the request, calls [`plan`] and inserts what it returns.
+//!
+//! [`plan`] poses the arm at the start, searches for the opposition the rules
+//! chose (`palm.rs`: the opposable faces under the palm; `pinch.rs`: the
+//! precision algorithm and side opposition), each candidate tested as it will
+//! run (`setting.rs`: the arm's IK at the grasp pose, the reach path clear of
+//! the object, the digits shaping as Preshape moves them), then lays out the
+//! reach path and how each digit closes.
 
 pub mod palm;
 pub mod pinch;
 pub mod setting;
+
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::geometry::shapes::OpposablePair;
+use crate::knowledge::postures::PostureLibrary;
+use crate::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture};
+use crate::model::arm_ik::{ArmIk, IkError, IkResidual};
+use crate::model::skeleton::{ArmDof, Digit, SkeletonModel};
+use crate::motion::preshape::PreshapeDof;
+use crate::motion::trajectory::{Trajectory, TrajectoryError};
+use crate::motion::wrap::{DigitWrap, WrapMode};
+use bevy_ecs::component::Component;
+use glam::Vec3;
+use pinch::{ContactSite, PinchGeometry, closing_mode};
+use setting::{GraspSetting, ReachCheck, SearchFailure};
+
+/// The scene's timing, as planning needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanTiming {
+    /// Reach movement time, seconds.
+    pub reach_s: f32,
+    /// Apex height of the default reach path above the table, metres.
+    pub apex_height_m: f32,
+    /// Seconds per tick.
+    pub tick_s: f32,
+    /// A digit's closing step per tick, radians (as WrapContact closes).
+    pub close_step_rad: f32,
+}
+
+/// What planning needs to know of one hand.
+#[derive(Clone, Copy)]
+pub struct PlanRequest<'a> {
+    pub model: &'a SkeletonModel,
+    /// Shoulder base frame, world.
+    pub base: Pose,
+    /// Start wrist pose, world.
+    pub start: Pose,
+    /// The hand's state vector now (its digits' angles are where the
+    /// preshape starts; its arm is posed again for the start).
+    pub state: &'a [f32],
+    /// Control points of an edited reach path, world (empty: the parabola).
+    pub path: &'a [Vec3],
+    pub object: &'a ContactShape,
+    /// The object's pose, world.
+    pub object_pose: Pose,
+    /// The rules' choice: opposition, grasp algorithm, faces to prefer and
+    /// the library posture (by name, looked up in `postures`).
+    pub opposition: Opposition,
+    pub grasp: GraspKind,
+    pub prefer_faces: FacePreference,
+    pub posture: &'a str,
+    pub postures: &'a PostureLibrary,
+    /// The real digits of the virtual fingers (VF1 is the palm's, and so
+    /// empty, in palm opposition).
+    pub vf1: &'a [Digit],
+    pub vf2: &'a [Digit],
+    pub vf3: &'a [Digit],
+    pub timing: PlanTiming,
+}
+
+/// The planned grasp (set by SearchOpposition), a component of the hand.
+#[derive(Component, Clone, Debug)]
+pub struct GraspPlan {
+    pub pair: OpposablePair,
+    /// Outward normal of the surface the palm meets (palm opposition), or
+    /// the hand's dorsal direction (pad and side), world.
+    pub face_normal: Vec3,
+    /// Whether that face is of the kind the task prefers.
+    pub preferred_face: bool,
+    /// Wrist pose at the grasp, world.
+    pub target: Pose,
+    pub trajectory: Trajectory,
+    /// The shape Preshape moves the digits into while reaching.
+    pub preshape: Vec<PreshapeDof>,
+    /// Digits that close on the object (thumb and VF2).
+    pub closing: Vec<Digit>,
+    /// Pad and side grasps: the pinch (None for palm opposition).
+    pub pinch: Option<PinchPlan>,
+}
+
+impl GraspPlan {
+    /// Whether the grasp is a lateral pinch (its anvil, the index, shaped
+    /// before the straight approach).
+    pub fn lateral(&self) -> bool {
+        self.pinch
+            .as_ref()
+            .is_some_and(|p| p.geometry.site == ContactSite::Side)
+    }
+}
+
+/// The precision algorithm's plan (thesis 4.2.3).
+#[derive(Clone, Debug)]
+pub struct PinchPlan {
+    pub geometry: PinchGeometry,
+    /// Opposition vector's unit direction, VF1 toward VF2, world.
+    pub axis: Vec3,
+    /// Fraction of the posture path whose pinch length is the object's width.
+    pub s_contact: f32,
+    /// Fraction shaped to while reaching (the hand opens wider than the object).
+    pub s_open: f32,
+    /// Pinch line midpoint's depth below the palm at contact, metres.
+    pub depth_m: f32,
+    /// Full state of the library posture: the closing digits move toward it.
+    pub posture_state: Vec<f32>,
+    /// The state planning's dry run closed the digits to at the grasp pose.
+    pub closed_state: Vec<f32>,
+}
+
+/// A plan, with what the hand takes on at once.
+#[derive(Clone, Debug)]
+pub struct Planned {
+    pub plan: GraspPlan,
+    /// The hand's state at the start pose (its arm solved for it).
+    pub start_state: Vec<f32>,
+    /// The arm's IK residual at the start pose.
+    pub start_residual: IkResidual,
+    /// How each closing digit is to close, in `plan.closing` order.
+    pub wraps: Vec<DigitWrap>,
+}
+
+/// Why a hand cannot be planned.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// The arm cannot take the start pose.
+    #[error("start pose: {0}")]
+    StartPose(IkError),
+    #[error("posture {0:?} is not in the library")]
+    NoPosture(String),
+    #[error("pad and side opposition need one digit in VF1, got {0:?}")]
+    Vf1NotOneDigit(Vec<Digit>),
+    /// No candidate of the search was accepted.
+    #[error("{0}")]
+    Search(SearchFailure),
+    /// The default reach path to the accepted candidate cannot be built.
+    #[error("reach path: {0}")]
+    ReachPath(TrajectoryError),
+}
+
+/// A failed plan: why, and the start pose's IK residual when the arm took it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanFailure {
+    pub error: PlanError,
+    pub start_residual: Option<IkResidual>,
+}
+
+/// What either search found, in the terms the plan needs.
+pub(crate) struct Found {
+    pub pair: OpposablePair,
+    /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
+    pub face_normal: Vec3,
+    pub preferred: bool,
+    pub wrist: Pose,
+    pub preshape: Vec<PreshapeDof>,
+    /// Length of the straight final approach, metres.
+    pub approach_m: f32,
+    pub pinch: Option<PinchPlan>,
+}
+
+/// Arm posture the start pose is solved from, radians.
+const ARM_GUESS: [(ArmDof, f32); 3] = [
+    (ArmDof::ShoulderPitch, -0.6),
+    (ArmDof::ElbowFlex, 1.2),
+    (ArmDof::ShoulderYaw, 0.2),
+];
+
+/// Plans one hand's grasp: the start posture, the search for the rules'
+/// opposition, the reach path and the closing digits.
+pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
+    let (start_state, start_residual) = start_posture(req).map_err(|error| PlanFailure {
+        error,
+        start_residual: None,
+    })?;
+    let fail = |error| PlanFailure {
+        error,
+        start_residual: Some(start_residual),
+    };
+    let posture = req
+        .postures
+        .get(req.posture)
+        .ok_or_else(|| fail(PlanError::NoPosture(req.posture.to_string())))?;
+    let setting = GraspSetting {
+        model: req.model,
+        base: req.base,
+        start_wrist: req.start,
+        shape: req.object,
+        pose: req.object_pose,
+        prefer: req.prefer_faces,
+        close_step: req.timing.close_step_rad,
+    };
+    let site = ContactSite::of(req.opposition, posture.contact);
+    let reach = ReachCheck {
+        setting,
+        start_state: &start_state,
+        path: req.path,
+        timing: req.timing,
+        lateral: site == ContactSite::Side,
+    };
+    let found = match req.opposition {
+        Opposition::Palm => palm::plan_palm(&reach, posture, req.vf2, req.vf3),
+        Opposition::Pad | Opposition::Side => {
+            let &[thumb] = req.vf1 else {
+                return Err(fail(PlanError::Vf1NotOneDigit(req.vf1.to_vec())));
+            };
+            pinch::plan_pinch(&reach, posture, thumb, req.vf2, site)
+        }
+    }
+    .map_err(|e| fail(PlanError::Search(e)))?;
+    let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
+    let trajectory = if req.path.is_empty() {
+        Trajectory::reach(&spec).map_err(|e| fail(PlanError::ReachPath(e)))?
+    } else {
+        Trajectory::edited(&spec, req.path, req.timing.tick_s)
+    };
+    let closing = closing_digits(req);
+    let wraps = closing
+        .iter()
+        .map(|&d| DigitWrap::new(d, wrap_mode(d, found.pinch.is_some(), site, req.grasp.thumb())))
+        .collect();
+    Ok(Planned {
+        plan: GraspPlan {
+            pair: found.pair,
+            face_normal: found.face_normal,
+            preferred_face: found.preferred,
+            target: found.wrist,
+            trajectory,
+            preshape: found.preshape,
+            closing,
+            pinch: found.pinch,
+        },
+        start_state,
+        start_residual,
+        wraps,
+    })
+}
+
+/// The arm posed for the start wrist pose from [`ARM_GUESS`], solved to the
+/// end (no stall detection): a hand that cannot take it is unreachable.
+fn start_posture(req: &PlanRequest) -> Result<(Vec<f32>, IkResidual), PlanError> {
+    let mut q = req.state.to_vec();
+    for (dof, v) in ARM_GUESS {
+        q[req.model.arm_dof(dof)] = v;
+    }
+    let patient = ArmIk {
+        stall_iterations: 0,
+        ..ArmIk::default()
+    };
+    let residual = patient
+        .solve(req.model, &req.base, &mut q, &req.start)
+        .map_err(PlanError::StartPose)?;
+    Ok((q, residual))
+}
+
+/// Every digit of the virtual fingers closes, each once, VF1 first.
+fn closing_digits(req: &PlanRequest) -> Vec<Digit> {
+    let mut closing: Vec<Digit> = Vec::new();
+    for d in req.vf1.iter().chain(req.vf2).chain(req.vf3) {
+        if !closing.contains(d) {
+            closing.push(*d);
+        }
+    }
+    closing
+}
+
+/// How a digit closes: as the pinch's site has it, or for a power grasp the
+/// thumb wrapped (abducted) or by its CMC alone (adducted), a finger joint by
+/// joint.
+fn wrap_mode(digit: Digit, pinch: bool, site: ContactSite, thumb: ThumbPosture) -> WrapMode {
+    match (pinch, digit, thumb) {
+        (true, _, _) => closing_mode(digit, site),
+        (false, Digit::Thumb, ThumbPosture::Abducted) => WrapMode::ThumbWrapped,
+        (false, Digit::Thumb, ThumbPosture::Adducted) => WrapMode::ThumbCmcOnly,
+        (false, _, _) => WrapMode::Finger,
+    }
+}
+
+/// The preshape of `goals` (state index, angle), each DOF from its angle in `start`.
+pub(crate) fn preshape_from(start: &[f32], goals: impl IntoIterator<Item = (usize, f32)>) -> Vec<PreshapeDof> {
+    goals
+        .into_iter()
+        .map(|(index, goal)| PreshapeDof {
+            index,
+            from: start[index],
+            goal,
+        })
+        .collect()
+}

@@ -9,7 +9,8 @@ use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
-use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, Refusal, SearchFailure};
+use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally};
+use crate::plan::{Found, preshape_from};
 use glam::{Mat3, Quat, Vec3};
 
 /// Least height of the preshaped hand above the table at a palm grasp, metres.
@@ -147,61 +148,78 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
 /// The palm's slide onto a face stops once its correction is this small, metres.
 const PALM_SLIDE_TOL_M: f32 = 1e-5;
 
-/// Ranks the pairs and returns the cheapest graspable one. `arm_can_reach`
-/// tests a wrist pose (with the approach direction and distance that lead
-/// to it, and the hand's planned shape): the arm's IK, the reach path;
-/// candidates it rejects (with the reason, which goes into the failure's
-/// notes) are skipped.
+/// Ranks the candidates and returns the first graspable one: the faces the
+/// task prefers first (thesis 4.2.2, condition 3), then least cost.
+/// `arm_can_reach` tests a candidate's wrist pose (with the direction of
+/// the approach that leads to it), as it will run; a candidate it refuses
+/// is skipped, its reason noted in the failure.
 pub fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3) -> Result<(), Refusal>,
 ) -> Result<PalmGrasp, SearchFailure> {
-    let m = input.setting.model;
-    let spread = max_hand_spread(m);
-    let reach = input.setting.arm_reach();
-    let shoulder = input.setting.shoulder();
-    let start = input.setting.start_wrist;
-    let pairs = input.setting.pairs();
-    let thumb_x = thumb_reach_x(m, input.start_state, input.preshape);
+    let mut tally = Tally::default();
+    let (mut candidates, fitting) = palm_candidates(input, &mut tally);
+    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    for c in &candidates {
+        match arm_can_reach(&c.wrist, -c.face_normal) {
+            Ok(()) => return Ok(*c),
+            Err(why) => tally.refuse(&c.pair, why),
+        }
+    }
+    Err(tally.failure(fitting))
+}
+
+/// A face resting on the table has an outward normal at most this far up.
+const RESTING_FACE_NORMAL_Y: f32 = -0.7;
+
+/// The palm on each face of each opposable pair that is not on the table
+/// nor on the far side, the finger row along each straight direction of the
+/// face: the candidates within the hand's spread and the arm's reach (the
+/// others noted in `tally`), and how many were within the spread.
+fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, usize) {
+    let setting = &input.setting;
+    let spread = max_hand_spread(setting.model);
+    let (reach, shoulder, start) = (setting.arm_reach(), setting.shoulder(), setting.start_wrist);
+    let thumb_x = thumb_reach_x(setting.model, input.start_state, input.preshape);
+    let resting = setting.resting();
     let mut candidates = Vec::new();
-    let (mut any_fit, mut any_reach) = (false, false);
-    let mut notes = Vec::new();
-    let resting = input.setting.resting();
-    for (pair, n) in pairs.iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
-        if resting && n.y < -0.7 {
-            notes.push(format!("{}: face rests on the table", pair.id));
+    let mut fitting = 0;
+    for (pair, n) in setting.pairs().iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
+        if resting && n.y < RESTING_FACE_NORMAL_Y {
+            tally.notes.push(format!("{}: face rests on the table", pair.id));
             continue;
         }
         // The palm comes from the hand's side or from above, never round the far side.
-        if !input.setting.from_near_side(n) {
+        if !setting.from_near_side(n) {
             continue;
         }
-        let preferred = input.setting.prefer.admits(n);
+        let preferred = setting.prefer.admits(n);
         // Hand z (the finger row) runs along the face: along either of a flat
         // face's axes, along a round face's straight direction (a cylinder's axis).
         let straight = if pair.curved { &pair.along[..1] } else { &pair.along[..] };
-        let z_options: Vec<Vec3> = straight.iter().flat_map(|a| [*a, -*a]).collect();
-        for z in z_options {
+        for z in straight.iter().flat_map(|a| [*a, -*a]) {
             let wrist = palm_on_face(input, n, z, thumb_x);
             let x = wrist.rotation * Vec3::X;
-            let wrap = 2.0 * half_extent(input.setting.shape, &input.setting.pose, x);
+            let wrap = 2.0 * half_extent(setting.shape, &setting.pose, x);
             if pair.width > spread || wrap > spread {
-                notes.push(format!(
+                tally.too_wide = true;
+                tally.notes.push(format!(
                     "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
                     pair.id, pair.width, wrap, spread
                 ));
                 continue;
             }
-            any_fit = true;
+            tally.fits = true;
+            fitting += 1;
             let dist = (wrist.translation - shoulder).length();
             if dist > reach {
-                notes.push(format!(
+                tally.notes.push(format!(
                     "{}: wrist target {:.3} m from the shoulder, arm reach {:.3} m",
                     pair.id, dist, reach
                 ));
                 continue;
             }
-            any_reach = true;
+            tally.reaches = true;
             let translation = (wrist.translation - start.translation).length();
             let rotation = rotation_angle_between(start.rotation, wrist.rotation);
             candidates.push(PalmGrasp {
@@ -213,34 +231,58 @@ pub fn search_palm_grasp(
             });
         }
     }
-    // Faces the task prefers first (thesis 4.2.2, condition 3), then least cost.
-    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
-    let mut path_blocked = 0;
-    for c in &candidates {
-        match arm_can_reach(
-            &c.wrist,
-            -c.face_normal,
-            approach_distance(m, input.preshape),
-            input.preshape,
-        ) {
-            Ok(()) => return Ok(*c),
-            Err(why) => {
-                path_blocked += usize::from(why == Refusal::PathThroughObject);
-                notes.push(format!("{}: {why}", c.pair.id));
-            }
+    (candidates, fitting)
+}
+
+/// The palm-opposition plan: the power preshape of the closing digits
+/// (VF2's fingers, VF3's thumb), the search over the faces with each
+/// candidate tested as it will run (its preshape fitted at the grasp pose
+/// and the wrist backed off as [`fit_preshape`] does, the reach path and
+/// the approach from there), and the accepted candidate's fitted shape.
+pub(crate) fn plan_palm(
+    reach: &ReachCheck,
+    posture: &Posture,
+    vf2: &[Digit],
+    vf3: &[Digit],
+) -> Result<Found, SearchFailure> {
+    let s = &reach.setting;
+    let (m, q) = (s.model, reach.start_state);
+    let moving: Vec<Digit> = vf2.iter().chain(vf3).copied().collect();
+    let preshape = power_preshape(m, posture, &moving);
+    let shaped_to = |goals: &[(usize, f32)]| {
+        let mut shaped = q.to_vec();
+        for &(i, v) in goals {
+            shaped[i] = v;
         }
-    }
-    let why = notes.join("; ");
-    if !any_fit {
-        Err(SearchFailure::TooWide(why))
-    } else if !any_reach {
-        Err(SearchFailure::Unreachable(why))
-    } else if path_blocked == candidates.len() {
-        // The arm reaches every candidate, but each path enters the object.
-        Err(SearchFailure::Blocked(why))
-    } else {
-        Err(SearchFailure::NoArmPosture(why))
-    }
+        shaped
+    };
+    let preshaped = shaped_to(&preshape);
+    let input = SearchInput {
+        setting: *s,
+        preshape: &preshaped,
+        start_state: q,
+    };
+    let mut fitted = None;
+    let filter = |wrist: &Pose, dir: Vec3| {
+        let fit = fit_preshape(m, q, preshape.clone(), *wrist, -dir, s.shape, &s.pose);
+        let approach = approach_distance(m, &shaped_to(&fit.0));
+        let verdict = reach.check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach);
+        if verdict.is_ok() {
+            fitted = Some(fit);
+        }
+        verdict
+    };
+    let g = search_palm_grasp(&input, filter)?;
+    let (preshape, wrist) = fitted.expect("the accepted candidate was fitted");
+    Ok(Found {
+        pair: g.pair,
+        face_normal: g.face_normal,
+        preferred: g.preferred,
+        wrist,
+        approach_m: approach_distance(m, &shaped_to(&preshape)),
+        preshape: preshape_from(q, preshape),
+        pinch: None,
+    })
 }
 
 /// Halvings of a digit's preshape when it would enter the object.
@@ -381,11 +423,12 @@ mod tests {
                 shape: &shape,
                 pose,
                 prefer,
+                close_step: 0.1,
             },
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t, _, _, _| match refuse {
+        let g = search_palm_grasp(&input, |t, _| match refuse {
             Some(why) => Err(why),
             None => ik
                 .solve(&model, &base, &mut q.clone(), t)

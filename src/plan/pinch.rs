@@ -11,10 +11,12 @@ use crate::geometry::contact::{ContactShape, height_above_table, signed_distance
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::Opposition;
-use crate::knowledge::postures::PadContact;
+use crate::knowledge::postures::{PadContact, Posture};
 use crate::model::skeleton::{Digit, SkeletonModel};
-use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, wrap_tick};
-use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, Refusal, SearchFailure};
+use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
+use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapMode, WrapScene, close_until_stopped};
+use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally};
+use crate::plan::{Found, PinchPlan, preshape_from};
 use glam::{Quat, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
@@ -29,9 +31,6 @@ pub const ROLL_STEPS: usize = 24;
 pub const ALIGNMENT_GOAL_DEG: f32 = 5.0;
 /// Turns of the hand that bring the closed pinch line onto the opposition vector.
 pub const ALIGN_ITERATIONS: usize = 6;
-/// Least gap kept at the grasp pose between the object and hand parts that are
-/// not to touch it (palm, fingers outside the virtual fingers), metres.
-pub const NON_CONTACT_CLEARANCE_M: f32 = 0.002;
 /// Least height of any segment above the table at the grasp pose, metres.
 pub const TABLE_CLEARANCE_M: f32 = 0.0008;
 /// When the hand is moved out along its back to clear the object or the table,
@@ -327,6 +326,8 @@ pub struct PinchGrasp {
     pub s_open: f32,
     pub contact_state: Vec<f32>,
     pub open_state: Vec<f32>,
+    /// The dry run's closed state at the grasp pose.
+    pub closed_state: Vec<f32>,
     /// Pinch line midpoint's depth below the palm's surface, metres.
     pub depth_m: f32,
     /// Length of the straight approach, metres.
@@ -460,298 +461,93 @@ fn table_rolls(
     scored.into_iter().take(TABLE_ROLLS_KEPT).map(|(_, r)| r).collect()
 }
 
+/// A face whose outward normal is at least this near vertical (in its `y`)
+/// lies on the table when its object rests there.
+pub const RESTING_FACE_Y: f32 = 0.7;
+/// Widths this close count as the same (the thinnest pair of side opposition), metres.
+const SAME_WIDTH_M: f32 = 1e-6;
+/// The back of the hand never faces further down than this (its `y`): the
+/// hand comes from the side or above, not from below.
+const LOWEST_DORSAL_Y: f32 = -0.3;
+/// A lift with at least this upward component (its `y`) is also tried just
+/// clear of the table, in fine steps.
+const LIFT_UP_Y: f32 = 0.1;
+/// The closed pinch line is aligned well enough to stop turning the hand, degrees.
+const ALIGNED_DEG: f32 = 0.2;
+/// Fractions of the turn onto the opposition vector tried, the whole first.
+const TURN_FRACTIONS: [f32; 2] = [1.0, 0.5];
+/// Most ticks of a dry-run closing (a digit stops long before).
+const DRY_RUN_TICKS: usize = 400;
+
+/// A hand orientation for an opposable pair, before it is placed.
+struct Candidate {
+    pair: OpposablePair,
+    axis: Vec3,
+    rotation: Quat,
+    s_contact: f32,
+    s_open: Vec<f32>,
+    centre: Vec3,
+    depth: f32,
+    preferred: bool,
+    /// Direction the hand moves out from the object's centre to clear it.
+    lift: Vec3,
+    cost: f32,
+}
+
+/// What one pinch search works with, built once: its input, the pinch
+/// geometry and the table of pinch lengths along the posture path.
+struct PinchSearch<'a> {
+    input: &'a PinchInput<'a>,
+    geom: PinchGeometry,
+    table: PinchTable,
+    /// VF1's digit, then VF2's fingers.
+    contact_digits: Vec<Digit>,
+}
+
 /// Finds the pinch posture for the best opposable pair and the wrist pose that
-/// aligns its pinch line with the pair's opposition vector.
+/// aligns its pinch line with the pair's opposition vector. Candidates are
+/// ranked by the faces the task prefers, then cost; each is placed clear of
+/// the object and the table, closed in a dry run and turned until the closed
+/// pinch line is aligned, and tested by `arm_can_reach` (the wrist pose, its
+/// approach direction and length, and the open shape). The first candidate
+/// whose every digit stops on the object, aligned, is taken; else the best
+/// tested.
 pub fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
+    let search = PinchSearch::new(input);
     let m = input.setting.model;
-    let geom = PinchGeometry::new(m, input.vf1, input.vf2, input.site);
-    let table = PinchTable::build(m, &geom, input.start_state, input.posture_state);
-    let mut contact_digits = vec![input.vf1];
-    contact_digits.extend_from_slice(input.vf2);
-    let reach = input.setting.arm_reach();
-    let shoulder = input.setting.shoulder();
-    let start = input.setting.start_wrist;
-    let pairs = input.setting.pairs();
-    let resting = input.setting.resting();
-    let resting_half = half_extent(input.setting.shape, &input.setting.pose, Vec3::Y);
-    let depth_limit = hand_depth(m);
-    let palm_surface = m.palm_extent(-Vec3::Y);
-    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-    let mut notes = Vec::new();
-    let (mut any_fit, mut any_reach) = (false, false);
-    let mut wide = None;
-    struct Candidate {
-        pair: OpposablePair,
-        axis: Vec3,
-        rotation: Quat,
-        s_contact: f32,
-        s_open: Vec<f32>,
-        centre: Vec3,
-        depth: f32,
-        preferred: bool,
-        /// Direction the hand moves out from the object's centre to clear it.
-        lift: Vec3,
-        cost: f32,
-    }
-    let mut candidates = Vec::new();
-    // Side opposition holds a flat object by its broad faces: the thinnest pair only.
-    let thinnest = pairs.iter().map(|p| p.width).fold(f32::INFINITY, f32::min);
-    for pair in pairs {
-        if input.site == ContactSite::Side && pair.width > thinnest + 1e-6 {
-            continue;
-        }
-        if resting && pair.axis.y.abs() > 0.7 {
-            notes.push(format!("{}: one of its faces rests on the table", pair.id));
-            continue;
-        }
-        let width = pair.width + 2.0 * TARGET_GAP_M;
-        let s_contact = match table.find(m, &geom, width) {
-            Ok(s) => s,
-            Err(e) => {
-                notes.push(match e {
-                    PinchFailure::TooWide { max, .. } => {
-                        wide.get_or_insert(true);
-                        format!(
-                            "{}: width {:.4} m exceeds the posture's widest pinch {max:.4} m",
-                            pair.id, pair.width
-                        )
-                    }
-                    PinchFailure::TooNarrow { min, .. } => {
-                        wide = Some(false);
-                        format!(
-                            "{}: width {:.4} m is below the posture's narrowest pinch {min:.4} m",
-                            pair.id, pair.width
-                        )
-                    }
-                });
-                continue;
-            }
-        };
-        any_fit = true;
-        // Openings to try while reaching, widest first (maximum grip aperture).
-        let s_open: Vec<f32> = APERTURE_MARGINS_M
-            .iter()
-            .map(|mg| table.find(m, &geom, (width + mg).min(table.lengths[0])).unwrap_or(0.0))
-            .collect();
-        let s_closed = table
-            .find(
-                m,
-                &geom,
-                (width - CLOSED_MARGIN_M).max(table.lengths[table.lengths.len() - 1]),
-            )
-            .unwrap_or(1.0);
-        let q = table.state(m, s_contact);
-        let pinch = geom.measure(m, &Pose::IDENTITY, &q, &mut poses);
-        let depth = -pinch.centre.y - palm_surface;
-        if depth > depth_limit {
-            notes.push(format!(
-                "{}: pinch midpoint {depth:.3} m from the palm, deeper than the hand {depth_limit:.3} m",
-                pair.id
-            ));
-            continue;
-        }
-        // For the table-top rolls: the contact shape, the least open one and
-        // one a little narrower than the object, so the tips stay low all the way.
-        let shapes: Vec<Vec<Pose>> = if resting {
-            [s_contact, s_open[s_open.len() - 1], s_closed]
-                .iter()
-                .map(|&s| {
-                    let mut p = vec![Pose::IDENTITY; m.joints.len()];
-                    m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
-                    p
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        // The finger row (hand z) lies along one of the face's principal axes.
-        for sign in [1.0, -1.0] {
-            let axis = pair.axis * sign;
-            let align = Quat::from_rotation_arc(pinch.dir, axis);
-            let rolls = (0..ROLL_STEPS).map(|k| {
-                let a = k as f32 * std::f32::consts::TAU / ROLL_STEPS as f32;
-                (Quat::from_axis_angle(axis, a) * align).normalize()
-            });
-            let along_faces = face_axes(&pair)
-                .into_iter()
-                .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
-            let low = if resting {
-                table_rolls(m, &geom, &shapes, pinch.centre, resting_half, align, axis)
-            } else {
-                Vec::new()
-            };
-            let lows = low.len();
-            for (n, rotation) in low.into_iter().chain(along_faces).chain(rolls).enumerate() {
-                let dorsal = rotation * Vec3::Y;
-                // The hand comes from the side or above, never from below or round the far side.
-                if dorsal.y < -0.3 || !input.setting.from_near_side(dorsal) {
-                    continue;
-                }
-                let wrist_t = input.setting.pose.translation - rotation * pinch.centre;
-                let translation = (wrist_t - start.translation).length();
-                let rot = rotation_angle_between(start.rotation, rotation);
-                candidates.push(Candidate {
-                    pair,
-                    axis,
-                    rotation,
-                    s_contact,
-                    s_open: s_open.clone(),
-                    centre: pinch.centre,
-                    depth,
-                    preferred: input.setting.prefer.admits(dorsal),
-                    // Table-top rolls rise straight up off the table.
-                    lift: if n < lows { Vec3::Y } else { dorsal },
-                    cost: translation + ROTATION_COST_M_PER_RAD * rot,
-                });
-            }
-        }
-    }
+    let (reach, shoulder) = (input.setting.arm_reach(), input.setting.shoulder());
+    let mut tally = Tally::default();
+    let mut candidates = search.candidates(&mut tally);
     candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
-    let mut blocked = 0;
-    // Candidates the arm filter refused, and of those, for their path.
-    let (mut refused, mut path_blocked) = (0, 0);
     let mut fallback: Option<(u8, PinchGrasp)> = None;
     for c in &candidates {
-        let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
-        let contact_state = table.state(m, c.s_contact);
-        let dorsal = c.rotation * Vec3::Y;
-        // The hand opens while reaching; in a lateral pinch the index, the
-        // anvil, already takes its contact shape and only the thumb opens.
-        let open_at = |s: f32| {
-            let mut q = table.state(m, s);
-            if input.site == ContactSite::Side {
-                for d in input.vf2 {
-                    for i in m.digit_dofs(*d) {
-                        q[i] = contact_state[i];
-                    }
-                }
-            }
-            q
-        };
-        // The pinch line goes through the object's centre, or is moved out along
-        // the back of the hand (toward the object's near face) until the palm,
-        // the fingers outside the virtual fingers and the table are clear, as
-        // long as the contact segments still reach past that face.
-        let up = c.lift;
-        let half = half_extent(input.setting.shape, &input.setting.pose, up);
-        let near_face = input.setting.pose.translation.dot(up) + half;
-        let overlap = lift_overlap(half);
-        // The ladder, plus the lifts that just clear the table: for a thin
-        // object the window between clearing the table and still reaching
-        // past the near face is narrower than a step. Both the contact shape
-        // and the least open shape must clear it.
-        let mut lifts: Vec<f32> = (0..=LIFT_STEPS).map(|k| k as f32 * LIFT_STEP_M).collect();
-        if up.y > 0.1 {
-            let least_open = open_at(c.s_open[c.s_open.len() - 1]);
-            for q in [&contact_state, &least_open] {
-                m.hand_poses_from_wrist(&centred, q, &mut poses);
-                let lowest = (0..m.segments.len())
-                    .map(|s| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses)))
-                    .fold(f32::INFINITY, f32::min);
-                if lowest < TABLE_CLEARANCE_M {
-                    let clear = (TABLE_CLEARANCE_M - lowest) / up.y;
-                    lifts.extend((0..FINE_LIFTS).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
-                }
-            }
-            lifts.sort_by(f32::total_cmp);
-        }
-        let mut placed = None;
-        for lift in lifts {
-            let wrist = Pose::new(centred.translation + up * lift, c.rotation);
-            m.hand_poses_from_wrist(&wrist, &contact_state, &mut poses);
-            let reach = std::iter::once(&geom.vf1)
-                .chain(&geom.vf2)
-                .map(|s| {
-                    m.segments[s.segment]
-                        .shape
-                        .support_point(&m.segment_pose(s.segment, &poses), -up)
-                        .dot(up)
-                })
-                .fold(f32::NEG_INFINITY, f32::max);
-            if reach > near_face - overlap {
-                break;
-            }
-            let mut clear = |q: &[f32]| is_clear(input, &geom, &contact_digits, &wrist, q, &mut poses);
-            if !clear(&contact_state) {
-                continue;
-            }
-            let open_ok = |s: f32, clear: &mut dyn FnMut(&[f32]) -> bool| {
-                let q = open_at(s);
-                clear(&q) && (input.site != ContactSite::Side || approach_is_clear(input, &wrist, dorsal, &q))
-            };
-            if let Some(&s) = c.s_open.iter().find(|&&s| open_ok(s, &mut clear)) {
-                placed = Some((wrist, s));
-                break;
-            }
-        }
-        let Some((wrist, s_open)) = placed else {
-            blocked += 1;
+        let contact_state = search.table.state(m, c.s_contact);
+        let Some((wrist, s_open)) = search.place(c, &contact_state) else {
+            tally.blocked += 1;
             continue;
         };
-        let open_state = open_at(s_open);
-
+        let open_state = search.open_at(s_open, &contact_state);
         let dist = (wrist.translation - shoulder).length();
         if dist > reach {
-            notes.push(format!(
+            tally.notes.push(format!(
                 "{}: wrist target {dist:.3} m from the shoulder, arm reach {reach:.3} m",
                 c.pair.id
             ));
             continue;
         }
-        any_reach = true;
-        // Close the virtual fingers as WrapContact will, to see that every one
-        // touches; turn the hand about the object so the closed pinch line, not
-        // only the planned one, lies along the opposition vector.
-        let (mut wrist, mut closed, mut all_touch) = {
-            let (q, t) = simulate_closing(input, &contact_digits, &wrist, &open_state);
-            (wrist, q, t)
-        };
-        for _ in 0..ALIGN_ITERATIONS {
-            let p = geom.measure(m, &wrist, &closed, &mut poses);
-            let off = p.dir.angle_between(c.axis);
-            if off < 0.2f32.to_radians() {
-                break;
-            }
-            // The whole turn, or half of it when the whole one would touch
-            // something it must not or lose a contact.
-            let full = Quat::from_rotation_arc(p.dir, c.axis);
-            let pivot = input.setting.pose.translation;
-            let step = [1.0, 0.5].iter().find_map(|&f| {
-                let turn = Quat::IDENTITY.slerp(full, f);
-                let turned = Pose::new(
-                    pivot + turn * (wrist.translation - pivot),
-                    (turn * wrist.rotation).normalize(),
-                );
-                let clear = [&contact_state, &open_state]
-                    .iter()
-                    .all(|q| is_clear(input, &geom, &contact_digits, &turned, q, &mut poses));
-                let swept = input.site != ContactSite::Side
-                    || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, &open_state);
-                if !clear || !swept {
-                    return None;
-                }
-                let (q, t) = simulate_closing(input, &contact_digits, &turned, &open_state);
-                let better = geom.measure(m, &turned, &q, &mut poses).dir.angle_between(c.axis) < off;
-                (better && (t || !all_touch)).then_some((turned, q, t))
-            });
-            match step {
-                Some(s) => (wrist, closed, all_touch) = s,
-                None => break,
-            }
-        }
-        let aligned = pinch_alignment_deg(m, &geom, &wrist, &closed, c.axis) <= ALIGNMENT_GOAL_DEG;
+        tally.reaches = true;
+        let (wrist, closed, all_touch) = search.align_closed(c, wrist, &contact_state, &open_state);
+        let aligned = pinch_alignment_deg(m, &search.geom, &wrist, &closed, c.axis) <= ALIGNMENT_GOAL_DEG;
         let quality = u8::from(all_touch) + u8::from(all_touch && aligned);
         if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
         if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
-            refused += 1;
-            path_blocked += usize::from(why == Refusal::PathThroughObject);
-            notes.push(format!("{}: {why}", c.pair.id));
+            tally.refuse(&c.pair, why);
             continue;
         }
         let grasp = PinchGrasp {
@@ -764,6 +560,7 @@ pub fn search_pinch_grasp(
             s_open,
             contact_state,
             open_state,
+            closed_state: closed,
             depth_m: c.depth,
             approach_m: approach,
             cost: c.cost,
@@ -776,29 +573,419 @@ pub fn search_pinch_grasp(
     if let Some((_, g)) = fallback {
         return Ok(g);
     }
-    if blocked > 0 {
-        notes.push(format!(
-            "{blocked} hand orientations would touch the object with the palm or a finger outside the virtual fingers, or the table"
+    if tally.blocked > 0 {
+        tally.notes.push(format!(
+            "{} hand orientations would touch the object with the palm or a finger outside the virtual fingers, or the table",
+            tally.blocked
         ));
     }
-    let why = notes.join("; ");
-    if !any_fit {
-        Err(match wide {
-            Some(true) => SearchFailure::TooWide(why),
-            Some(false) => SearchFailure::TooNarrow(why),
-            // No pair got as far as the pinch search (faces on the table).
-            None => SearchFailure::Blocked(why),
-        })
-    } else if candidates.is_empty() || (!any_reach && blocked == candidates.len()) {
-        Err(SearchFailure::Blocked(why))
-    } else if !any_reach {
-        Err(SearchFailure::Unreachable(why))
-    } else if refused > 0 && path_blocked == refused {
-        // The arm reaches the candidates it was asked about, but each path enters the object.
-        Err(SearchFailure::Blocked(why))
-    } else {
-        Err(SearchFailure::NoArmPosture(why))
+    Err(tally.failure(candidates.len()))
+}
+
+impl<'a> PinchSearch<'a> {
+    fn new(input: &'a PinchInput<'a>) -> PinchSearch<'a> {
+        let m = input.setting.model;
+        let geom = PinchGeometry::new(m, input.vf1, input.vf2, input.site);
+        let table = PinchTable::build(m, &geom, input.start_state, input.posture_state);
+        let mut contact_digits = vec![input.vf1];
+        contact_digits.extend_from_slice(input.vf2);
+        PinchSearch {
+            input,
+            geom,
+            table,
+            contact_digits,
+        }
     }
+
+    /// The candidate orientations of every opposable pair the posture can
+    /// pinch (side opposition: the thinnest pair only; not a pair with a
+    /// face on the table), each pair noted in `tally` as it fits or not.
+    fn candidates(&self, tally: &mut Tally) -> Vec<Candidate> {
+        let setting = &self.input.setting;
+        let pairs = setting.pairs();
+        let resting = setting.resting();
+        let mut candidates = Vec::new();
+        // Side opposition holds a flat object by its broad faces: the thinnest pair only.
+        let thinnest = pairs.iter().map(|p| p.width).fold(f32::INFINITY, f32::min);
+        for pair in pairs {
+            if self.input.site == ContactSite::Side && pair.width > thinnest + SAME_WIDTH_M {
+                continue;
+            }
+            if resting && pair.axis.y.abs() > RESTING_FACE_Y {
+                tally
+                    .notes
+                    .push(format!("{}: one of its faces rests on the table", pair.id));
+                continue;
+            }
+            self.pair_candidates(pair, tally, &mut candidates);
+        }
+        candidates
+    }
+
+    /// Where along the posture path the pinch matches `pair`'s width (plus
+    /// the contact gaps), noting in `tally` a pair too wide or too narrow.
+    fn contact_fraction(&self, pair: &OpposablePair, tally: &mut Tally) -> Option<f32> {
+        let width = pair.width + 2.0 * TARGET_GAP_M;
+        match self.table.find(self.input.setting.model, &self.geom, width) {
+            Ok(s) => Some(s),
+            Err(PinchFailure::TooWide { max, .. }) => {
+                tally.too_wide = true;
+                tally.notes.push(format!(
+                    "{}: width {:.4} m exceeds the posture's widest pinch {max:.4} m",
+                    pair.id, pair.width
+                ));
+                None
+            }
+            Err(PinchFailure::TooNarrow { min, .. }) => {
+                tally.too_narrow = true;
+                tally.notes.push(format!(
+                    "{}: width {:.4} m is below the posture's narrowest pinch {min:.4} m",
+                    pair.id, pair.width
+                ));
+                None
+            }
+        }
+    }
+
+    /// The candidates of one pair: its pinch shape (contact, the openings
+    /// tried while reaching, widest first, and a little narrower than the
+    /// object) if the posture spans it within the hand's depth, then each
+    /// hand orientation that lays the pinch line along either direction of
+    /// the pair's axis.
+    fn pair_candidates(&self, pair: OpposablePair, tally: &mut Tally, out: &mut Vec<Candidate>) {
+        let m = self.input.setting.model;
+        let table = &self.table;
+        let Some(s_contact) = self.contact_fraction(&pair, tally) else {
+            return;
+        };
+        tally.fits = true;
+        let width = pair.width + 2.0 * TARGET_GAP_M;
+        // Openings to try while reaching, widest first (maximum grip aperture).
+        let s_open: Vec<f32> = APERTURE_MARGINS_M
+            .iter()
+            .map(|mg| {
+                table
+                    .find(m, &self.geom, (width + mg).min(table.lengths[0]))
+                    .unwrap_or(0.0)
+            })
+            .collect();
+        let narrowest = table.lengths[table.lengths.len() - 1];
+        let s_closed = table
+            .find(m, &self.geom, (width - CLOSED_MARGIN_M).max(narrowest))
+            .unwrap_or(1.0);
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        let pinch = self
+            .geom
+            .measure(m, &Pose::IDENTITY, &table.state(m, s_contact), &mut poses);
+        let depth = -pinch.centre.y - m.palm_extent(-Vec3::Y);
+        let depth_limit = hand_depth(m);
+        if depth > depth_limit {
+            tally.notes.push(format!(
+                "{}: pinch midpoint {depth:.3} m from the palm, deeper than the hand {depth_limit:.3} m",
+                pair.id
+            ));
+            return;
+        }
+        // For the table-top rolls: the contact shape, the least open one and
+        // one a little narrower than the object, so the tips stay low all the way.
+        let shapes: Vec<Vec<Pose>> = if self.input.setting.resting() {
+            [s_contact, s_open[s_open.len() - 1], s_closed]
+                .iter()
+                .map(|&s| {
+                    let mut p = vec![Pose::IDENTITY; m.joints.len()];
+                    m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
+                    p
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let shape = PairShape {
+            pair,
+            s_contact,
+            s_open,
+            pinch,
+            depth,
+            shapes,
+        };
+        for sign in [1.0, -1.0] {
+            self.orientations(&shape, pair.axis * sign, out);
+        }
+    }
+
+    /// The hand orientations that lay the pinch line along `axis`: for an
+    /// object on the table the best table-top rolls first, then the finger
+    /// row (hand z) along each of the face's directions, then rolls in
+    /// [`ROLL_STEPS`] steps; each that comes from the side or above, with its cost.
+    fn orientations(&self, shape: &PairShape, axis: Vec3, out: &mut Vec<Candidate>) {
+        let setting = &self.input.setting;
+        let start = setting.start_wrist;
+        let pinch = &shape.pinch;
+        let align = Quat::from_rotation_arc(pinch.dir, axis);
+        let rolls = (0..ROLL_STEPS).map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / ROLL_STEPS as f32;
+            (Quat::from_axis_angle(axis, a) * align).normalize()
+        });
+        let along_faces = face_axes(&shape.pair)
+            .into_iter()
+            .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
+        let low = if setting.resting() {
+            let resting_half = half_extent(setting.shape, &setting.pose, Vec3::Y);
+            table_rolls(
+                setting.model,
+                &self.geom,
+                &shape.shapes,
+                pinch.centre,
+                resting_half,
+                align,
+                axis,
+            )
+        } else {
+            Vec::new()
+        };
+        let lows = low.len();
+        for (n, rotation) in low.into_iter().chain(along_faces).chain(rolls).enumerate() {
+            let dorsal = rotation * Vec3::Y;
+            // The hand comes from the side or above, never from below or round the far side.
+            if dorsal.y < LOWEST_DORSAL_Y || !setting.from_near_side(dorsal) {
+                continue;
+            }
+            let wrist_t = setting.pose.translation - rotation * pinch.centre;
+            let translation = (wrist_t - start.translation).length();
+            let rot = rotation_angle_between(start.rotation, rotation);
+            out.push(Candidate {
+                pair: shape.pair,
+                axis,
+                rotation,
+                s_contact: shape.s_contact,
+                s_open: shape.s_open.clone(),
+                centre: pinch.centre,
+                depth: shape.depth,
+                preferred: setting.prefer.admits(dorsal),
+                // Table-top rolls rise straight up off the table.
+                lift: if n < lows { Vec3::Y } else { dorsal },
+                cost: translation + ROTATION_COST_M_PER_RAD * rot,
+            });
+        }
+    }
+
+    /// The state a fraction `s` along the posture path: the hand opens while
+    /// reaching; in a lateral pinch the index, the anvil, already takes its
+    /// contact shape (`contact_state`) and only the thumb opens.
+    fn open_at(&self, s: f32, contact_state: &[f32]) -> Vec<f32> {
+        let m = self.input.setting.model;
+        let mut q = self.table.state(m, s);
+        if self.input.site == ContactSite::Side {
+            for d in self.input.vf2 {
+                for i in m.digit_dofs(*d) {
+                    q[i] = contact_state[i];
+                }
+            }
+        }
+        q
+    }
+
+    /// How far out along `up` the wrist of candidate `c`, centred at
+    /// `centred`, is tried: a ladder of steps and, lifting off the table,
+    /// the lifts that just clear it (for a thin object the window between
+    /// clearing the table and still reaching past the near face is narrower
+    /// than a step; both the contact shape and the least open shape must
+    /// clear it), nearest first.
+    fn lifts(&self, c: &Candidate, centred: &Pose, contact_state: &[f32]) -> Vec<f32> {
+        let m = self.input.setting.model;
+        let up = c.lift;
+        let mut lifts: Vec<f32> = (0..=LIFT_STEPS).map(|k| k as f32 * LIFT_STEP_M).collect();
+        if up.y > LIFT_UP_Y {
+            let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+            let least_open = self.open_at(c.s_open[c.s_open.len() - 1], contact_state);
+            for q in [contact_state, &least_open] {
+                m.hand_poses_from_wrist(centred, q, &mut poses);
+                let lowest = (0..m.segments.len())
+                    .map(|s| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses)))
+                    .fold(f32::INFINITY, f32::min);
+                if lowest < TABLE_CLEARANCE_M {
+                    let clear = (TABLE_CLEARANCE_M - lowest) / up.y;
+                    lifts.extend((0..FINE_LIFTS).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
+                }
+            }
+            lifts.sort_by(f32::total_cmp);
+        }
+        lifts
+    }
+
+    /// Where candidate `c`'s wrist goes, and the opening it reaches with:
+    /// the pinch line through the object's centre, or moved out along the
+    /// lift (toward the object's near face) until the palm, the fingers
+    /// outside the virtual fingers and the table are clear in the contact
+    /// shape and an opening, as long as the contact segments still reach
+    /// past that face. None when no lift places it.
+    fn place(&self, c: &Candidate, contact_state: &[f32]) -> Option<(Pose, f32)> {
+        let (input, m) = (self.input, self.input.setting.model);
+        let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
+        let dorsal = c.rotation * Vec3::Y;
+        let up = c.lift;
+        let half = half_extent(input.setting.shape, &input.setting.pose, up);
+        let near_face = input.setting.pose.translation.dot(up) + half;
+        let overlap = lift_overlap(half);
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        for lift in self.lifts(c, &centred, contact_state) {
+            let wrist = Pose::new(centred.translation + up * lift, c.rotation);
+            m.hand_poses_from_wrist(&wrist, contact_state, &mut poses);
+            let reach = std::iter::once(&self.geom.vf1)
+                .chain(&self.geom.vf2)
+                .map(|s| {
+                    m.segments[s.segment]
+                        .shape
+                        .support_point(&m.segment_pose(s.segment, &poses), -up)
+                        .dot(up)
+                })
+                .fold(f32::NEG_INFINITY, f32::max);
+            if reach > near_face - overlap {
+                break;
+            }
+            let mut clear = |q: &[f32]| is_clear(input, &self.geom, &self.contact_digits, &wrist, q, &mut poses);
+            if !clear(contact_state) {
+                continue;
+            }
+            let open_ok = |s: f32, clear: &mut dyn FnMut(&[f32]) -> bool| {
+                let q = self.open_at(s, contact_state);
+                clear(&q) && (input.site != ContactSite::Side || approach_is_clear(input, &wrist, dorsal, &q))
+            };
+            if let Some(&s) = c.s_open.iter().find(|&&s| open_ok(s, &mut clear)) {
+                return Some((wrist, s));
+            }
+        }
+        None
+    }
+
+    /// Closes the virtual fingers from `open_state` at `wrist` as WrapContact
+    /// will, to see that every one touches, and turns the hand about the
+    /// object so the closed pinch line, not only the planned one, lies along
+    /// the opposition vector: the whole turn or half of it, while that keeps
+    /// the hand clear and no contact is lost. Returns the wrist, the closed
+    /// state and whether every digit stopped on the object.
+    fn align_closed(
+        &self,
+        c: &Candidate,
+        wrist: Pose,
+        contact_state: &[f32],
+        open_state: &[f32],
+    ) -> (Pose, Vec<f32>, bool) {
+        let (input, m) = (self.input, self.input.setting.model);
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        let (closed, all_touch) = self.dry_run(&wrist, open_state);
+        let (mut wrist, mut closed, mut all_touch) = (wrist, closed, all_touch);
+        for _ in 0..ALIGN_ITERATIONS {
+            let p = self.geom.measure(m, &wrist, &closed, &mut poses);
+            let off = p.dir.angle_between(c.axis);
+            if off < ALIGNED_DEG.to_radians() {
+                break;
+            }
+            let full = Quat::from_rotation_arc(p.dir, c.axis);
+            let pivot = input.setting.pose.translation;
+            let step = TURN_FRACTIONS.iter().find_map(|&f| {
+                let turn = Quat::IDENTITY.slerp(full, f);
+                let turned = Pose::new(
+                    pivot + turn * (wrist.translation - pivot),
+                    (turn * wrist.rotation).normalize(),
+                );
+                let clear = [contact_state, open_state]
+                    .iter()
+                    .all(|q| is_clear(input, &self.geom, &self.contact_digits, &turned, q, &mut poses));
+                let swept = input.site != ContactSite::Side
+                    || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, open_state);
+                if !clear || !swept {
+                    return None;
+                }
+                let (q, t) = self.dry_run(&turned, open_state);
+                let better = self.geom.measure(m, &turned, &q, &mut poses).dir.angle_between(c.axis) < off;
+                (better && (t || !all_touch)).then_some((turned, q, t))
+            });
+            match step {
+                Some(s) => (wrist, closed, all_touch) = s,
+                None => break,
+            }
+        }
+        (wrist, closed, all_touch)
+    }
+
+    /// Closes the digits from `open` at the grasp pose as WrapContact does
+    /// (the same step, [`close_until_stopped`]); the closed state and
+    /// whether every digit stopped on the object.
+    fn dry_run(&self, wrist: &Pose, open: &[f32]) -> (Vec<f32>, bool) {
+        let input = self.input;
+        let scene = WrapScene {
+            model: input.setting.model,
+            wrist: *wrist,
+            object: input.setting.shape,
+            object_pose: input.setting.pose,
+            posture: input.posture_state,
+        };
+        let mut q = open.to_vec();
+        let mut wraps: Vec<DigitWrap> = self
+            .contact_digits
+            .iter()
+            .map(|&d| DigitWrap::new(d, closing_mode(d, input.site)))
+            .collect();
+        close_until_stopped(&scene, &mut q, &mut wraps, input.setting.close_step, DRY_RUN_TICKS);
+        let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
+        (q, all)
+    }
+}
+
+/// One pair's pinch shape, shared by its candidate orientations.
+struct PairShape {
+    pair: OpposablePair,
+    s_contact: f32,
+    s_open: Vec<f32>,
+    /// The pinch line at contact, hand frame.
+    pinch: Pinch,
+    depth: f32,
+    /// Hand-frame joint poses of the shapes the table-top rolls test.
+    shapes: Vec<Vec<Pose>>,
+}
+
+/// The pad- or side-opposition plan: the pinch path from the posture's
+/// open form to the library posture, the search with each candidate tested
+/// as it will run (the arm's IK, the reach path with the hand opening from
+/// the start state), and the accepted pinch.
+pub(crate) fn plan_pinch(
+    reach: &ReachCheck,
+    posture: &Posture,
+    thumb: Digit,
+    vf2: &[Digit],
+    site: ContactSite,
+) -> Result<Found, SearchFailure> {
+    let (m, q) = (reach.setting.model, reach.start_state);
+    let posture_state = posture.state(m, q);
+    let open_state = posture.open_state(m, q);
+    let input = PinchInput {
+        setting: reach.setting,
+        start_state: &open_state,
+        posture_state: &posture_state,
+        vf1: thumb,
+        vf2,
+        site,
+    };
+    let opening = |open: &[f32]| preshape_from(q, m.digit_dof_range().map(|i| (i, open[i])));
+    let g = search_pinch_grasp(&input, |t, d, a, open| reach.check(&opening(open), t, d, a))?;
+    Ok(Found {
+        pair: g.pair,
+        face_normal: g.dorsal,
+        preferred: g.preferred,
+        wrist: g.wrist,
+        preshape: opening(&g.open_state),
+        approach_m: g.approach_m,
+        pinch: Some(PinchPlan {
+            geometry: PinchGeometry::new(m, thumb, vf2, site),
+            axis: g.axis,
+            s_contact: g.s_contact,
+            s_open: g.s_open,
+            depth_m: g.depth_m,
+            posture_state,
+            closed_state: g.closed_state,
+        }),
+    })
 }
 
 /// Clearance between the open hand and the object where the approach starts, metres.
@@ -828,7 +1015,6 @@ pub const APPROACH_SAMPLE_M: f32 = 0.005;
 fn approach_is_clear(input: &PinchInput, wrist: &Pose, dorsal: Vec3, open: &[f32]) -> bool {
     let m = input.setting.model;
     let dist = pinch_approach_distance(input, &Pose::new(wrist.translation, wrist.rotation), open);
-    let _ = dorsal;
     let n = (dist / APPROACH_SAMPLE_M).ceil() as usize;
     let mut poses = vec![Pose::IDENTITY; m.joints.len()];
     (1..=n).all(|k| {
@@ -856,33 +1042,6 @@ pub fn closing_mode(digit: Digit, site: ContactSite) -> WrapMode {
     } else {
         WrapMode::TowardPosture
     }
-}
-
-/// Closes the digits from `open` at the grasp pose as WrapContact does;
-/// returns the closed state and whether every digit stopped on the object.
-fn simulate_closing(input: &PinchInput, digits: &[Digit], wrist: &Pose, open: &[f32]) -> (Vec<f32>, bool) {
-    let scene = WrapScene {
-        model: input.setting.model,
-        wrist: *wrist,
-        object: input.setting.shape,
-        object_pose: input.setting.pose,
-        posture: input.posture_state,
-    };
-    let mut q = open.to_vec();
-    let mut wraps: Vec<DigitWrap> = digits
-        .iter()
-        .map(|&d| DigitWrap::new(d, closing_mode(d, input.site)))
-        .collect();
-    for _ in 0..400 {
-        if wraps.iter().all(DigitWrap::done) {
-            break;
-        }
-        for w in &mut wraps {
-            wrap_tick(&scene, &mut q, w, 0.1);
-        }
-    }
-    let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
-    (q, all)
 }
 
 /// Angle between the pinch line of state `q` and the opposition vector `axis`, degrees.

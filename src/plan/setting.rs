@@ -1,30 +1,100 @@
 //! What every grasp search shares: the hand, arm and object it works on
 //! (`GraspSetting`), the checks a candidate must pass before it is accepted
-//! (the reach path clear of the object), why candidates are refused and why a
-//! search fails, and the ranking's cost of rotation.
+//! (`ReachCheck`: the arm's IK at the grasp pose, the reach path clear of
+//! the object), why candidates are refused and why a search fails (`Tally`),
+//! and the ranking's cost of rotation.
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than};
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::{OpposablePair, opposable_pairs};
 use crate::knowledge::FacePreference;
+use crate::model::arm_ik::{ArmIk, RESTARTS_DEG};
 use crate::model::skeleton::SkeletonModel;
-use crate::motion::preshape::{preshape_progress, preshape_step};
-use crate::motion::trajectory::Trajectory;
+use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
+use crate::motion::trajectory::{ReachSpec, Trajectory};
+use crate::plan::PlanTiming;
 use glam::Vec3;
 
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
 pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
-/// Why no pair can be grasped.
-#[derive(Clone, Debug, PartialEq, Eq)]
+
+/// Why no pair can be grasped, with the search's notes on each candidate.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SearchFailure {
+    /// No candidate's wrist pose is within the arm's reach.
+    #[error("{0}")]
     Unreachable(String),
+    /// Wider than the hand spans.
+    #[error("{0}")]
     TooWide(String),
     /// Narrower than the posture can pinch.
+    #[error("{0}")]
     TooNarrow(String),
-    /// Every pose would touch the object with a part that must not, or the table.
+    /// Every pose would touch the object with a part that must not, or the
+    /// table, or every reach path the arm can take enters the object.
+    #[error("{0}")]
     Blocked(String),
+    /// Within reach, but the arm's IK meets none of the candidates.
+    #[error("{0}")]
     NoArmPosture(String),
 }
+
+/// What a search met among its candidates, to name its failure when none is
+/// accepted.
+#[derive(Debug, Default)]
+pub struct Tally {
+    /// Why each candidate or pair was passed over, in the order met.
+    pub notes: Vec<String>,
+    /// Some pair's width fits the hand (its spread, the pinch's range).
+    pub fits: bool,
+    /// Of the pairs that did not fit, one was too wide for the hand; and one
+    /// too narrow for the posture.
+    pub too_wide: bool,
+    pub too_narrow: bool,
+    /// Some candidate's wrist pose was within the arm's reach.
+    pub reaches: bool,
+    /// Candidates no pose of the hand placed clear of the object and the table.
+    pub blocked: usize,
+    /// Candidates the reach check refused; and of those, for their path.
+    pub refused: usize,
+    pub path_refused: usize,
+}
+
+impl Tally {
+    /// Counts a candidate the reach check refused, and notes why.
+    pub fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
+        self.refused += 1;
+        self.path_refused += usize::from(why == Refusal::PathThroughObject);
+        self.notes.push(format!("{}: {why}", pair.id));
+    }
+
+    /// The search's failure after `candidates` candidates were ranked and
+    /// none accepted: too wide or too narrow when no pair fits (blocked when
+    /// none got as far as a width), blocked when no candidate could be placed
+    /// or every path the arm can take enters the object, unreachable when no
+    /// wrist pose is within reach, else no arm posture.
+    pub fn failure(self, candidates: usize) -> SearchFailure {
+        let why = self.notes.join("; ");
+        if !self.fits {
+            if self.too_narrow {
+                SearchFailure::TooNarrow(why)
+            } else if self.too_wide {
+                SearchFailure::TooWide(why)
+            } else {
+                SearchFailure::Blocked(why)
+            }
+        } else if candidates == 0 || (!self.reaches && self.blocked == candidates) {
+            SearchFailure::Blocked(why)
+        } else if !self.reaches {
+            SearchFailure::Unreachable(why)
+        } else if self.refused > 0 && self.path_refused == self.refused {
+            SearchFailure::Blocked(why)
+        } else {
+            SearchFailure::NoArmPosture(why)
+        }
+    }
+}
+
 /// The hand, arm and object a grasp search works on.
 #[derive(Clone, Copy)]
 pub struct GraspSetting<'a> {
@@ -36,6 +106,9 @@ pub struct GraspSetting<'a> {
     pub pose: Pose,
     /// Which faces the task favours.
     pub prefer: FacePreference,
+    /// A digit's closing step per tick, radians: the dry runs close as
+    /// WrapContact will.
+    pub close_step: f32,
 }
 
 /// A bound on how far any part of the hand reaches from the wrist, whatever
@@ -69,21 +142,29 @@ impl GraspSetting<'_> {
     /// Whether the hand stays out of the object along the reach `path`,
     /// short of its final straight approach (which ends at the object by
     /// design): on every tick (`tick_s`) the wrist moves on and the digits
-    /// move from `from` (the start state) toward `to` (the planned shape) as
-    /// Preshape moves them (0.1 rad steps toward their share of the shape,
-    /// due over the whole reach or, for a `lateral` pinch, over the path
-    /// before the approach, in shape a tick early), and the hand must be out
-    /// of the object as each tick shows it. Preshape refuses steps that
-    /// would take a digit in, and so does this check (it keeps the last shape
-    /// for the tick, where Preshape refuses digit by digit): the path fails
-    /// where the wrist's move takes the hand, in its last shape, into the
-    /// object. Ticks where the whole hand is out of the object's bounding
-    /// sphere cost one distance; segments out of it, one each.
-    pub fn reach_is_clear(&self, path: &Trajectory, tick_s: f32, lateral: bool, from: &[f32], to: &[f32]) -> bool {
+    /// move from `start` (the start state) toward the planned shape as
+    /// Preshape moves them ([`PreshapeDof::due`] and [`preshape_step`]: 0.1
+    /// rad steps toward their share of the shape, due over the whole reach
+    /// or, for a `lateral` pinch, over the path before the approach, in
+    /// shape a tick early), and the hand must be out of the object as each
+    /// tick shows it. Preshape refuses steps that would take a digit in, and
+    /// so does this check (it keeps the last shape for the tick, where
+    /// Preshape refuses digit by digit): the path fails where the wrist's
+    /// move takes the hand, in its last shape, into the object. Ticks where
+    /// the whole hand is out of the object's bounding sphere cost one
+    /// distance; segments out of it, one each.
+    pub fn reach_is_clear(
+        &self,
+        path: &Trajectory,
+        tick_s: f32,
+        lateral: bool,
+        start: &[f32],
+        preshape: &[PreshapeDof],
+    ) -> bool {
         let m = self.model;
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-        let mut q = from.to_vec();
-        let mut stepped = from.to_vec();
+        let mut q = start.to_vec();
+        let mut stepped = start.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
         let object_radius = self.shape.bounding_radius();
         let clear_above = hand_radius(m) + object_radius;
@@ -100,12 +181,12 @@ impl GraspSetting<'_> {
         for k in 1..ticks {
             let t = k as f32 * tick_s;
             let progress = preshape_progress(path, t + tick_s, lateral);
-            for i in m.digit_dof_range() {
+            for p in preshape {
+                let i = p.index;
                 stepped[i] = if progress >= 1.0 {
-                    to[i]
+                    p.goal
                 } else {
-                    let due = from[i] + (to[i] - from[i]) * progress;
-                    preshape_step(q[i], due).map_or(q[i], |a| m.dof(i).clamp(a))
+                    preshape_step(q[i], p.due(progress)).map_or(q[i], |a| m.dof(i).clamp(a))
                 };
             }
             let wrist = path.pose_at(t);
@@ -155,6 +236,67 @@ impl GraspSetting<'_> {
     }
 }
 
+/// The test every candidate of a search must pass, as it will run: the
+/// arm's IK meets its wrist pose (from the start posture, or failing that
+/// from one of the restart postures), and the default reach path to it (an
+/// edited path is the scene's own) keeps the hand, shaping from the start
+/// state toward the candidate's preshape, out of the object.
+pub struct ReachCheck<'a> {
+    pub setting: GraspSetting<'a>,
+    /// The hand's state at the start pose.
+    pub start_state: &'a [f32],
+    /// The scene's control points (empty: the default parabola).
+    pub path: &'a [Vec3],
+    pub timing: PlanTiming,
+    /// Whether the grasp is a lateral pinch (shaped before the approach).
+    pub lateral: bool,
+}
+
+impl ReachCheck<'_> {
+    /// The default reach path's inputs for a grasp at `end`, approached
+    /// along `approach_dir` over `approach_distance` metres.
+    pub fn spec(&self, end: &Pose, approach_dir: Vec3, approach_distance: f32) -> ReachSpec {
+        ReachSpec {
+            start: self.setting.start_wrist,
+            end: *end,
+            apex_height: self.timing.apex_height_m,
+            approach_distance,
+            approach_dir,
+            duration: self.timing.reach_s,
+        }
+    }
+
+    /// Whether a candidate wrist pose `target`, approached along
+    /// `approach_dir` over `approach_distance`, with the hand shaping into
+    /// `preshape`, is reached cleanly; else why not. A path that cannot be
+    /// built passes here, and fails the plan with its own reason.
+    pub fn check(
+        &self,
+        preshape: &[PreshapeDof],
+        target: &Pose,
+        approach_dir: Vec3,
+        approach_distance: f32,
+    ) -> Result<(), Refusal> {
+        let s = &self.setting;
+        let mut trial = self.start_state.to_vec();
+        if ArmIk::default()
+            .solve_with_restarts(s.model, &s.base, &mut trial, target, &RESTARTS_DEG)
+            .is_err()
+        {
+            return Err(Refusal::NoArmPosture);
+        }
+        if !self.path.is_empty() {
+            return Ok(());
+        }
+        match Trajectory::reach(&self.spec(target, approach_dir, approach_distance)) {
+            Ok(path) if !s.reach_is_clear(&path, self.timing.tick_s, self.lateral, self.start_state, preshape) => {
+                Err(Refusal::PathThroughObject)
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,18 +332,19 @@ mod tests {
             shape: &shape,
             pose: Pose::from_translation(centre),
             prefer: FacePreference::Any,
+            close_step: 0.1,
         };
         let q = model.neutral_state();
         let dt = 1.0 / 60.0;
         let mid = path.pose_at(0.6).translation;
         assert!(
-            !setting(mid).reach_is_clear(&path, dt, false, &q, &q),
+            !setting(mid).reach_is_clear(&path, dt, false, &q, &[]),
             "through the hand at mid-reach"
         );
-        assert!(setting(mid + Vec3::new(0.0, 0.0, 0.4)).reach_is_clear(&path, dt, false, &q, &q));
+        assert!(setting(mid + Vec3::new(0.0, 0.0, 0.4)).reach_is_clear(&path, dt, false, &q, &[]));
         let on_approach = path.pose_at(1.2 - dt).translation;
         assert!(path.s_at(1.2 - dt) > path.approach_s);
-        assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &q));
+        assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &[]));
         // The digits follow Preshape's schedule: a cube where the curled index
         // tip passes at mid-reach blocks a hand that is curled from the start,
         // not one that curls over the reach (half way at mid-reach).
@@ -211,6 +354,7 @@ mod tests {
                 curled[i] = model.dof(i).max;
             }
         }
+        let curling = crate::plan::preshape_from(&q, model.digit_dof_range().map(|i| (i, curled[i])));
         let ticks = (path.duration / dt).ceil() as usize;
         let t = (ticks / 2) as f32 * dt;
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];
@@ -225,11 +369,11 @@ mod tests {
             ..setting(Vec3::ZERO)
         };
         assert!(
-            !at_tip.reach_is_clear(&path, dt, false, &curled, &curled),
+            !at_tip.reach_is_clear(&path, dt, false, &curled, &[]),
             "curled all the way"
         );
         assert!(
-            at_tip.reach_is_clear(&path, dt, false, &q, &curled),
+            at_tip.reach_is_clear(&path, dt, false, &q, &curling),
             "curling over the reach"
         );
     }
