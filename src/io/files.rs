@@ -2,9 +2,12 @@
 //! temporary name beside the target and renamed, so a file is whole or absent.
 
 use crate::error::GraspError;
+use crate::knowledge::KnowledgeBase;
+use crate::knowledge::postures::PostureLibrary;
+use std::path::Path;
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then rename.
-pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), GraspError> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), GraspError> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
     if let Some(d) = dir {
         std::fs::create_dir_all(d).map_err(|e| GraspError::io(d, e))?;
@@ -22,6 +25,16 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), GraspErr
 }
 
 /// Reads a whole text file.
-pub fn read(path: &std::path::Path) -> Result<String, GraspError> {
+pub fn read(path: &Path) -> Result<String, GraspError> {
     std::fs::read_to_string(path).map_err(|e| GraspError::io(path, e))
+}
+
+/// Reads a knowledge base file.
+pub fn load_knowledge(path: &Path) -> Result<KnowledgeBase, GraspError> {
+    KnowledgeBase::from_ron(&read(path)?, &path.display().to_string())
+}
+
+/// Reads a posture library file.
+pub fn load_postures(path: &Path) -> Result<PostureLibrary, GraspError> {
+    PostureLibrary::from_ron(&read(path)?, &path.display().to_string())
 }

@@ -6,12 +6,14 @@ use crate::error::{GraspError, parse_ron};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
 pub use crate::geometry::shapes::ShapeSpec;
+use crate::io::files::{load_knowledge, load_postures, read};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::hand::{ArmDimensions, HandDimensions};
 use crate::model::skeleton::Side;
 use glam::{EulerRot, Quat, Vec3};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// The demo scene embedded in the binary (`grasp run` with no argument).
 pub const DEMO_SCENE: &str = include_str!("../../scenes/lift_steel_cylinder.ron");
@@ -224,6 +226,28 @@ pub fn tick_count(duration_s: f32, tick_hz: f32) -> u64 {
 }
 
 impl Scene {
+    /// Loads and validates a scene file. Library files it names are read
+    /// relative to it; `knowledge` (with the file it came from, for
+    /// messages) and `postures` replace them when given.
+    pub fn load(
+        path: &Path,
+        knowledge: Option<(KnowledgeBase, String)>,
+        postures: Option<PostureLibrary>,
+    ) -> Result<Scene, GraspError> {
+        let text = read(path)?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Scene::from_ron(
+            &text,
+            &path.display().to_string(),
+            Libraries {
+                load_knowledge: &|name| load_knowledge(&dir.join(name)),
+                load_postures: &|name| load_postures(&dir.join(name)),
+                knowledge,
+                postures,
+            },
+        )
+    }
+
     /// Parses and validates a scene. `origin` names the file in messages;
     /// `load_knowledge` reads a knowledge file named by the scene.
     pub fn from_ron(text: &str, origin: &str, libs: Libraries) -> Result<Scene, GraspError> {

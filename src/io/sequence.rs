@@ -85,6 +85,11 @@ fn field_position(text: &str, field: &str) -> (usize, usize) {
 }
 
 impl Sequence {
+    /// Reads and checks a sequence file.
+    pub fn load(path: &std::path::Path) -> Result<Sequence, GraspError> {
+        Sequence::from_ron(&crate::io::files::read(path)?, &path.display().to_string())
+    }
+
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::new().depth_limit(4)).expect("sequence serialises")
     }

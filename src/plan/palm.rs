@@ -9,7 +9,9 @@ use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
-use crate::plan::setting::{GraspSetting, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally};
+use crate::plan::setting::{
+    GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
+};
 use crate::plan::{Found, preshape_from};
 use glam::{Mat3, Quat, Vec3};
 
@@ -169,9 +171,6 @@ pub fn search_palm_grasp(
     Err(tally.failure(fitting))
 }
 
-/// A face resting on the table has an outward normal at most this far up.
-const RESTING_FACE_NORMAL_Y: f32 = -0.7;
-
 /// The palm on each face of each opposable pair that is not on the table
 /// nor on the far side, the finger row along each straight direction of the
 /// face: the candidates within the hand's spread and the arm's reach (the
@@ -185,7 +184,7 @@ fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, u
     let mut candidates = Vec::new();
     let mut fitting = 0;
     for (pair, n) in setting.pairs().iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
-        if resting && n.y < RESTING_FACE_NORMAL_Y {
+        if resting && n.y < -RESTING_FACE_Y {
             tally.notes.push(format!("{}: face rests on the table", pair.id));
             continue;
         }

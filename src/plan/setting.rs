@@ -18,6 +18,11 @@ use glam::Vec3;
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
 pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
 
+/// A face whose outward normal is at least this near vertical (its `y`, up
+/// or down) lies on the table when its object rests there: the searches
+/// never put the hand there.
+pub const RESTING_FACE_Y: f32 = 0.7;
+
 /// Why no pair can be grasped, with the search's notes on each candidate.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SearchFailure {

@@ -22,7 +22,7 @@ pub fn scene_path(name: &str) -> String {
 }
 
 pub fn load(name: &str) -> Scene {
-    grasp::cli::load_scene(Path::new(&scene_path(name))).expect("scene loads")
+    Scene::load(Path::new(&scene_path(name)), None, None).expect("scene loads")
 }
 
 pub fn load_text(text: &str) -> Scene {

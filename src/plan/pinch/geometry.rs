@@ -1,0 +1,358 @@
+//! The pinch itself (thesis 4.2.3): where each digit meets the object (its
+//! contact surface), the pinch line of a posture and its length, and the
+//! array of lengths along the path from the open posture to the library
+//! posture, searched for the width to pinch.
+
+use crate::geometry::contact::ContactShape;
+use crate::geometry::pose::Pose;
+use crate::knowledge::Opposition;
+use crate::knowledge::postures::PadContact;
+use crate::model::skeleton::{Digit, SkeletonModel};
+use glam::Vec3;
+
+/// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
+pub const PINCH_SAMPLES: usize = 65;
+/// Which surface of VF2 meets the object.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactSite {
+    /// Finger pads (pad opposition).
+    Pad,
+    /// Fingertips (pad opposition, tip pinch).
+    Tip,
+    /// Radial side of the index's middle phalanx (side opposition, lateral pinch).
+    Side,
+}
+
+impl ContactSite {
+    pub fn of(opposition: Opposition, contact: PadContact) -> ContactSite {
+        match (opposition, contact) {
+            (Opposition::Side, _) => ContactSite::Side,
+            (_, PadContact::Tip) => ContactSite::Tip,
+            _ => ContactSite::Pad,
+        }
+    }
+}
+
+/// Where on the distal segment a pad and a tip meet the object: the fraction
+/// of the way from the segment's centre to its end.
+pub const PAD_AXIAL: f32 = 0.5;
+pub const TIP_AXIAL: f32 = 0.9;
+
+/// A digit's contact surface: its segment and a reference point on it (segment frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSurface {
+    pub digit: Digit,
+    pub segment: usize,
+    /// Point on the surface, segment frame.
+    pub point: Vec3,
+}
+
+/// Unit direction, in joint `j`'s frame, in which its DOF `k` moves a point on the x axis.
+fn motion_direction(model: &SkeletonModel, j: usize, k: usize) -> Vec3 {
+    model.joints[j].dofs[k].axis.cross(Vec3::X).normalize()
+}
+
+/// Surface point of an ellipsoid segment `axial` of the way from its centre to
+/// its tip, on the side facing `dir` (a segment-frame axis).
+fn surface_point(model: &SkeletonModel, segment: usize, dir: Vec3, axial: f32) -> Vec3 {
+    let s = match model.segments[segment].shape {
+        ContactShape::Ellipsoid { semi_axes } => semi_axes,
+        _ => Vec3::splat(0.005),
+    };
+    let r = (dir * s).length();
+    Vec3::new(axial * s.x, 0.0, 0.0) + dir * r * (1.0 - axial * axial).sqrt()
+}
+
+/// The contact surface of `digit` for a grasp at `site`: the distal pad (the
+/// side flexion moves toward), or the index middle phalanx's radial side.
+pub fn contact_surface(model: &SkeletonModel, digit: Digit, site: ContactSite) -> ContactSurface {
+    let chain = &model.digits[digit.row()];
+    if site == ContactSite::Side && digit != Digit::Thumb {
+        // Abduction of the index (first MCP DOF) moves it radially.
+        let segment = chain.segments[1];
+        let dir = motion_direction(model, chain.joints[0], 0);
+        return ContactSurface {
+            digit,
+            segment,
+            point: surface_point(model, segment, dir, 0.0),
+        };
+    }
+    let j = chain.joints[2];
+    let segment = chain.segments[2];
+    let dir = motion_direction(model, j, model.joints[j].dofs.len() - 1);
+    ContactSurface {
+        digit,
+        segment,
+        point: surface_point(
+            model,
+            segment,
+            dir,
+            if site == ContactSite::Tip { TIP_AXIAL } else { PAD_AXIAL },
+        ),
+    }
+}
+
+/// The pinch line in one posture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pinch {
+    /// VF1's reference point (thumb pad).
+    pub vf1: Vec3,
+    /// VF2's reference point (centroid of its contact points).
+    pub vf2: Vec3,
+    /// Unit direction from VF1 to VF2.
+    pub dir: Vec3,
+    /// Width of the widest slab across `dir` that fits between VF1 and VF2, metres.
+    pub length: f32,
+    /// Middle of that slab on the pinch line.
+    pub centre: Vec3,
+}
+
+/// VF1 and VF2 contact surfaces of a hand for a pinch posture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinchGeometry {
+    pub vf1: ContactSurface,
+    pub vf2: Vec<ContactSurface>,
+    pub site: ContactSite,
+}
+
+impl PinchGeometry {
+    pub fn new(model: &SkeletonModel, vf1: Digit, vf2: &[Digit], site: ContactSite) -> PinchGeometry {
+        PinchGeometry {
+            vf1: contact_surface(model, vf1, site),
+            vf2: vf2.iter().map(|&d| contact_surface(model, d, site)).collect(),
+            site,
+        }
+    }
+
+    /// The pinch line of state `q` with the wrist at `wrist`; `poses` is scratch.
+    pub fn measure(&self, model: &SkeletonModel, wrist: &Pose, q: &[f32], poses: &mut [Pose]) -> Pinch {
+        model.hand_poses_from_wrist(wrist, q, poses);
+        let seg_pose = |c: &ContactSurface| model.segment_pose(c.segment, poses);
+        let p1 = seg_pose(&self.vf1).transform_point(self.vf1.point);
+        let p2 = self
+            .vf2
+            .iter()
+            .map(|c| seg_pose(c).transform_point(c.point))
+            .sum::<Vec3>()
+            / self.vf2.len() as f32;
+        let dir = (p2 - p1).normalize_or(Vec3::X);
+        let support = |c: &ContactSurface, d: Vec3| model.segments[c.segment].shape.support_point(&seg_pose(c), d);
+        let a = support(&self.vf1, dir).dot(dir);
+        let b = self
+            .vf2
+            .iter()
+            .map(|c| support(c, -dir).dot(dir))
+            .fold(f32::INFINITY, f32::min);
+        let mid = 0.5 * (p1 + p2);
+        if self.site == ContactSite::Tip {
+            // Tips meet a small object with their ends, narrower than the
+            // segments' widest parts: the pinch is the gap between the points.
+            return Pinch {
+                vf1: p1,
+                vf2: p2,
+                dir,
+                length: (p2 - p1).length(),
+                centre: mid,
+            };
+        }
+        Pinch {
+            vf1: p1,
+            vf2: p2,
+            dir,
+            length: b - a,
+            centre: mid + dir * (0.5 * (a + b) - mid.dot(dir)),
+        }
+    }
+}
+
+/// Digit angles a fraction `s` of the way from `from` to `to` (arm DOFs from `from`).
+pub fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, out: &mut [f32]) {
+    out.copy_from_slice(from);
+    for i in model.digit_dof_range() {
+        out[i] = from[i] + (to[i] - from[i]) * s;
+    }
+}
+
+/// Why no pinch length matches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PinchFailure {
+    /// Wider than the initial posture's pinch: the hand cannot open so far.
+    TooWide { width: f32, max: f32 },
+    /// Narrower than the library posture's pinch: it closes no tighter.
+    TooNarrow { width: f32, min: f32 },
+}
+
+/// The array of pinch-line lengths from the initial posture (s = 0) to the
+/// library posture (s = 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinchTable {
+    pub s: Vec<f32>,
+    pub lengths: Vec<f32>,
+    from: Vec<f32>,
+    to: Vec<f32>,
+}
+
+impl PinchTable {
+    pub fn build(model: &SkeletonModel, geom: &PinchGeometry, from: &[f32], to: &[f32]) -> PinchTable {
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut q = from.to_vec();
+        let s: Vec<f32> = (0..PINCH_SAMPLES)
+            .map(|i| i as f32 / (PINCH_SAMPLES - 1) as f32)
+            .collect();
+        let lengths = s
+            .iter()
+            .map(|&si| {
+                state_between(model, from, to, si, &mut q);
+                geom.measure(model, &Pose::IDENTITY, &q, &mut poses).length
+            })
+            .collect();
+        PinchTable {
+            s,
+            lengths,
+            from: from.to_vec(),
+            to: to.to_vec(),
+        }
+    }
+
+    /// The state at fraction `s`.
+    pub fn state(&self, model: &SkeletonModel, s: f32) -> Vec<f32> {
+        let mut q = self.from.clone();
+        state_between(model, &self.from, &self.to, s, &mut q);
+        q
+    }
+
+    /// Fraction s whose pinch length is `width`: a binary search of the array
+    /// for the bracketing samples, then bisection between them.
+    pub fn find(&self, model: &SkeletonModel, geom: &PinchGeometry, width: f32) -> Result<f32, PinchFailure> {
+        let n = self.lengths.len();
+        let (first, last) = (self.lengths[0], self.lengths[n - 1]);
+        if width > first {
+            return Err(PinchFailure::TooWide { width, max: first });
+        }
+        if width < last {
+            return Err(PinchFailure::TooNarrow { width, min: last });
+        }
+        // Invariant: lengths[lo] >= width >= lengths[hi].
+        let (mut lo, mut hi) = (0, n - 1);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.lengths[mid] >= width {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut q = self.from.clone();
+        let (mut a, mut b) = (self.s[lo], self.s[hi]);
+        for _ in 0..30 {
+            let m = 0.5 * (a + b);
+            state_between(model, &self.from, &self.to, m, &mut q);
+            if geom.measure(model, &Pose::IDENTITY, &q, &mut poses).length >= width {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        Ok(0.5 * (a + b))
+    }
+}
+/// How far the fingers reach from the palm: the depth of the hand (middle finger length), metres.
+pub fn hand_depth(model: &SkeletonModel) -> f32 {
+    let chain = &model.digits[Digit::Middle.row()];
+    chain.joints[1..]
+        .iter()
+        .map(|&j| model.joints[j].offset.length())
+        .sum::<f32>()
+        + chain.tip.length()
+}
+/// Angle between the pinch line of state `q` and the opposition vector `axis`, degrees.
+pub fn pinch_alignment_deg(model: &SkeletonModel, geom: &PinchGeometry, wrist: &Pose, q: &[f32], axis: Vec3) -> f32 {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let p = geom.measure(model, wrist, q, &mut poses);
+    p.dir.angle_between(axis).to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::knowledge::postures::PostureLibrary;
+    use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton};
+    use crate::model::skeleton::Side;
+
+    fn model(side: Side, hand: HandDimensions) -> SkeletonModel {
+        build_skeleton(&hand, &ArmDimensions::TYPICAL_ADULT, side)
+    }
+
+    /// For every pad and side posture, on a typical right hand and a small left
+    /// hand: the binary search finds the width within 0.5 mm across the
+    /// posture's range, and reports too_wide (too_narrow) beyond its ends.
+    #[test]
+    fn the_binary_search_finds_the_pinch_length_across_the_postures_range() {
+        let lib = PostureLibrary::default_library();
+        let small = HandDimensions {
+            length: 0.17,
+            breadth: 0.075,
+        };
+        for (side, hand) in [(Side::Right, HandDimensions::TYPICAL_ADULT), (Side::Left, small)] {
+            let m = model(side, hand);
+            let q0 = m.neutral_state();
+            let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+            for p in lib.postures.values().filter(|p| p.opposition != Opposition::Palm) {
+                let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, ContactSite::of(p.opposition, p.contact));
+                let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &p.state(&m, &q0));
+                let (first, last) = (table.lengths[0], table.lengths[PINCH_SAMPLES - 1]);
+                assert!(
+                    first > last + 0.03,
+                    "{}: the path closes the pinch ({first} -> {last})",
+                    p.name
+                );
+                let lo = last.max(0.0) + 0.001;
+                for k in 0..=10 {
+                    let w = lo + (first - 0.001 - lo) * k as f32 / 10.0;
+                    let s = table
+                        .find(&m, &geom, w)
+                        .unwrap_or_else(|e| panic!("{}: {w}: {e:?}", p.name));
+                    let got = geom
+                        .measure(&m, &Pose::IDENTITY, &table.state(&m, s), &mut poses)
+                        .length;
+                    assert!(
+                        (got - w).abs() <= 0.0005,
+                        "{} {side:?}: width {w} -> pinch {got}",
+                        p.name
+                    );
+                }
+                assert!(
+                    matches!(table.find(&m, &geom, first + 0.001), Err(PinchFailure::TooWide { .. })),
+                    "{}",
+                    p.name
+                );
+                if last > 0.001 {
+                    assert!(
+                        matches!(table.find(&m, &geom, last - 0.001), Err(PinchFailure::TooNarrow { .. })),
+                        "{}",
+                        p.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn contact_surfaces_face_the_way_the_digit_closes() {
+        for side in [Side::Right, Side::Left] {
+            let m = model(side, HandDimensions::TYPICAL_ADULT);
+            // Finger pads face palmar (-y of the phalanx frame); the index side faces the thumb.
+            let pad = contact_surface(&m, Digit::Index, ContactSite::Pad);
+            assert!(pad.point.y < -0.004, "{side:?} pad {:?}", pad.point);
+            let radial = contact_surface(&m, Digit::Index, ContactSite::Side);
+            let thumb_side = if side == Side::Right { -1.0 } else { 1.0 };
+            assert!(radial.point.z * thumb_side > 0.005, "{side:?} side {:?}", radial.point);
+            assert_eq!(
+                radial.segment,
+                m.digits[Digit::Index.row()].segments[1],
+                "middle phalanx"
+            );
+        }
+    }
+}
