@@ -1,0 +1,287 @@
+//! A scene as written ([`SceneSpec`]) checked field by field and turned into
+//! the runtime [`Scene`]: each broken rule is an error naming the field's
+//! path (`hands[0].hand_length_m`) and the rule.
+
+use super::{HandSpec, MAX_PATH_POINTS, ObjectSpec, Scene, SceneHand, SceneObject, SceneSpec, TaskSpec};
+use crate::error::GraspError;
+use crate::geometry::contact::height_above_table;
+use crate::geometry::pose::Pose;
+use crate::knowledge::postures::PostureLibrary;
+use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
+use crate::model::hand::{ArmDimensions, HandDimensions};
+use glam::{EulerRot, Quat, Vec3};
+
+/// How far an object may reach below the table top (rounding), metres.
+const SINK_TOLERANCE_M: f32 = 1e-4;
+/// How far the tick rate over the keyframe rate may be from a whole number.
+const RATE_RATIO_TOLERANCE: f32 = 1e-4;
+
+/// The rules every field is checked by, naming the file in errors.
+struct Check<'a> {
+    origin: &'a str,
+}
+
+impl Check<'_> {
+    fn positive(&self, field: &str, v: f32, unit: &str) -> Result<f32, GraspError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.broken(field, format!("must be a positive finite number of {unit}, got {v}")))
+        }
+    }
+
+    fn finite(&self, field: &str, v: &[f32]) -> Result<(), GraspError> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.broken(field, format!("must be finite, got {v:?}")))
+        }
+    }
+
+    fn broken(&self, field: impl Into<String>, rule: impl Into<String>) -> GraspError {
+        GraspError::invalid(self.origin, field, rule)
+    }
+
+    /// The timing; the ticks per keyframe.
+    fn timing(&self, spec: &SceneSpec) -> Result<u32, GraspError> {
+        self.positive("duration_s", spec.duration_s, "seconds")?;
+        self.positive("tick_rate_hz", spec.tick_rate_hz, "hertz")?;
+        self.positive("keyframe_rate_hz", spec.keyframe_rate_hz, "hertz")?;
+        self.positive("apex_height_m", spec.apex_height_m, "metres")?;
+        self.positive("close_speed_deg_s", spec.close_speed_deg_s, "degrees per second")?;
+        if !(spec.reach_fraction > 0.0 && spec.reach_fraction < 1.0) {
+            return Err(self.broken(
+                "reach_fraction",
+                format!("must lie strictly between 0 and 1, got {}", spec.reach_fraction),
+            ));
+        }
+        let ratio = spec.tick_rate_hz / spec.keyframe_rate_hz;
+        if ratio < 1.0 - RATE_RATIO_TOLERANCE || (ratio - ratio.round()).abs() > RATE_RATIO_TOLERANCE {
+            return Err(self.broken(
+                "keyframe_rate_hz",
+                format!(
+                    "must divide tick_rate_hz {} into a whole number of ticks, got {}",
+                    spec.tick_rate_hz, spec.keyframe_rate_hz
+                ),
+            ));
+        }
+        Ok(ratio.round() as u32)
+    }
+
+    /// Object `i`, named unlike the objects before it.
+    fn object(&self, i: usize, o: &ObjectSpec, before: &[ObjectSpec]) -> Result<SceneObject, GraspError> {
+        let f = |name: &str| format!("objects[{i}].{name}");
+        if before.iter().any(|p| p.name == o.name) {
+            return Err(self.broken(f("name"), format!("duplicate object name {:?}", o.name)));
+        }
+        for (name, v) in o.shape.dimensions() {
+            self.positive(&f(&format!("shape.{name}")), v, "metres")?;
+        }
+        let shape = o.shape.contact_shape();
+        let (px, py, pz) = o.position_m;
+        self.finite(&f("position_m"), &[px, py, pz])?;
+        let (rx, ry, rz) = o.rotation_deg;
+        self.finite(&f("rotation_deg"), &[rx, ry, rz])?;
+        if let Some(m) = o.mass_kg {
+            self.positive(&f("mass_kg"), m, "kilograms")?;
+        }
+        let rotation = Quat::from_euler(EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
+        let pose = Pose::new(Vec3::new(px, py, pz), rotation);
+        let bottom = height_above_table(&shape, &pose);
+        if bottom < -SINK_TOLERANCE_M {
+            return Err(self.broken(
+                f("position_m"),
+                format!(
+                    "the object reaches {:.4} m below the table top (y = 0); objects must rest on or above it",
+                    -bottom
+                ),
+            ));
+        }
+        Ok(SceneObject {
+            name: o.name.clone(),
+            shape,
+            pose,
+            facts: ObjectFacts::of(&o.shape, o.mass_kg, o.material.clone()),
+        })
+    }
+
+    /// Hand `i`, named unlike the hands before it, its object among `objects`
+    /// and its task in `knowledge`.
+    fn hand(
+        &self,
+        i: usize,
+        h: &HandSpec,
+        before: &[HandSpec],
+        objects: &[SceneObject],
+        knowledge: &KnowledgeBase,
+    ) -> Result<SceneHand, GraspError> {
+        let f = |name: &str| format!("hands[{i}].{name}");
+        self.hand_name(&f("name"), h, before)?;
+        let (hand, arm) = self.body(&f, h)?;
+        let (sx, sy, sz) = h.shoulder_m;
+        self.finite(&f("shoulder_m"), &[sx, sy, sz])?;
+        if sy <= 0.0 {
+            return Err(self.broken(
+                f("shoulder_m"),
+                format!("the shoulder must be above the table top (y > 0), got y = {sy}"),
+            ));
+        }
+        self.finite(&f("facing_deg"), &[h.facing_deg])?;
+        self.finite(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
+        self.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
+        self.path(&f, h, &arm)?;
+        let object = objects
+            .iter()
+            .position(|o| o.name == h.object)
+            .ok_or_else(|| self.broken(f("object"), format!("names no object in `objects`: {:?}", h.object)))?;
+        let (task, goal) = self.task(&f("task"), &h.task, knowledge)?;
+        Ok(SceneHand {
+            name: h.name.clone(),
+            side: h.side,
+            hand,
+            arm,
+            base: Pose::new(Vec3::new(sx, sy, sz), Quat::from_rotation_y(h.facing_deg.to_radians())),
+            start_xz: h.start_m,
+            start_yaw: h.start_yaw_deg.to_radians(),
+            path: h.path_m.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect(),
+            object,
+            task,
+            goal,
+        })
+    }
+
+    /// A hand's name names its files: unique, ASCII letters, digits, `_`, `-`.
+    fn hand_name(&self, field: &str, h: &HandSpec, before: &[HandSpec]) -> Result<(), GraspError> {
+        if before.iter().any(|p| p.name == h.name) {
+            return Err(self.broken(field, format!("duplicate hand name {:?}", h.name)));
+        }
+        let file_safe = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
+        if h.name.is_empty() || !h.name.chars().all(file_safe) {
+            return Err(self.broken(
+                field,
+                format!(
+                    "must be non-empty ASCII letters, digits, '_' or '-' (it names a file), got {:?}",
+                    h.name
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The hand's and the arm's dimensions.
+    fn body(&self, f: &dyn Fn(&str) -> String, h: &HandSpec) -> Result<(HandDimensions, ArmDimensions), GraspError> {
+        let hand = HandDimensions {
+            length: self.positive(&f("hand_length_m"), h.hand_length_m, "metres")?,
+            breadth: self.positive(&f("hand_breadth_m"), h.hand_breadth_m, "metres")?,
+        };
+        if hand.breadth >= hand.length {
+            return Err(self.broken(
+                f("hand_breadth_m"),
+                format!(
+                    "must be smaller than hand_length_m {}, got {}",
+                    hand.length, hand.breadth
+                ),
+            ));
+        }
+        let arm = ArmDimensions {
+            upper_arm: self.positive(&f("upper_arm_m"), h.upper_arm_m, "metres")?,
+            forearm: self.positive(&f("forearm_m"), h.forearm_m, "metres")?,
+        };
+        Ok((hand, arm))
+    }
+
+    /// An edited reach path: at most [`MAX_PATH_POINTS`] control points, each
+    /// above the table and within the arm's reach of the shoulder.
+    fn path(&self, f: &dyn Fn(&str) -> String, h: &HandSpec, arm: &ArmDimensions) -> Result<(), GraspError> {
+        if h.path_m.len() > MAX_PATH_POINTS {
+            return Err(self.broken(
+                f("path_m"),
+                format!("at most {MAX_PATH_POINTS} control points, got {}", h.path_m.len()),
+            ));
+        }
+        let (sx, sy, sz) = h.shoulder_m;
+        for (k, &(x, y, z)) in h.path_m.iter().enumerate() {
+            let field = f(&format!("path_m[{k}]"));
+            self.finite(&field, &[x, y, z])?;
+            if y <= 0.0 {
+                return Err(self.broken(
+                    field,
+                    format!("a control point must be above the table top (y > 0), got y = {y}"),
+                ));
+            }
+            let reach = arm.upper_arm + arm.forearm;
+            let from_shoulder = (Vec3::new(x, y, z) - Vec3::new(sx, sy, sz)).length();
+            if from_shoulder > reach {
+                return Err(self.broken(
+                    field,
+                    format!(
+                        "({x}, {y}, {z}) is {from_shoulder:.3} m from the shoulder, beyond the arm's reach {reach:.3} m"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The task's attributes, and its goal's name when it names one.
+    fn task(
+        &self,
+        field: &str,
+        task: &TaskSpec,
+        knowledge: &KnowledgeBase,
+    ) -> Result<(TaskQuery, Option<String>), GraspError> {
+        match task {
+            TaskSpec::Attributes(a) => Ok((*a, None)),
+            TaskSpec::Goal(g) => {
+                let t = knowledge.task(g).ok_or_else(|| {
+                    let known: Vec<&str> = knowledge.tasks.keys().map(String::as_str).collect();
+                    self.broken(
+                        field,
+                        format!("unknown task goal {g:?}; known goals: {}", known.join(", ")),
+                    )
+                })?;
+                let attributes = TaskQuery {
+                    force: Some(t.force),
+                    precision: Some(t.precision),
+                };
+                Ok((attributes, Some(g.clone())))
+            }
+        }
+    }
+}
+
+impl Scene {
+    /// Checks every field of `spec` (from `origin`) and builds the runtime
+    /// scene, with the knowledge base and posture library it runs with.
+    pub fn validate(
+        spec: &SceneSpec,
+        origin: &str,
+        knowledge: KnowledgeBase,
+        postures: PostureLibrary,
+    ) -> Result<Scene, GraspError> {
+        let c = Check { origin };
+        let ticks_per_keyframe = c.timing(spec)?;
+        if spec.hands.is_empty() {
+            return Err(c.broken("hands", "must list at least one hand"));
+        }
+        let objects = (spec.objects.iter().enumerate())
+            .map(|(i, o)| c.object(i, o, &spec.objects[..i]))
+            .collect::<Result<Vec<_>, _>>()?;
+        let hands = (spec.hands.iter().enumerate())
+            .map(|(i, h)| c.hand(i, h, &spec.hands[..i], &objects, &knowledge))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Scene {
+            name: spec.name.clone(),
+            duration_s: spec.duration_s,
+            reach_s: spec.duration_s * spec.reach_fraction,
+            tick_hz: spec.tick_rate_hz,
+            ticks_per_keyframe,
+            apex_height_m: spec.apex_height_m,
+            close_speed: spec.close_speed_deg_s.to_radians(),
+            objects,
+            hands,
+            knowledge,
+            postures,
+        })
+    }
+}
