@@ -12,13 +12,20 @@ struct Counting;
 
 static LIVE: AtomicIsize = AtomicIsize::new(0);
 
+#[expect(
+    unsafe_code,
+    reason = "a global allocator is an unsafe trait; this one counts and forwards"
+)]
+// SAFETY: every call is passed to the system allocator unchanged.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         LIVE.fetch_add(layout.size() as isize, Ordering::Relaxed);
+        // SAFETY: the caller's contract for `alloc` is the system allocator's.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         LIVE.fetch_sub(layout.size() as isize, Ordering::Relaxed);
+        // SAFETY: `ptr` came from `alloc` above, that is from the system allocator.
         unsafe { System.dealloc(ptr, layout) }
     }
 }

@@ -27,7 +27,7 @@ pub fn capture_keyframe(
         if hand.path.is_empty() || *phase != Phase::Reaching {
             continue;
         }
-        let Ok(wrist) = poses.get(skel.joints[skel.model.wrist]) else {
+        let Ok(wrist) = poses.get(skel.joints()[skel.model.wrist]) else {
             continue;
         };
         if rec.path_miss_m.len() != hand.path.len() {
@@ -53,13 +53,14 @@ pub fn capture_keyframe(
         let mut deepest = 0f32;
         let mut lowest = f32::INFINITY;
         let object_radius = object.shape.bounding_radius();
-        rec.segment_checks.resize(skel.segments.len(), SegmentCheck::default());
+        rec.segment_checks
+            .resize(skel.segments().len(), SegmentCheck::default());
         if rec.checked_object != Some(opose.0) {
             // The object moved: every segment is measured afresh.
             rec.segment_checks.iter_mut().for_each(|c| c.at = None);
             rec.checked_object = Some(opose.0);
         }
-        for (&e, check) in skel.segments.iter().zip(rec.segment_checks.iter_mut()) {
+        for (&e, check) in skel.segments().iter().zip(rec.segment_checks.iter_mut()) {
             let Ok((seg, pose)) = segments.get(e) else {
                 continue;
             };

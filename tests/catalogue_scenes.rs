@@ -131,7 +131,7 @@ fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
                 let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());
                 let object = w.get::<GraspObject>(hand.object).unwrap();
                 let opose = w.get::<GlobalPose>(hand.object).unwrap().0;
-                for &s in &skel.segments {
+                for &s in skel.segments() {
                     let seg = &skel.model.segments[w.get::<Segment>(s).unwrap().index];
                     let pose = w.get::<GlobalPose>(s).unwrap().0;
                     deepest = deepest.max(-signed_distance(&seg.shape, &pose, &object.shape, &opose));

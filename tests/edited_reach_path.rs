@@ -15,7 +15,7 @@ fn wrist_track(scene: &Scene) -> (Simulation, Vec<Vec3>) {
     while sim.world.resource::<SimClock>().tick < sim.total_ticks {
         sim.step();
         let skel = sim.world.get::<Skeleton>(sim.hands[0]).unwrap();
-        let w = skel.joints[skel.model.wrist];
+        let w = skel.joints()[skel.model.wrist];
         wrist.push(sim.world.get::<GlobalPose>(w).unwrap().0.translation);
     }
     (sim, wrist)

@@ -114,7 +114,7 @@ fn engine_tips(sim: &Simulation) -> Vec<(String, String, Vec3)> {
         let hand = &sim.world.get::<Hand>(h).unwrap().name;
         for d in Digit::ALL {
             let chain = &skel.model.digits[d.row()];
-            let distal = sim.world.get::<GlobalPose>(skel.joints[chain.joints[2]]).unwrap().0;
+            let distal = sim.world.get::<GlobalPose>(skel.joints()[chain.joints[2]]).unwrap().0;
             let tip = if moved.len() > 1 {
                 format!("{hand}_{d}_tip")
             } else {

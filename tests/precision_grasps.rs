@@ -269,7 +269,7 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
     let skel = world.get::<grasp::ecs::components::Skeleton>(sim.hands[0]).unwrap();
     let seg = skel.model.digits[grasp::model::skeleton::Digit::Index.row()].segments[1];
     let seg_pose = world
-        .get::<grasp::ecs::components::GlobalPose>(skel.segments[seg])
+        .get::<grasp::ecs::components::GlobalPose>(skel.segments()[seg])
         .unwrap()
         .0;
     let obj = &scene.objects[0];

@@ -37,7 +37,7 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
             .iter()
             .map(|d| {
                 let chain = &skel.model.digits[d.row()];
-                let distal = sim.world.get::<GlobalPose>(skel.joints[chain.joints[2]]).unwrap().0;
+                let distal = sim.world.get::<GlobalPose>(skel.joints()[chain.joints[2]]).unwrap().0;
                 distal.transform_point(chain.tip)
             })
             .collect();

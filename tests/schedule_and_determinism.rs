@@ -124,9 +124,9 @@ fn assert_poses_follow_state(sim: &Simulation, what: &str) {
         let q = &w.get::<HandState>(e).unwrap().0;
         let mut joints = Vec::new();
         skel.model.joint_poses(&base, q, &mut joints);
-        let segments = (0..skel.segments.len()).map(|s| skel.model.segment_pose(s, &joints));
+        let segments = (0..skel.segments().len()).map(|s| skel.model.segment_pose(s, &joints));
         let want: Vec<Pose> = joints.iter().copied().chain(segments).collect();
-        for (&entity, want) in skel.joints.iter().chain(&skel.segments).zip(&want) {
+        for (&entity, want) in skel.joints().iter().chain(skel.segments()).zip(&want) {
             let have = w.get::<GlobalPose>(entity).unwrap().0;
             let off = (have.translation - want.translation).length();
             assert!(off < 1e-6, "{what}: hand {e}: an entity is {off} m from its pose");

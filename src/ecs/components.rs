@@ -10,10 +10,11 @@ use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{
     FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery, VfMember,
 };
-use crate::model::skeleton::{JointDef, SkeletonModel};
+use crate::model::skeleton::SkeletonModel;
 use crate::motion::wrap::DigitWrap;
 pub use crate::plan::{GraspPlan, PinchPlan};
 use bevy_ecs::prelude::*;
+use bevy_ecs::world::WorldId;
 use glam::Vec3;
 use std::sync::Arc;
 
@@ -32,56 +33,101 @@ pub struct Hand {
 }
 
 /// The hand's kinematic description and its spawned entities, by model index.
-/// Each joint and segment entity belongs to this hand alone (Simulation spawns
-/// them per hand): PropagatePoses writes them from hands visited in parallel.
-#[derive(Component, Clone, Debug)]
+///
+/// Each joint and segment entity belongs to this hand alone, which
+/// PropagatePoses relies on when it writes them from hands visited in
+/// parallel: only the crate makes a Skeleton (`Simulation::new` spawns fresh
+/// entities for each hand and checks that no two hands share one), its
+/// entity lists are private, it is neither `Clone` nor copied when an
+/// entity is cloned, and it carries the id of the World its entities live
+/// in, so one moved into another World is not used there.
+#[derive(Component, Debug)]
+#[component(clone_behavior = Ignore)]
 pub struct Skeleton {
     pub model: Arc<SkeletonModel>,
     /// Joint entities, `model.joints` order.
-    pub joints: Vec<Entity>,
+    joints: Vec<Entity>,
     /// Segment entities, `model.segments` order.
-    pub segments: Vec<Entity>,
+    segments: Vec<Entity>,
+    /// The World the entities were spawned in.
+    world: WorldId,
+}
+
+impl Skeleton {
+    /// The skeleton of `model` whose joints and segments are the entities
+    /// `joints` and `segments` of `world` (in model order), spawned for this
+    /// hand alone.
+    pub(crate) fn new(model: Arc<SkeletonModel>, joints: Vec<Entity>, segments: Vec<Entity>, world: WorldId) -> Self {
+        Skeleton {
+            model,
+            joints,
+            segments,
+            world,
+        }
+    }
+
+    /// Joint entities, `model.joints` order.
+    pub fn joints(&self) -> &[Entity] {
+        &self.joints
+    }
+
+    /// Segment entities, `model.segments` order.
+    pub fn segments(&self) -> &[Entity] {
+        &self.segments
+    }
+
+    /// The World whose entities these are.
+    pub fn world(&self) -> WorldId {
+        self.world
+    }
+}
+
+/// Two hands of one World whose skeletons list the same entity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("entity {entity} belongs to the skeletons of hand {first} and hand {second}")]
+pub struct SharedEntity {
+    pub entity: Entity,
+    pub first: Entity,
+    pub second: Entity,
+}
+
+/// Checks that no joint or segment entity belongs to the skeletons of two
+/// of `hands` (what PropagatePoses's parallel writes rely on).
+pub fn check_skeletons(world: &World, hands: &[Entity]) -> Result<(), SharedEntity> {
+    let mut owner: bevy_ecs::entity::EntityHashMap<Entity> = Default::default();
+    for &hand in hands {
+        let Some(skel) = world.get::<Skeleton>(hand) else {
+            continue;
+        };
+        for &entity in skel.joints.iter().chain(&skel.segments) {
+            if let Some(&first) = owner.get(&entity)
+                && first != hand
+            {
+                return Err(SharedEntity {
+                    entity,
+                    first,
+                    second: hand,
+                });
+            }
+            owner.insert(entity, hand);
+        }
+    }
+    Ok(())
 }
 
 /// A hand's state vector: every DOF's angle (radians, `SkeletonModel`
 /// order). The systems read and write it here, in one block per hand;
-/// PropagatePoses copies it into the joint entities' angles each tick.
+/// PropagatePoses turns it into the joints' and segments' global poses.
 #[derive(Component, Clone, Debug, Default, PartialEq)]
 pub struct HandState(pub Vec<f32>);
 
 /// One joint: which joint of its hand's skeleton model it is (the model holds
-/// its offset, rest rotation, DOF axes and limits), where its DOFs sit in the
-/// hand's state vector, and its current angles (radians). Small on purpose:
-/// every tick reads the joints of every hand.
-#[derive(Component, Clone, Debug)]
+/// its offset, rest rotation, DOF axes and limits; its angles are in the
+/// hand's `HandState`, its world pose in its `GlobalPose`).
+#[derive(Component, Clone, Copy, Debug)]
 pub struct Joint {
     /// Index in `SkeletonModel::joints`.
     pub index: usize,
-    /// State index of its first DOF.
-    pub first_dof: usize,
-    /// Number of DOFs (1 to 3).
-    pub dofs: usize,
-    pub angles: [f32; 3],
-}
-
-impl Joint {
-    /// The joint of `def` (index `index` in its model) at the angles of state `q`.
-    pub fn new(index: usize, def: &JointDef, q: &[f32]) -> Joint {
-        let dofs = def.dofs.len();
-        let mut angles = [0.0; 3];
-        angles[..dofs].copy_from_slice(&q[def.first_dof..def.first_dof + dofs]);
-        Joint {
-            index,
-            first_dof: def.first_dof,
-            dofs,
-            angles,
-        }
-    }
-
-    /// Its angles, one per DOF.
-    pub fn angles(&self) -> &[f32] {
-        &self.angles[..self.dofs]
-    }
 }
 
 /// A rigid segment (palm or phalanx) moving with its parent joint: its

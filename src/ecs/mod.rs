@@ -3,5 +3,7 @@
 //! at the top level).
 
 pub mod components;
+pub mod readout;
 pub mod simulation;
+pub mod spawn;
 pub mod tiles;

@@ -1,0 +1,201 @@
+//! What a World holds after (or during) a run, read out as the report and
+//! the keyframe sequences.
+
+use crate::ecs::components::*;
+use crate::ecs::simulation::Simulation;
+use crate::geometry::contact::{SeparatingAxis, approximate_distance, farther_than};
+use crate::geometry::pose::Pose;
+use crate::io::report::{ContactReport, DigitReport, HandReport, Outcome, Report};
+use crate::io::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
+use crate::knowledge::VfMember;
+use crate::plan::pinch::pinch_alignment_deg;
+use bevy_ecs::prelude::*;
+
+/// A segment this close to the object at the end counts as a contact, metres.
+pub const CONTACT_REPORT_M: f32 = 0.001;
+
+impl Simulation {
+    /// The report of every hand, in scene order.
+    pub fn report(&self) -> Report {
+        let w = &self.world;
+        let hands = self.hands.iter().map(|&e| hand_report(w, e)).collect();
+        Report {
+            scene: self.scene_name.clone(),
+            ticks: w.resource::<SimClock>().tick,
+            hands,
+        }
+    }
+
+    /// The recorded sequence of every hand that moved, by hand name; each
+    /// carries every object of the scene, its own first.
+    pub fn sequences(&self) -> Vec<(String, Sequence)> {
+        let w = &self.world;
+        let object = |e: Entity| {
+            let o = w.get::<GraspObject>(e)?;
+            Some(SequenceObject {
+                name: o.name.clone(),
+                shape: o.shape,
+                pose: w.get::<GlobalPose>(e)?.0,
+            })
+        };
+        self.hands
+            .iter()
+            .filter_map(|&e| {
+                let hand = w.get::<Hand>(e)?;
+                let rec = w.get::<Recording>(e)?;
+                if rec.keyframes.is_empty() {
+                    return None;
+                }
+                let skel = w.get::<Skeleton>(e)?;
+                let objects = std::iter::once(hand.object)
+                    .chain(self.objects.iter().copied().filter(|&o| o != hand.object))
+                    .filter_map(object)
+                    .collect();
+                Some((
+                    hand.name.clone(),
+                    Sequence {
+                        version: SEQUENCE_VERSION,
+                        hand: hand.name.clone(),
+                        units: "metres, seconds, radians".into(),
+                        base: hand.base,
+                        skeleton: (*skel.model).clone(),
+                        objects,
+                        path: hand.path.clone(),
+                        keyframes: rec.keyframes.clone(),
+                    },
+                ))
+            })
+            .collect()
+    }
+}
+
+/// The report of hand `e`.
+fn hand_report(w: &World, e: Entity) -> HandReport {
+    let hand = w.get::<Hand>(e).expect("hand");
+    let phase = w.get::<Phase>(e).expect("phase");
+    let rec = w.get::<Recording>(e).expect("recording");
+    let ik = w.get::<IkStatus>(e).expect("ik");
+    let choice = w.get::<GraspChoice>(e);
+    let plan = w.get::<GraspPlan>(e);
+    let object = w.get::<GraspObject>(hand.object).expect("object");
+    let (outcome, reason) = outcome(phase);
+    let moved = !matches!(phase, Phase::Failed { .. }) || !rec.keyframes.is_empty();
+    let pinch = pinch_figures(w, e, plan);
+    let task = w.get::<Task>(e).expect("task");
+    // Task, mass and assumptions after inference, whether or not a rule fired.
+    let inferred = w.get::<Inferred>(e);
+    let (pos_err, ang_err) = ik.arrival.unwrap_or((ik.position_error_m, ik.angle_error_rad));
+    HandReport {
+        name: hand.name.clone(),
+        object: object.name.clone(),
+        outcome,
+        reason,
+        goal: task.goal.clone().unwrap_or_default(),
+        force: inferred.map(|i| i.task.force),
+        precision: inferred.map(|i| i.task.precision),
+        mass_kg: inferred.map_or(object.facts.mass_kg.unwrap_or(0.0), |i| i.mass_kg),
+        assumptions: inferred.map(|i| i.assumptions.clone()).unwrap_or_default(),
+        opposition: choice.map(|c| c.opposition),
+        grasp: choice.map(|c| c.grasp),
+        thumb: choice.map(|c| c.grasp.thumb()),
+        posture: choice.map(|c| c.posture.clone()).unwrap_or_default(),
+        vf1: vf_members(w, e, VfRole::Vf1),
+        vf2: vf_members(w, e, VfRole::Vf2),
+        vf3: vf_members(w, e, VfRole::Vf3),
+        path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
+        rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
+        rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
+        opposition_pair: plan.map(|p| p.pair.id),
+        face_preference: choice.map(|c| c.prefer_faces),
+        preferred_face: plan.is_some_and(|p| p.preferred_face),
+        pinch_alignment_deg: pinch.map(|p| p.0),
+        pinch_depth_m: pinch.map(|p| p.1),
+        pinch_path_fraction: pinch.map(|p| p.2),
+        contacts: if moved { contacts(w, e) } else { Vec::new() },
+        digits: w.get::<WrapState>(e).map(digit_reports).unwrap_or_default(),
+        max_penetration_m: rec.max_penetration_m,
+        min_table_clearance_m: if rec.keyframes.is_empty() {
+            0.0
+        } else {
+            rec.min_table_clearance_m
+        },
+        joint_limit_violations: rec.joint_limit_violations,
+        wrist_position_error_m: pos_err,
+        wrist_angle_error_deg: ang_err.to_degrees(),
+        keyframes: rec.keyframes.len(),
+        duration_s: rec.keyframes.last().map_or(0.0, |k| k.time),
+    }
+}
+
+/// The report's outcome of a hand in `phase`, and the reason of a failure.
+fn outcome(phase: &Phase) -> (Outcome, String) {
+    match phase {
+        Phase::Holding => (Outcome::Grasped, String::new()),
+        Phase::Failed { kind, reason } => (Outcome::Failed(*kind), reason.clone()),
+        Phase::Planning => (Outcome::Planning, String::new()),
+        Phase::Reaching => (Outcome::Reaching, String::new()),
+        Phase::Enclosing => (Outcome::Enclosing, String::new()),
+    }
+}
+
+/// Hand `e`'s segments within [`CONTACT_REPORT_M`] of its object, with their gaps.
+fn contacts(w: &World, e: Entity) -> Vec<ContactReport> {
+    let hand = w.get::<Hand>(e).expect("hand");
+    let skel = w.get::<Skeleton>(e).expect("skeleton");
+    let object = w.get::<GraspObject>(hand.object).expect("object");
+    let opose = w.get::<GlobalPose>(hand.object).expect("object pose").0;
+    skel.segments()
+        .iter()
+        .filter_map(|&s| {
+            let seg = &skel.model.segments[w.get::<Segment>(s)?.index];
+            let pose = w.get::<GlobalPose>(s)?;
+            let mut axis = SeparatingAxis::default();
+            if farther_than(&seg.shape, &pose.0, &object.shape, &opose, CONTACT_REPORT_M, &mut axis) {
+                return None;
+            }
+            let d = approximate_distance(&seg.shape, &pose.0, &object.shape, &opose);
+            (d <= CONTACT_REPORT_M).then(|| ContactReport {
+                segment: seg.name.clone(),
+                distance_m: d,
+            })
+        })
+        .collect()
+}
+
+/// The members of hand `e`'s virtual finger `role`.
+fn vf_members(w: &World, e: Entity, role: VfRole) -> Vec<VfMember> {
+    w.get::<Children>(e)
+        .into_iter()
+        .flat_map(|c| c.iter())
+        .filter_map(|c| w.get::<VirtualFinger>(c))
+        .filter(|v| v.role == role)
+        .flat_map(|v| v.members.iter().copied())
+        .collect()
+}
+
+/// A pinch's figures: the closed pinch line's angle to the opposition
+/// vector (degrees, in the hand's state now), the pinch's depth below the
+/// palm (metres) and where on the posture path it matched the object.
+fn pinch_figures(w: &World, e: Entity, plan: Option<&GraspPlan>) -> Option<(f32, f32, f32)> {
+    let pinch = plan?.pinch.as_ref()?;
+    let skel = w.get::<Skeleton>(e).expect("skeleton");
+    let q = &w.get::<HandState>(e).expect("hand state").0;
+    let wrist = w
+        .get::<GlobalPose>(skel.joints()[skel.model.wrist])
+        .map_or(Pose::IDENTITY, |g| g.0);
+    let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, q, pinch.axis);
+    Some((align, pinch.depth_m, pinch.s_contact))
+}
+
+/// How each closing digit closed.
+fn digit_reports(wrap: &WrapState) -> Vec<DigitReport> {
+    wrap.digits
+        .iter()
+        .map(|d| DigitReport {
+            digit: d.digit,
+            stopped_by: d.stopped_by,
+            stiffened: d.stiffened,
+            coupling_kept: !d.coupling_broken,
+        })
+        .collect()
+}
