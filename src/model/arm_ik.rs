@@ -225,38 +225,14 @@ impl ArmIk {
                 reach_m: reach,
             });
         }
-        // State indices of the arm DOFs (fixed-size: the solve runs every tick per hand).
-        let mut dofs = [0usize; MAX_ARM_DOFS];
-        let mut n = 0;
-        for &j in &model.arm_joints {
-            let d = &model.joints[j];
-            for i in d.first_dof..d.first_dof + d.dofs.len() {
-                dofs[n] = i;
-                n += 1;
-            }
-        }
+        let (dofs, n) = arm_state_indices(model);
         let mut jac = [[0f32; 6]; MAX_ARM_DOFS];
         let mut free = [true; MAX_ARM_DOFS];
         let mut iterations = 0;
         // Best weighted error that counted as progress, and when it was reached.
         let (mut progress_err, mut progress_at) = (f32::INFINITY, 0);
         loop {
-            // Forward kinematics with the world axis and pivot of every DOF.
-            let mut pose = *base;
-            let mut col = 0;
-            let mut axes = [(Vec3::ZERO, Vec3::ZERO); MAX_ARM_DOFS];
-            for &j in &model.arm_joints {
-                let p = model.packed_joint(j);
-                let pivot = pose.transform_point(p.offset);
-                let mut rot = pose.rotation * p.rest;
-                let first = usize::from(p.first_dof);
-                for (k, axis) in p.axes[..usize::from(p.dof_count)].iter().enumerate() {
-                    axes[col] = (rot * *axis, pivot);
-                    rot *= Quat::from_axis_angle(*axis, q[first + k]);
-                    col += 1;
-                }
-                pose = Pose::new(pivot, rot.normalize());
-            }
+            let (pose, axes) = arm_frames(model, base, q);
             let e_pos = target.translation - pose.translation;
             let e_rot = rotation_error(pose.rotation, target.rotation);
             let pos_err = e_pos.length();
@@ -291,19 +267,7 @@ impl ArmIk {
                 };
             }
             // (J J^T + lambda^2 I) y = e ; step = J^T y
-            // Lower triangle only: the Cholesky factorisation reads no more.
-            let mut a = [[0f64; 6]; 6];
-            for j in &jac[..n] {
-                let j = j.map(f64::from);
-                for r in 0..6 {
-                    for c in 0..=r {
-                        a[r][c] += j[r] * j[c];
-                    }
-                }
-            }
-            for (r, row) in a.iter_mut().enumerate() {
-                row[r] += (self.damping as f64).powi(2);
-            }
+            let a = normal_matrix(&jac[..n], self.damping);
             let y = solve_spd6(a, e.map(f64::from));
             let mut step = [0f32; MAX_ARM_DOFS];
             for (s, j) in step.iter_mut().zip(&jac[..n]) {
@@ -312,48 +276,136 @@ impl ArmIk {
             if self.limit_avoidance > 0.0
                 && (pos_err > POLISH * self.position_tolerance || ang_err > POLISH * self.angle_tolerance)
             {
-                // Not while polishing (the last steps meet the target exactly):
-                // z - J^T (J J^T + lambda^2 I)^-1 J z, no task motion to first order.
-                let mut z = [0f64; MAX_ARM_DOFS];
-                for (c, zc) in z.iter_mut().enumerate().take(n) {
-                    let inside = model.dof(dofs[c]).into_margin(q[dofs[c]], LIMIT_MARGIN);
-                    if free[c] {
-                        *zc = f64::from((self.limit_avoidance * inside).clamp(-AVOID_STEP_RAD, AVOID_STEP_RAD));
-                    }
-                }
-                if z.iter().any(|v| *v != 0.0) {
-                    let mut jz = [0f64; 6];
-                    for (j, zc) in jac[..n].iter().zip(&z) {
-                        for r in 0..6 {
-                            jz[r] += f64::from(j[r]) * zc;
-                        }
-                    }
-                    let y = solve_spd6(a, jz);
-                    for c in 0..n {
-                        let back = jac[c].iter().zip(&y).map(|(a, b)| f64::from(*a) * b).sum::<f64>();
-                        step[c] += (z[c] - back) as f32;
-                    }
-                }
+                // Not while polishing (the last steps meet the target exactly).
+                self.avoid_limits(model, &dofs[..n], q, &free, &jac[..n], a, &mut step);
             }
-            let largest = step.iter().fold(0f32, |m, s| m.max(s.abs()));
-            let scale = if largest > self.max_step {
-                self.max_step / largest
-            } else {
-                1.0
-            };
-            for c in 0..n {
-                let dof = model.dof(dofs[c]);
-                let want = q[dofs[c]] + step[c] * scale;
-                q[dofs[c]] = dof.clamp(want);
-                // A DOF the step pushes past its limit leaves the next steps.
-                free[c] = (dof.min..=dof.max).contains(&want);
-            }
+            self.take_step(model, &dofs[..n], q, &step, &mut free);
             // Re-admit pinned DOFs when none is left, and periodically, so the active set can change.
-            if free[..n].iter().all(|f| !*f) || iterations % 10 == 0 {
+            if free[..n].iter().all(|f| !*f) || iterations % READMIT_EVERY == 0 {
                 free = [true; MAX_ARM_DOFS];
             }
         }
     }
+
+    /// Adds to `step` the limit-avoidance move in the task's null space:
+    /// `z - J^T (J J^T + lambda^2 I)^-1 J z`, no task motion to first order,
+    /// where `z` pushes each free DOF inside the outer [`LIMIT_MARGIN`] of its
+    /// range back, at most [`AVOID_STEP_RAD`]; `a` is the damped `J J^T`.
+    #[allow(clippy::too_many_arguments)]
+    fn avoid_limits(
+        &self,
+        model: &SkeletonModel,
+        dofs: &[usize],
+        q: &[f32],
+        free: &[bool; MAX_ARM_DOFS],
+        jac: &[[f32; 6]],
+        a: [[f64; 6]; 6],
+        step: &mut [f32; MAX_ARM_DOFS],
+    ) {
+        let mut z = [0f64; MAX_ARM_DOFS];
+        for (c, zc) in z.iter_mut().enumerate().take(dofs.len()) {
+            let inside = model.dof(dofs[c]).into_margin(q[dofs[c]], LIMIT_MARGIN);
+            if free[c] {
+                *zc = f64::from((self.limit_avoidance * inside).clamp(-AVOID_STEP_RAD, AVOID_STEP_RAD));
+            }
+        }
+        if z.iter().all(|v| *v == 0.0) {
+            return;
+        }
+        let mut jz = [0f64; 6];
+        for (j, zc) in jac.iter().zip(&z) {
+            for r in 0..6 {
+                jz[r] += f64::from(j[r]) * zc;
+            }
+        }
+        let y = solve_spd6(a, jz);
+        for c in 0..dofs.len() {
+            let back = jac[c].iter().zip(&y).map(|(a, b)| f64::from(*a) * b).sum::<f64>();
+            step[c] += (z[c] - back) as f32;
+        }
+    }
+
+    /// Moves the arm DOFs by `step`, scaled to at most `max_step` on any,
+    /// clamped to their limits; a DOF the step pushes past a limit leaves
+    /// the next steps (`free`).
+    fn take_step(
+        &self,
+        model: &SkeletonModel,
+        dofs: &[usize],
+        q: &mut [f32],
+        step: &[f32; MAX_ARM_DOFS],
+        free: &mut [bool; MAX_ARM_DOFS],
+    ) {
+        let largest = step.iter().fold(0f32, |m, s| m.max(s.abs()));
+        let scale = if largest > self.max_step {
+            self.max_step / largest
+        } else {
+            1.0
+        };
+        for (c, &i) in dofs.iter().enumerate() {
+            let dof = model.dof(i);
+            let want = q[i] + step[c] * scale;
+            q[i] = dof.clamp(want);
+            free[c] = (dof.min..=dof.max).contains(&want);
+        }
+    }
+}
+
+/// Pinned DOFs rejoin the solve every this many iterations.
+const READMIT_EVERY: u32 = 10;
+
+/// State indices of the arm DOFs, in chain order, and their number
+/// (fixed-size: the solve runs every tick per hand).
+fn arm_state_indices(model: &SkeletonModel) -> ([usize; MAX_ARM_DOFS], usize) {
+    let mut dofs = [0usize; MAX_ARM_DOFS];
+    let mut n = 0;
+    for &j in &model.arm_joints {
+        let d = &model.joints[j];
+        for i in d.first_dof..d.first_dof + d.dofs.len() {
+            dofs[n] = i;
+            n += 1;
+        }
+    }
+    (dofs, n)
+}
+
+/// Forward kinematics of the arm: the wrist pose, and each arm DOF's world
+/// axis and pivot, in chain order.
+fn arm_frames(model: &SkeletonModel, base: &Pose, q: &[f32]) -> (Pose, [(Vec3, Vec3); MAX_ARM_DOFS]) {
+    let mut pose = *base;
+    let mut col = 0;
+    let mut axes = [(Vec3::ZERO, Vec3::ZERO); MAX_ARM_DOFS];
+    for &j in &model.arm_joints {
+        let p = model.packed_joint(j);
+        let pivot = pose.transform_point(p.offset);
+        let mut rot = pose.rotation * p.rest;
+        let first = usize::from(p.first_dof);
+        for (k, axis) in p.axes[..usize::from(p.dof_count)].iter().enumerate() {
+            axes[col] = (rot * *axis, pivot);
+            rot *= Quat::from_axis_angle(*axis, q[first + k]);
+            col += 1;
+        }
+        pose = Pose::new(pivot, rot.normalize());
+    }
+    (pose, axes)
+}
+
+/// `J J^T + damping^2 I` of the rows `jac` (one per DOF), lower triangle
+/// only: the Cholesky factorisation reads no more.
+fn normal_matrix(jac: &[[f32; 6]], damping: f32) -> [[f64; 6]; 6] {
+    let mut a = [[0f64; 6]; 6];
+    for j in jac {
+        let j = j.map(f64::from);
+        for r in 0..6 {
+            for c in 0..=r {
+                a[r][c] += j[r] * j[c];
+            }
+        }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += (damping as f64).powi(2);
+    }
+    a
 }
 
 /// Solves a 6x6 symmetric positive-definite system by Cholesky factorisation,

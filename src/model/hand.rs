@@ -156,146 +156,9 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         segments: Vec::new(),
         dof_count: 0,
     };
-    let hl = hand.length;
-    let hb = hand.breadth;
-    // Arm, right-hand conventions: zero = arm straight forward along +x, palm down.
-    // The shoulder turns in pitch first: the pitch-yaw-roll order's Euler pole
-    // (yaw = +-90 degrees, the arm along the lateral axis) is outside the yaw
-    // limits, where a yaw-first order has it at the hanging arm.
-    let shoulder = b.joint(
-        "shoulder",
-        None,
-        Vec3::ZERO,
-        Quat::IDENTITY,
-        vec![
-            dof("shoulder_pitch".into(), Vec3::Z, lim::SHOULDER_PITCH),
-            dof("shoulder_yaw".into(), Vec3::Y, lim::SHOULDER_YAW),
-            dof("shoulder_roll".into(), Vec3::X, lim::SHOULDER_ROLL),
-        ],
-    );
-    let elbow = b.joint(
-        "elbow",
-        Some(shoulder),
-        Vec3::new(arm.upper_arm, 0.0, 0.0),
-        Quat::IDENTITY,
-        vec![dof("elbow_flex".into(), Vec3::Z, lim::ELBOW_FLEX)],
-    );
-    let wrist = b.joint(
-        "wrist",
-        Some(elbow),
-        Vec3::new(arm.forearm, 0.0, 0.0),
-        Quat::IDENTITY,
-        vec![
-            dof("forearm_supination".into(), Vec3::X, lim::FOREARM_SUPINATION),
-            dof("wrist_flex".into(), -Vec3::Z, lim::WRIST_FLEX),
-            dof("wrist_deviation".into(), Vec3::Y, lim::WRIST_DEVIATION),
-        ],
-    );
-
-    // Palm: a rounded box from the wrist crease to the MCP III row, spanning
-    // the finger bases radio-ulnarly (the thesis's polygonal palm).
-    let hd = palm_half_depth(hand);
-    let base_z = |d: Digit| -anth::BASE_RADIOULNAR[d.row()] * anth::RADIOULNAR_SCALE_HB * hb;
-    let index_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[1][0] * hb;
-    let little_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[4][0] * hb;
-    let z_radial = base_z(Digit::Index) - index_half_b;
-    let z_ulnar = base_z(Digit::Little) + little_half_b;
-    let palm_len = anth::BASE_AXIAL_HL[Digit::Middle.row()] * hl;
-    let radius = 0.6 * hd;
-    let half = Vec3::new(
-        0.5 * palm_len - radius,
-        hd - radius,
-        0.5 * (z_ulnar - z_radial) - radius,
-    );
-    let palm = b.segment(
-        "palm".into(),
-        SegmentKind::Palm,
-        wrist,
-        Vec3::new(0.5 * palm_len, 0.0, 0.5 * (z_ulnar + z_radial)),
-        ContactShape::RoundBox {
-            half_extents: half,
-            radius,
-        },
-    );
-
-    let mut chains = Vec::with_capacity(5);
-    for digit in Digit::ALL {
-        let row = digit.row();
-        let lens = anth::SEGMENT_LENGTH_HL[row].map(|f| f * hl);
-        let n = digit;
-        let (names, dofs, base_y, rest): ([&str; 3], [Vec<Dof>; 3], f32, Quat) = if digit == Digit::Thumb {
-            let rest = Quat::from_rotation_y(THUMB_REST_RADIAL_DEG.to_radians());
-            // Palmar abduction turns about the palm's distal axis (-x for a right
-            // hand moves the radial thumb volar); expressed in the rest frame.
-            let abd_axis = rest.conjugate() * -Vec3::X;
-            (
-                ["cmc", "mcp", "ip"],
-                [
-                    vec![
-                        dof(format!("{n}_cmc_abd"), abd_axis, lim::THUMB_CMC_ABD),
-                        dof(format!("{n}_cmc_flex"), -Vec3::Y, lim::THUMB_CMC_FLEX),
-                    ],
-                    vec![
-                        dof(format!("{n}_mcp_abd"), Vec3::Z, lim::THUMB_MCP_ABD),
-                        dof(format!("{n}_mcp_flex"), -Vec3::Y, lim::THUMB_MCP_FLEX),
-                    ],
-                    vec![dof(format!("{n}_ip_flex"), -Vec3::Y, lim::THUMB_IP_FLEX)],
-                ],
-                -0.5 * hd,
-                rest,
-            )
-        } else {
-            // Abduction = away from the middle finger; the middle finger's positive is radial.
-            let abd = if matches!(digit, Digit::Index | Digit::Middle) {
-                Vec3::Y
-            } else {
-                -Vec3::Y
-            };
-            (
-                ["mcp", "pip", "dip"],
-                [
-                    vec![
-                        dof(format!("{n}_mcp_abd"), abd, lim::FINGER_MCP_ABD),
-                        dof(format!("{n}_mcp_flex"), -Vec3::Z, lim::FINGER_MCP_FLEX),
-                    ],
-                    vec![dof(format!("{n}_pip_flex"), -Vec3::Z, lim::FINGER_PIP_FLEX)],
-                    vec![dof(format!("{n}_dip_flex"), -Vec3::Z, lim::FINGER_DIP_FLEX)],
-                ],
-                0.0,
-                Quat::IDENTITY,
-            )
-        };
-        let base = Vec3::new(anth::BASE_AXIAL_HL[row] * hl, base_y, base_z(digit));
-        let offsets = [base, Vec3::new(lens[0], 0.0, 0.0), Vec3::new(lens[1], 0.0, 0.0)];
-        let rests = [rest, Quat::IDENTITY, Quat::IDENTITY];
-        let bone_names = if digit == Digit::Thumb {
-            ["metacarpal", "proximal", "distal"]
-        } else {
-            ["proximal", "middle", "distal"]
-        };
-        let mut joints = [0usize; 3];
-        let mut segments = [0usize; 3];
-        let mut parent = wrist;
-        for (k, dofs) in dofs.into_iter().enumerate() {
-            let j = b.joint(&format!("{n}_{}", names[k]), Some(parent), offsets[k], rests[k], dofs);
-            let shape = bone_shape(hand, digit, k, lens[k]);
-            segments[k] = b.segment(
-                format!("{n}_{}", bone_names[k]),
-                SegmentKind::Phalanx(digit, k as u8),
-                j,
-                Vec3::new(0.5 * lens[k], 0.0, 0.0),
-                shape,
-            );
-            joints[k] = j;
-            parent = j;
-        }
-        chains.push(DigitChain {
-            digit,
-            joints,
-            segments,
-            tip: Vec3::new(lens[2], 0.0, 0.0),
-        });
-    }
+    let [shoulder, elbow, wrist] = b.arm(arm);
+    let palm = b.palm(hand, wrist);
+    let chains: Vec<DigitChain> = Digit::ALL.into_iter().map(|d| b.digit(hand, wrist, d)).collect();
     let digits: [DigitChain; 5] = chains.try_into().expect("five digits");
     SkeletonModel {
         side,
@@ -309,6 +172,175 @@ pub fn build_skeleton(hand: &HandDimensions, arm: &ArmDimensions, side: Side) ->
         packed: Default::default(),
     }
 }
+
+/// Radio-ulnar place of a digit's base joint in the hand frame, metres
+/// (right hand: radial is -z).
+fn base_z(hand: &HandDimensions, d: Digit) -> f32 {
+    -anth::BASE_RADIOULNAR[d.row()] * anth::RADIOULNAR_SCALE_HB * hand.breadth
+}
+
+impl Builder {
+    /// The arm's shoulder, elbow and wrist joints. Right-hand conventions:
+    /// zero = arm straight forward along +x, palm down. The shoulder turns
+    /// in pitch first: the pitch-yaw-roll order's Euler pole (yaw = +-90
+    /// degrees, the arm along the lateral axis) is outside the yaw limits,
+    /// where a yaw-first order has it at the hanging arm.
+    fn arm(&mut self, arm: &ArmDimensions) -> [usize; 3] {
+        let shoulder = self.joint(
+            "shoulder",
+            None,
+            Vec3::ZERO,
+            Quat::IDENTITY,
+            vec![
+                dof("shoulder_pitch".into(), Vec3::Z, lim::SHOULDER_PITCH),
+                dof("shoulder_yaw".into(), Vec3::Y, lim::SHOULDER_YAW),
+                dof("shoulder_roll".into(), Vec3::X, lim::SHOULDER_ROLL),
+            ],
+        );
+        let elbow = self.joint(
+            "elbow",
+            Some(shoulder),
+            Vec3::new(arm.upper_arm, 0.0, 0.0),
+            Quat::IDENTITY,
+            vec![dof("elbow_flex".into(), Vec3::Z, lim::ELBOW_FLEX)],
+        );
+        let wrist = self.joint(
+            "wrist",
+            Some(elbow),
+            Vec3::new(arm.forearm, 0.0, 0.0),
+            Quat::IDENTITY,
+            vec![
+                dof("forearm_supination".into(), Vec3::X, lim::FOREARM_SUPINATION),
+                dof("wrist_flex".into(), -Vec3::Z, lim::WRIST_FLEX),
+                dof("wrist_deviation".into(), Vec3::Y, lim::WRIST_DEVIATION),
+            ],
+        );
+        [shoulder, elbow, wrist]
+    }
+
+    /// The palm: a rounded box from the wrist crease to the MCP III row,
+    /// spanning the finger bases radio-ulnarly (the thesis's polygonal palm).
+    fn palm(&mut self, hand: &HandDimensions, wrist: usize) -> usize {
+        let hb = hand.breadth;
+        let hd = palm_half_depth(hand);
+        let index_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[1][0] * hb;
+        let little_half_b = anth::BREADTH_OVER_DEPTH[1] * anth::SEMI_DEPTH_HB[4][0] * hb;
+        let z_radial = base_z(hand, Digit::Index) - index_half_b;
+        let z_ulnar = base_z(hand, Digit::Little) + little_half_b;
+        let palm_len = anth::BASE_AXIAL_HL[Digit::Middle.row()] * hand.length;
+        let radius = PALM_EDGE_RADIUS_OF_HALF_DEPTH * hd;
+        let half = Vec3::new(
+            0.5 * palm_len - radius,
+            hd - radius,
+            0.5 * (z_ulnar - z_radial) - radius,
+        );
+        self.segment(
+            "palm".into(),
+            SegmentKind::Palm,
+            wrist,
+            Vec3::new(0.5 * palm_len, 0.0, 0.5 * (z_ulnar + z_radial)),
+            ContactShape::RoundBox {
+                half_extents: half,
+                radius,
+            },
+        )
+    }
+
+    /// One digit's three joints and bones, from the wrist: the thumb's CMC,
+    /// MCP and IP (its metacarpal, proximal and distal bones), a finger's
+    /// MCP, PIP and DIP (its three phalanges).
+    fn digit(&mut self, hand: &HandDimensions, wrist: usize, digit: Digit) -> DigitChain {
+        let row = digit.row();
+        let lens = anth::SEGMENT_LENGTH_HL[row].map(|f| f * hand.length);
+        let (names, dofs, base_y, rest) = digit_joints(hand, digit);
+        let base = Vec3::new(anth::BASE_AXIAL_HL[row] * hand.length, base_y, base_z(hand, digit));
+        let offsets = [base, Vec3::new(lens[0], 0.0, 0.0), Vec3::new(lens[1], 0.0, 0.0)];
+        let rests = [rest, Quat::IDENTITY, Quat::IDENTITY];
+        let bone_names = if digit == Digit::Thumb {
+            ["metacarpal", "proximal", "distal"]
+        } else {
+            ["proximal", "middle", "distal"]
+        };
+        let mut joints = [0usize; 3];
+        let mut segments = [0usize; 3];
+        let mut parent = wrist;
+        for (k, dofs) in dofs.into_iter().enumerate() {
+            let j = self.joint(
+                &format!("{digit}_{}", names[k]),
+                Some(parent),
+                offsets[k],
+                rests[k],
+                dofs,
+            );
+            let shape = bone_shape(hand, digit, k, lens[k]);
+            segments[k] = self.segment(
+                format!("{digit}_{}", bone_names[k]),
+                SegmentKind::Phalanx(digit, k as u8),
+                j,
+                Vec3::new(0.5 * lens[k], 0.0, 0.0),
+                shape,
+            );
+            joints[k] = j;
+            parent = j;
+        }
+        DigitChain {
+            digit,
+            joints,
+            segments,
+            tip: Vec3::new(lens[2], 0.0, 0.0),
+        }
+    }
+}
+
+/// A digit's joint names, their DOFs (right-hand axes), its base joint's
+/// dorsal offset and rest rotation.
+fn digit_joints(hand: &HandDimensions, digit: Digit) -> ([&'static str; 3], [Vec<Dof>; 3], f32, Quat) {
+    let n = digit;
+    if digit == Digit::Thumb {
+        let rest = Quat::from_rotation_y(THUMB_REST_RADIAL_DEG.to_radians());
+        // Palmar abduction turns about the palm's distal axis (-x for a right
+        // hand moves the radial thumb volar); expressed in the rest frame.
+        let abd_axis = rest.conjugate() * -Vec3::X;
+        return (
+            ["cmc", "mcp", "ip"],
+            [
+                vec![
+                    dof(format!("{n}_cmc_abd"), abd_axis, lim::THUMB_CMC_ABD),
+                    dof(format!("{n}_cmc_flex"), -Vec3::Y, lim::THUMB_CMC_FLEX),
+                ],
+                vec![
+                    dof(format!("{n}_mcp_abd"), Vec3::Z, lim::THUMB_MCP_ABD),
+                    dof(format!("{n}_mcp_flex"), -Vec3::Y, lim::THUMB_MCP_FLEX),
+                ],
+                vec![dof(format!("{n}_ip_flex"), -Vec3::Y, lim::THUMB_IP_FLEX)],
+            ],
+            -0.5 * palm_half_depth(hand),
+            rest,
+        );
+    }
+    // Abduction = away from the middle finger; the middle finger's positive is radial.
+    let abd = if matches!(digit, Digit::Index | Digit::Middle) {
+        Vec3::Y
+    } else {
+        -Vec3::Y
+    };
+    (
+        ["mcp", "pip", "dip"],
+        [
+            vec![
+                dof(format!("{n}_mcp_abd"), abd, lim::FINGER_MCP_ABD),
+                dof(format!("{n}_mcp_flex"), -Vec3::Z, lim::FINGER_MCP_FLEX),
+            ],
+            vec![dof(format!("{n}_pip_flex"), -Vec3::Z, lim::FINGER_PIP_FLEX)],
+            vec![dof(format!("{n}_dip_flex"), -Vec3::Z, lim::FINGER_DIP_FLEX)],
+        ],
+        0.0,
+        Quat::IDENTITY,
+    )
+}
+
+/// The palm's edges are rounded by this fraction of its half-depth.
+const PALM_EDGE_RADIUS_OF_HALF_DEPTH: f32 = 0.6;
 
 /// Clearance of the lowest segment above the table in the start posture, metres.
 pub const START_CLEARANCE_M: f32 = 0.0005;

@@ -403,53 +403,24 @@ fn closest_points_scaled<A: SupportMap, B: SupportMap>(
     }
 
     // Best lower bound (separation along `axis`) and the witness pair of the run that found it.
-    let (mut best_sep, spa, spb) = separation(pos12, ga, gb, axis);
-    let (mut best_pa, mut best_pb) = witnesses.unwrap_or((spa, spb));
-    let solved = |upper: Option<(f32, Vec3, Vec3)>, lower: f32| upper.is_some_and(|(d, _, _)| d - lower <= 2.0 * tol);
-    for _ in 0..POLISH_ITERS {
-        if solved(upper, best_sep) {
-            break;
-        }
-        // Far apart, keep the auxiliary gap at 1% of the distance: parry's GJK also calls a gap
-        // "touching" below ~1.1e-3 of the support magnitudes, which grow with the inflation.
-        let rho = (best_sep - margin.max(0.01 * best_sep)).max(0.0);
-        let push = (margin - best_sep).max(0.0);
-        let shifted = ParryPose::from_parts(pos12.translation + axis * push, pos12.rotation);
-        let inflated = Inflated { inner: ga, margin: rho };
-        let Some((pa, pb)) = gjk_witnesses(&shifted, &inflated, gb, axis, &mut simplex) else {
-            break;
-        };
-        let gap = (pb - pa).length();
-        if !(gap > 0.0 && gap.is_finite()) {
-            break;
-        }
-        let m = (pb - pa) / gap;
-        // Back to the original configuration: B moves back by `push`, and the inflated witness
-        // lies within `rho` of A, so `|pb - pa| + rho` still bounds the distance from above.
-        let pb = pb - axis * push;
-        let up = (pb - pa).length() + rho;
-        let pa = pa - m * rho;
-        if upper.is_none_or(|(d, _, _)| up < d) {
-            upper = Some((up, pa, pb));
-        }
-        let (sep, _, _) = separation(pos12, ga, gb, m);
-        if sep >= best_sep - tol {
-            // This pass's pair sits on both surfaces near the contact: the better witnesses.
-            (best_pa, best_pb) = (pa, pb);
-        }
-        let improved = sep > best_sep + tol;
-        if sep > best_sep {
-            (best_sep, axis) = (sep, m);
-        }
-        if !improved {
-            break;
-        }
+    let (sep, spa, spb) = separation(pos12, ga, gb, axis);
+    let mut bounds = Bounds {
+        upper,
+        sep,
+        axis,
+        witnesses: witnesses.unwrap_or((spa, spb)),
+    };
+    polish(pos12, ga, gb, margin, tol, &mut bounds, &mut simplex);
+    let far = bounds.sep >= margin && bounds.upper.is_some();
+    if !far && !bounds.solved(tol) {
+        bounds.sep = climb_separation(pos12, ga, gb, bounds.axis, bounds.sep);
     }
-
-    let far = best_sep >= margin && upper.is_some();
-    if !far && !solved(upper, best_sep) {
-        best_sep = climb_separation(pos12, ga, gb, axis, best_sep);
-    }
+    let Bounds {
+        upper,
+        sep: best_sep,
+        witnesses: (best_pa, best_pb),
+        ..
+    } = bounds;
 
     match upper {
         Some((d, pa, pb)) if best_sep > 0.0 && d.is_finite() => ScaledResult {
@@ -467,6 +438,78 @@ fn closest_points_scaled<A: SupportMap, B: SupportMap>(
             point_a: best_pa,
             point_b: best_pb,
         },
+    }
+}
+
+/// What a distance query knows so far, in parry units, frame of shape A: the
+/// best upper bound with its witness pair (distance, on A, on B), the best
+/// lower bound (the separation along `axis`), and the witnesses of the run
+/// that found it.
+struct Bounds {
+    upper: Option<(f32, Vec3, Vec3)>,
+    sep: f32,
+    axis: Vec3,
+    witnesses: (Vec3, Vec3),
+}
+
+impl Bounds {
+    /// Whether the distance is pinned to within twice `tol`.
+    fn solved(&self, tol: f32) -> bool {
+        self.upper.is_some_and(|(d, _, _)| d - self.sep <= 2.0 * tol)
+    }
+}
+
+/// The polishing passes of [`closest_points_scaled`] (its step 2), each one
+/// GJK run on an auxiliary configuration whose gap along the best axis is
+/// `margin`, tightening `bounds` until they are `tol` apart or stop improving.
+fn polish<A: SupportMap, B: SupportMap>(
+    pos12: &ParryPose,
+    ga: &A,
+    gb: &B,
+    margin: f32,
+    tol: f32,
+    bounds: &mut Bounds,
+    simplex: &mut VoronoiSimplex,
+) {
+    for _ in 0..POLISH_ITERS {
+        if bounds.solved(tol) {
+            break;
+        }
+        let (best_sep, axis) = (bounds.sep, bounds.axis);
+        // Far apart, keep the auxiliary gap at 1% of the distance: parry's GJK also calls a gap
+        // "touching" below ~1.1e-3 of the support magnitudes, which grow with the inflation.
+        let rho = (best_sep - margin.max(0.01 * best_sep)).max(0.0);
+        let push = (margin - best_sep).max(0.0);
+        let shifted = ParryPose::from_parts(pos12.translation + axis * push, pos12.rotation);
+        let inflated = Inflated { inner: ga, margin: rho };
+        let Some((pa, pb)) = gjk_witnesses(&shifted, &inflated, gb, axis, simplex) else {
+            break;
+        };
+        let gap = (pb - pa).length();
+        if !(gap > 0.0 && gap.is_finite()) {
+            break;
+        }
+        let m = (pb - pa) / gap;
+        // Back to the original configuration: B moves back by `push`, and the inflated witness
+        // lies within `rho` of A, so `|pb - pa| + rho` still bounds the distance from above.
+        let pb = pb - axis * push;
+        let up = (pb - pa).length() + rho;
+        let pa = pa - m * rho;
+        if bounds.upper.is_none_or(|(d, _, _)| up < d) {
+            bounds.upper = Some((up, pa, pb));
+        }
+        let (sep, _, _) = separation(pos12, ga, gb, m);
+        if sep >= best_sep - tol {
+            // This pass's pair sits on both surfaces near the contact: the better witnesses.
+            bounds.witnesses = (pa, pb);
+        }
+        let improved = sep > best_sep + tol;
+        if sep > best_sep {
+            (bounds.sep, bounds.axis) = (sep, m);
+        }
+        if !improved {
+            break;
+        }
     }
 }
 
