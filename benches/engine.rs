@@ -5,9 +5,9 @@
 //! the sequence). Hands come from `scenes/grasp_study.batch.ron` (power grasps
 //! of bars and boxes).
 
+use grasp::Simulation;
 use grasp::batch::BatchSpec;
 use grasp::ecs::components::SimClock;
-use grasp::ecs::simulation::Simulation;
 use grasp::systems::TILE_HANDS;
 
 fn main() {
@@ -96,10 +96,10 @@ fn planning_tick(bencher: divan::Bencher, n: u32) {
 /// One complete grasp: plan, 2 s at 60 Hz, the sequence written to RON.
 #[divan::bench(sample_count = 20, sample_size = 1)]
 fn complete_grasp() -> usize {
-    let scene = grasp::io::scene::Scene::from_ron(
-        grasp::io::scene::DEMO_SCENE,
-        grasp::io::scene::DEMO_SCENE_NAME,
-        grasp::io::scene::Libraries::embedded(),
+    let scene = grasp::io::Scene::from_ron(
+        grasp::io::DEMO_SCENE,
+        grasp::io::DEMO_SCENE_NAME,
+        grasp::io::Libraries::embedded(),
     )
     .unwrap();
     let mut sim = Simulation::new(&scene);

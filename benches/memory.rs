@@ -2,8 +2,8 @@
 //! of n hands after planning, per hand, before any keyframe is recorded
 //! (keyframes are the hand's output and grow with its duration).
 
+use grasp::Simulation;
 use grasp::batch::BatchSpec;
-use grasp::ecs::simulation::Simulation;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 

@@ -49,12 +49,12 @@ impl GraspError {
 }
 
 /// RON options used for every human-written file: `Some(..)` may be omitted.
-pub fn ron_options() -> ron::Options {
+pub(crate) fn ron_options() -> ron::Options {
     ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
 /// Parses RON, mapping errors to file:line:column.
-pub fn parse_ron<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, GraspError> {
+pub(crate) fn parse_ron<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, GraspError> {
     ron_options().from_str(text).map_err(|e| GraspError::Syntax {
         origin: origin.to_string(),
         line: e.span.start.line,

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 /// The name serde gives a unit-variant value (`Opposition::Palm` -> `palm`).
-pub fn name_of<T: Serialize>(value: &T) -> String {
+pub(crate) fn name_of<T: Serialize>(value: &T) -> String {
     match serde_json::to_value(value) {
         Ok(serde_json::Value::String(s)) => s,
         other => panic!("name_of: not a unit variant: {other:?}"),
@@ -26,15 +26,15 @@ pub(crate) use display_by_serde_name;
 /// Serde `with` module: an enum value written as its name string (in RON
 /// too, where an enum value would otherwise be a bare identifier) and read
 /// back from it.
-pub mod as_name {
+pub(crate) mod as_name {
     use serde::de::{DeserializeOwned, IntoDeserializer};
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-    pub fn serialize<T: Serialize, S: Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<T: Serialize, S: Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(&super::name_of(value))
     }
 
-    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+    pub(crate) fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
         parse(&String::deserialize(d)?)
     }
 
@@ -46,30 +46,30 @@ pub mod as_name {
 
 /// Serde `with` module: an optional enum value written as its name, or as
 /// the empty string when there is none.
-pub mod as_name_or_empty {
+pub(crate) mod as_name_or_empty {
     use serde::de::DeserializeOwned;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-    pub fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(&value.as_ref().map(super::name_of).unwrap_or_default())
     }
 
-    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    pub(crate) fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
         let name = String::deserialize(d)?;
         (!name.is_empty()).then(|| super::as_name::parse(&name)).transpose()
     }
 }
 
 /// Serde `with` module: an optional enum value written as an optional name.
-pub mod as_optional_name {
+pub(crate) mod as_optional_name {
     use serde::de::DeserializeOwned;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-    pub fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<T: Serialize, S: Serializer>(value: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
         value.as_ref().map(super::name_of).serialize(s)
     }
 
-    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    pub(crate) fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(d: D) -> Result<Option<T>, D::Error> {
         Option::<String>::deserialize(d)?
             .map(|name| super::as_name::parse(&name))
             .transpose()

@@ -13,7 +13,7 @@ use crate::io::sequence::Keyframe;
 use bevy_ecs::prelude::*;
 
 /// Tolerance on joint limits when counting violations, radians.
-pub const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
+pub(crate) const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
 
 pub fn capture_keyframe(
     clock: Res<SimClock>,

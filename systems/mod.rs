@@ -19,14 +19,23 @@ pub use crate::ecs::tiles::{HandTiles, TILE_HANDS};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
 
-pub mod capture_keyframe;
-pub mod follow_trajectory;
-pub mod infer_rules;
-pub mod preshape;
-pub mod propagate_poses;
-pub mod search_opposition;
-pub mod solve_ik;
-pub mod wrap_contact;
+pub(crate) mod capture_keyframe;
+pub(crate) mod follow_trajectory;
+pub(crate) mod infer_rules;
+pub(crate) mod preshape;
+pub(crate) mod propagate_poses;
+pub(crate) mod search_opposition;
+pub(crate) mod solve_ik;
+pub(crate) mod wrap_contact;
+
+pub use capture_keyframe::capture_keyframe;
+pub use follow_trajectory::follow_trajectory;
+pub use infer_rules::infer_rules;
+pub use preshape::preshape;
+pub use propagate_poses::propagate_poses;
+pub use search_opposition::search_opposition;
+pub use solve_ik::solve_ik;
+pub use wrap_contact::wrap_contact;
 
 /// The stages of one tick, in order:
 /// 1. InferRules: task + object attributes -> opposition, grasp kind, VFs, fired rule

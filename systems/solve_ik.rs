@@ -18,7 +18,7 @@ use bevy_ecs::prelude::*;
 
 /// While the target stays out of the arm's reach, the restarts are retried
 /// once in this many ticks.
-pub const RESTART_EVERY_TICKS: u32 = 8;
+pub(crate) const RESTART_EVERY_TICKS: u32 = 8;
 
 pub fn solve_ik(
     tiles: Res<HandTiles>,

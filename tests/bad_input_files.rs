@@ -127,7 +127,7 @@ fn run_writes_report_sequences_and_json() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(json["hands"][0]["outcome"], "grasped");
     let seq = std::fs::read_to_string(out.join("right.seq.ron")).unwrap();
-    let seq = grasp::io::sequence::Sequence::from_ron(&seq, "right.seq.ron").unwrap();
+    let seq = grasp::io::Sequence::from_ron(&seq, "right.seq.ron").unwrap();
     assert_eq!(
         seq.keyframes.len(),
         json["hands"][0]["keyframes"].as_u64().unwrap() as usize

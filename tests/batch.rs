@@ -4,8 +4,8 @@
 
 mod common;
 use common::{FailureKind, Outcome, assert_clean, scene_path};
+use grasp::Simulation;
 use grasp::batch::{BatchSpec, Shard, merge, run, to_jsonl};
-use grasp::ecs::simulation::Simulation;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -34,8 +34,8 @@ fn every_hand_of_a_batch_reports_what_it_reports_alone() {
     assert_eq!(summary.hands, 200);
     assert!(hands.windows(2).all(|w| w[0].id < w[1].id), "sorted by id");
     // Varied: both sides, a spread of sizes, both object kinds.
-    assert!(hands.iter().any(|h| h.side == grasp::model::skeleton::Side::Left));
-    assert!(hands.iter().any(|h| h.side == grasp::model::skeleton::Side::Right));
+    assert!(hands.iter().any(|h| h.side == grasp::model::Side::Left));
+    assert!(hands.iter().any(|h| h.side == grasp::model::Side::Right));
     let lengths: Vec<f32> = hands.iter().map(|h| h.hand.length).collect();
     let spread = lengths.iter().cloned().fold(f32::MIN, f32::max) - lengths.iter().cloned().fold(f32::MAX, f32::min);
     assert!(spread > 0.03, "hand lengths spread {spread} m");

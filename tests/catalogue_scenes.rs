@@ -6,7 +6,7 @@
 
 mod common;
 use common::{hand, load, run};
-use grasp::io::report::{FailureKind, Outcome};
+use grasp::io::{FailureKind, Outcome};
 use grasp::knowledge::{KnowledgeBase, Level, Opposition, VfMember};
 
 /// (scene, goal).
@@ -62,7 +62,7 @@ fn every_catalogue_scene_makes_the_expected_choice_and_holds_cleanly() {
                     .any(|c| c.segment.starts_with(&format!("{d}_")) && c.distance_m <= 0.001)
             };
             assert!(touches("thumb"), "{file}: thumb touches: {:?}", h.contacts);
-            for d in grasp::model::skeleton::Digit::FINGERS {
+            for d in grasp::model::Digit::FINGERS {
                 assert_eq!(
                     touches(&d.to_string()),
                     e.vf2.contains(&d),
@@ -114,9 +114,9 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
 /// forearm, 29 degrees elsewhere; 160 before either).
 #[test]
 fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
+    use grasp::Simulation;
     use grasp::ecs::components::{GlobalPose, GraspObject, Hand, Segment, SimClock, Skeleton};
-    use grasp::ecs::simulation::Simulation;
-    use grasp::geometry::contact::signed_distance;
+    use grasp::geometry::signed_distance;
     let files = CATALOGUE
         .iter()
         .map(|c| c.0)

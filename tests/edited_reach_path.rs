@@ -4,9 +4,9 @@
 mod common;
 use common::{Outcome, hand, load, load_text, scene_path, sequence};
 use glam::Vec3;
+use grasp::Simulation;
 use grasp::ecs::components::{GlobalPose, SimClock, Skeleton};
-use grasp::ecs::simulation::Simulation;
-use grasp::io::scene::{Libraries, Scene};
+use grasp::io::{Libraries, Scene};
 
 /// Runs a scene; the simulation and its first hand's wrist position at every tick.
 fn wrist_track(scene: &Scene) -> (Simulation, Vec<Vec3>) {

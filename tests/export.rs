@@ -5,11 +5,11 @@
 mod common;
 use common::{load, run};
 use glam::{Quat, Vec3};
+use grasp::Simulation;
 use grasp::ecs::components::{GlobalPose, Hand, Recording, Skeleton};
-use grasp::ecs::simulation::Simulation;
-use grasp::geometry::pose::Pose;
-use grasp::io::sequence::Sequence;
-use grasp::model::skeleton::Digit;
+use grasp::geometry::Pose;
+use grasp::io::Sequence;
+use grasp::model::Digit;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -131,7 +131,7 @@ fn the_glb_passes_the_khronos_validator_and_ends_where_the_engine_does() {
     for file in ["lift_steel_cylinder.ron", "move_glass.ron", "two_hands.ron"] {
         let (sim, _) = run(&load(file));
         let seqs: Vec<Sequence> = sim.sequences().into_iter().map(|(_, s)| s).collect();
-        let glb = grasp::io::export::to_glb(&seqs.iter().collect::<Vec<_>>());
+        let glb = grasp::io::to_glb(&seqs.iter().collect::<Vec<_>>());
         let path = temp_dir("glb").join(file.replace(".ron", ".glb"));
         std::fs::write(&path, &glb).unwrap();
         let report = node_script("gltf_validate.mjs", &path);
@@ -222,7 +222,7 @@ fn the_bvh_parses_back_with_the_same_joints_frames_and_end_pose() {
     for file in ["lift_steel_cylinder.ron", "turn_key.ron"] {
         let (sim, _) = run(&load(file));
         let (_, seq) = sim.sequences().into_iter().next().unwrap();
-        let text = grasp::io::export::to_bvh(&seq);
+        let text = grasp::io::to_bvh(&seq);
         let bvh = bvh_anim::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
         let m = &seq.skeleton;
         assert_eq!(
@@ -324,7 +324,7 @@ fn a_bvh_of_an_uneven_sequence_has_even_frames_ending_at_its_end() {
     let (_, seq) = sim.sequences().into_iter().next().unwrap();
     // 2.04 s at 10 keyframes per second: the last interval is short.
     let uneven = seq.stretched(2.04).resampled(10.0);
-    let bvh = bvh_anim::from_str(&grasp::io::export::to_bvh(&uneven)).unwrap();
+    let bvh = bvh_anim::from_str(&grasp::io::to_bvh(&uneven)).unwrap();
     let frames = bvh.frames().count();
     let dt = bvh.frame_time().as_secs_f32();
     assert!(

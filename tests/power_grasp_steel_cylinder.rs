@@ -3,12 +3,12 @@
 
 mod common;
 use common::*;
-use grasp::geometry::shapes::PairId;
-use grasp::io::report::HandReport;
+use grasp::geometry::PairId;
+use grasp::io::HandReport;
 use grasp::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture, VfMember};
+use grasp::model::Digit;
 use grasp::model::anthropometry::DIP_PER_PIP;
-use grasp::model::skeleton::Digit;
-use grasp::motion::wrap::StopCause;
+use grasp::motion::StopCause;
 
 /// Whether a segment whose name starts with `prefix` is within 1 mm of the object.
 fn touching(h: &HandReport, prefix: &str) -> bool {

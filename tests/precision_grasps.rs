@@ -5,12 +5,12 @@
 mod common;
 use bevy_ecs::system::RunSystemOnce;
 use common::{FailureKind, Outcome, hand, load, load_text, run, scene_path, sequence};
+use grasp::Simulation;
 use grasp::ecs::components::{GraspPlan, Skeleton, VfRole, VirtualFinger};
-use grasp::ecs::simulation::Simulation;
-use grasp::io::report::HandReport;
+use grasp::io::HandReport;
 use grasp::knowledge::{GraspKind, Level, Opposition, ThumbPosture, VfMember};
-use grasp::model::skeleton::{Digit, SkeletonModel};
-use grasp::motion::wrap::StopCause;
+use grasp::model::{Digit, SkeletonModel};
+use grasp::motion::StopCause;
 
 /// Within this of the object a segment touches it, metres.
 const TOUCH_M: f32 = 0.001;
@@ -114,9 +114,7 @@ fn the_virtual_fingers_are_entities_the_later_systems_read() {
 fn plan_after_editing_vfs(file: &str, edit: impl Fn(&mut VirtualFinger)) -> (GraspPlan, SkeletonModel) {
     let scene = load(file);
     let mut sim = Simulation::new(&scene);
-    sim.world
-        .run_system_once(grasp::systems::infer_rules::infer_rules)
-        .unwrap();
+    sim.world.run_system_once(grasp::systems::infer_rules).unwrap();
     for mut vf in sim.world.query::<&mut VirtualFinger>().iter_mut(&mut sim.world) {
         edit(&mut vf);
     }
@@ -267,13 +265,13 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
     // phalanx frame), not on its pad (-y) or its back.
     let world = &sim.world;
     let skel = world.get::<grasp::ecs::components::Skeleton>(sim.hands[0]).unwrap();
-    let seg = skel.model.digits[grasp::model::skeleton::Digit::Index.row()].segments[1];
+    let seg = skel.model.digits[grasp::model::Digit::Index.row()].segments[1];
     let seg_pose = world
         .get::<grasp::ecs::components::GlobalPose>(skel.segments()[seg])
         .unwrap()
         .0;
     let obj = &scene.objects[0];
-    let p = grasp::geometry::contact::proximity(&skel.model.segments[seg].shape, &seg_pose, &obj.shape, &obj.pose);
+    let p = grasp::geometry::proximity(&skel.model.segments[seg].shape, &seg_pose, &obj.shape, &obj.pose);
     let local = seg_pose.inverse().transform_point(p.point_a);
     assert!(
         local.z < -0.004 && local.z.abs() > local.y.abs(),

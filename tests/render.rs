@@ -6,8 +6,8 @@ mod common;
 use common::{load, run};
 use glam::Vec3;
 use grasp::ecs::components::{GlobalPose, Skeleton};
-use grasp::io::render::{RenderOptions, View, is_hand_colour, is_object_colour, render};
-use grasp::model::skeleton::Digit;
+use grasp::io::{RenderOptions, View, is_hand_colour, is_object_colour, render};
+use grasp::model::Digit;
 
 #[test]
 fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object() {
@@ -67,7 +67,7 @@ fn the_final_frame_shows_the_fingertips_on_the_hand_and_the_centre_on_the_object
         // And the picture is not all one colour: the background shows in each panel.
         for panel in &pic.panels {
             let corner = glam::Vec2::new(panel.rect.0 as f32 + 2.0, panel.rect.1 as f32 + 2.0);
-            assert_eq!(rgb(corner), grasp::io::render::BACKGROUND_RGB, "{file}");
+            assert_eq!(rgb(corner), grasp::io::BACKGROUND_RGB, "{file}");
         }
     }
 }

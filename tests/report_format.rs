@@ -4,11 +4,11 @@
 
 mod common;
 use common::{FailureKind, Outcome, hand, load, load_text, run, scene_path};
-use grasp::geometry::shapes::PairId;
-use grasp::io::report::Report;
+use grasp::geometry::PairId;
+use grasp::io::Report;
 use grasp::knowledge::{FacePreference, GraspKind, Level, Opposition, ThumbPosture, VfMember};
-use grasp::model::skeleton::Digit;
-use grasp::motion::wrap::StopCause;
+use grasp::model::Digit;
+use grasp::motion::StopCause;
 
 #[test]
 fn report_values_keep_their_spellings_and_read_back() {

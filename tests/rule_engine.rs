@@ -3,13 +3,13 @@
 //! VF2 follows the palm-width quarters; rule and posture files with errors are
 //! rejected with file:line:column or the field, from the command line too.
 
-use grasp::geometry::shapes::ShapeSpec;
-use grasp::knowledge::postures::PostureLibrary;
+use grasp::geometry::ShapeSpec;
+use grasp::knowledge::PostureLibrary;
 use grasp::knowledge::{
     KnowledgeBase, Level, ObjectFacts, Opposition, TaskQuery, ThumbPosture, VfMapping, vf2_fingers,
 };
-use grasp::model::hand::typical_adult;
-use grasp::model::skeleton::{Digit, Side};
+use grasp::model::typical_adult;
+use grasp::model::{Digit, Side};
 use std::process::Command;
 
 fn palm_width() -> f32 {
@@ -261,13 +261,8 @@ fn a_rule_file_with_an_unknown_word_is_rejected_with_file_line_and_column() {
 
 #[test]
 fn a_posture_file_breaking_a_joint_limit_is_rejected_with_the_posture_and_joint() {
-    let text =
-        grasp::knowledge::postures::DEFAULT_POSTURES.replacen("\"index_pip_flex\": 20,", "\"index_pip_flex\": 130,", 1);
-    assert_ne!(
-        text,
-        grasp::knowledge::postures::DEFAULT_POSTURES,
-        "fixture edit applies"
-    );
+    let text = grasp::knowledge::DEFAULT_POSTURES.replacen("\"index_pip_flex\": 20,", "\"index_pip_flex\": 130,", 1);
+    assert_ne!(text, grasp::knowledge::DEFAULT_POSTURES, "fixture edit applies");
     let path = write_tmp("postures.ron", &text);
     let out_dir = std::env::temp_dir().join(format!("grasp-rules-out-{}", std::process::id()));
     let (code, _, err) = grasp_bin(&[
@@ -328,11 +323,7 @@ fn a_scene_may_name_its_own_knowledge_base_and_posture_library() {
     );
     assert_ne!(kb, grasp::knowledge::DEFAULT_KNOWLEDGE, "fixture edit applies");
     std::fs::write(dir.join("my_rules.ron"), &kb).unwrap();
-    std::fs::write(
-        dir.join("my_postures.ron"),
-        grasp::knowledge::postures::DEFAULT_POSTURES,
-    )
-    .unwrap();
+    std::fs::write(dir.join("my_postures.ron"), grasp::knowledge::DEFAULT_POSTURES).unwrap();
     let text = std::fs::read_to_string(scene("move_glass.ron")).unwrap().replacen(
         "    apex_height_m: 0.25,",
         "    apex_height_m: 0.25,\n    knowledge: \"my_rules.ron\",\n    postures: \"my_postures.ron\",",
@@ -359,8 +350,7 @@ fn a_scene_may_name_its_own_knowledge_base_and_posture_library() {
         "{out}"
     );
     // A bad posture file named by the scene is reported with its own path.
-    let bad =
-        grasp::knowledge::postures::DEFAULT_POSTURES.replacen("\"thumb_cmc_abd\": 90", "\"thumb_cmc_abd\": 95", 1);
+    let bad = grasp::knowledge::DEFAULT_POSTURES.replacen("\"thumb_cmc_abd\": 90", "\"thumb_cmc_abd\": 95", 1);
     std::fs::write(dir.join("my_postures.ron"), bad).unwrap();
     let (code, _, err) = grasp_bin(&["check", path.to_str().unwrap()]);
     assert_eq!(code, 2);

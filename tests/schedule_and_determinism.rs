@@ -5,12 +5,12 @@
 
 mod common;
 use common::*;
+use grasp::Simulation;
 use grasp::ecs::components::{
     GlobalPose, GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Recording, SimClock, Skeleton, WristTarget,
 };
-use grasp::ecs::simulation::Simulation;
-use grasp::geometry::pose::Pose;
-use grasp::model::arm_ik::{ArmIk, RESTARTS_DEG};
+use grasp::geometry::Pose;
+use grasp::model::{ArmIk, RESTARTS_DEG};
 use grasp::systems::{HandTiles, TILE_HANDS, build_schedule};
 
 #[test]
@@ -107,7 +107,7 @@ fn outputs(sim: &Simulation) -> (String, Vec<String>) {
     (sim.report().to_ron(), sequences)
 }
 
-fn study(ids: &[u32]) -> grasp::io::scene::Scene {
+fn study(ids: &[u32]) -> grasp::io::Scene {
     let path = scene_path("grasp_study.batch.ron");
     let spec = grasp::batch::BatchSpec::from_ron(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
     spec.scene(ids).unwrap()

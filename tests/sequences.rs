@@ -3,7 +3,7 @@
 
 mod common;
 use common::{grasp_cli, load, run, sequence};
-use grasp::io::sequence::Sequence;
+use grasp::io::Sequence;
 
 fn demo_sequence() -> Sequence {
     let (sim, _) = run(&load("lift_steel_cylinder.ron"));
@@ -187,7 +187,7 @@ fn the_cli_samples_and_stretches_sequence_files() {
 #[test]
 fn a_sequence_of_another_version_or_malformed_names_file_line_and_column() {
     let text = demo_sequence().to_ron();
-    let current = format!("version: {},", grasp::io::sequence::SEQUENCE_VERSION);
+    let current = format!("version: {},", grasp::io::SEQUENCE_VERSION);
     let other = text.replacen(&current, "version: 9,", 1);
     assert_ne!(other, text);
     let err = Sequence::from_ron(&other, "old.seq.ron").unwrap_err().to_string();

@@ -1,7 +1,7 @@
 //! One function per command of the `grasp` binary, each returning the
 //! process's exit code; bad input is a [`GraspError`] (exit code 2).
 
-use super::LibraryArgs;
+use super::args::LibraryArgs;
 use crate::batch::{BatchSpec, BatchSummary};
 use crate::ecs::simulation::Simulation;
 use crate::error::GraspError;
@@ -48,7 +48,7 @@ pub(super) fn check(scene: &Path, libs: &LibraryArgs) -> Result<i32, GraspError>
 
 /// `grasp explain`: the rule engine's account of each hand.
 pub(super) fn explain(scene: &Path, libs: &LibraryArgs) -> Result<i32, GraspError> {
-    emit(&super::explain(&load_scene(scene, libs)?));
+    emit(&super::explain::explain(&load_scene(scene, libs)?));
     Ok(0)
 }
 

@@ -67,14 +67,14 @@ impl HandTiles {
 }
 
 /// Copies a hand's state vector into the scratch vector `q`.
-pub fn load_state(state: &HandState, q: &mut Vec<f32>) {
+pub(crate) fn load_state(state: &HandState, q: &mut Vec<f32>) {
     q.clear();
     q.extend_from_slice(&state.0);
 }
 
 /// Stores `q` as the hand's state, marking it changed only when it differs
 /// (PropagatePoses skips hands whose state did not change).
-pub fn store_state(state: &mut Mut<HandState>, q: &[f32]) {
+pub(crate) fn store_state(state: &mut Mut<HandState>, q: &[f32]) {
     if state.0[..] != *q {
         state.0.copy_from_slice(q);
     }

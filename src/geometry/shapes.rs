@@ -158,12 +158,12 @@ pub struct OpposablePair {
 }
 
 /// Half extent of the object along a world direction, metres.
-pub fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
+pub(crate) fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
     (shape.support_point(pose, dir) - pose.translation).dot(dir)
 }
 
 /// A cylinder whose axis has at most this vertical component lies on its side.
-pub const LYING_AXIS_Y: f32 = 0.3;
+pub(crate) const LYING_AXIS_Y: f32 = 0.3;
 
 /// Below this squared length (m^2) the direction toward the hand lies along
 /// a cylinder's axis and gives its round side no facing direction.

@@ -1,9 +1,24 @@
-//! Files in and out: scenes, sequences, reports, glTF/BVH export and PNG
-//! rendering.
+//! Files in and out, on knowledge, model and geometry: scenes as written
+//! and their validation (`scene/`), keyframed sequences (`sequence.rs`), run
+//! reports (`report.rs`), glTF and BVH export (`export/`), PNG rendering
+//! (`render.rs`), and reading and atomic writing (`files.rs`).
 
-pub mod export;
-pub mod files;
-pub mod render;
-pub mod report;
-pub mod scene;
-pub mod sequence;
+pub(crate) mod export;
+pub(crate) mod files;
+pub(crate) mod render;
+pub(crate) mod report;
+pub(crate) mod scene;
+pub(crate) mod sequence;
+
+pub use export::{BVH_DEFAULT_FPS, OBJECT_RGBA, ROUND_SEGMENTS, SKIN_RGBA, SPHERE_RINGS, to_bvh, to_glb};
+pub use files::{load_knowledge, load_postures, read, write_atomic};
+pub use render::{
+    BACKGROUND_RGB, Camera, HAND_RGB, MAX_FRAMES, OBJECT_RGB, Panel, Picture, RenderError, RenderOptions, TABLE_RGB,
+    View, is_hand_colour, is_object_colour, render,
+};
+pub use report::{ContactReport, DigitReport, FailureKind, HandReport, Outcome, Report};
+pub use scene::{
+    DEMO_SCENE, DEMO_SCENE_NAME, HandSpec, Libraries, MAX_PATH_POINTS, ObjectSpec, Scene, SceneHand, SceneObject,
+    SceneSpec, TaskSpec, tick_count,
+};
+pub use sequence::{Keyframe, RESAMPLE_MERGE_S, SEQUENCE_VERSION, Sample, Sequence, SequenceObject};

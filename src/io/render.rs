@@ -24,14 +24,14 @@ pub const OBJECT_RGB: [u8; 3] = [60, 100, 210];
 pub const TABLE_RGB: [u8; 3] = [205, 205, 205];
 pub const BACKGROUND_RGB: [u8; 3] = [255, 255, 255];
 /// Radii of the upper arm and forearm as drawn, metres.
-pub const UPPER_ARM_RADIUS_M: f32 = 0.04;
-pub const FOREARM_RADIUS_M: f32 = 0.03;
+pub(crate) const UPPER_ARM_RADIUS_M: f32 = 0.04;
+pub(crate) const FOREARM_RADIUS_M: f32 = 0.03;
 /// Share of each panel left as margin around the drawing.
-pub const MARGIN: f32 = 0.08;
+pub(crate) const MARGIN: f32 = 0.08;
 /// Most frames in a strip, smallest panel side and largest picture side, pixels.
 pub const MAX_FRAMES: usize = 64;
-pub const MIN_PANEL_PX: u32 = 16;
-pub const MAX_SIDE_PX: u32 = 8192;
+pub(crate) const MIN_PANEL_PX: u32 = 16;
+pub(crate) const MAX_SIDE_PX: u32 = 8192;
 
 /// Which way a panel looks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

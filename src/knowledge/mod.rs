@@ -1,10 +1,19 @@
-//! What the hand knows: the terms of a grasp (opposition, grasp kind, task
-//! levels), the knowledge base's rules and task library, and the posture
-//! library, all loaded from RON and evaluated without a World.
+//! What the hand knows, on the model: the terms a grasp is described in
+//! (`terms.rs`: opposition, grasp kind, task levels, virtual-finger members),
+//! the knowledge base's inference settings, task library and production
+//! rules (`rules.rs`), and the posture library (`postures.rs`), all loaded
+//! from RON and evaluated without a World.
 
-pub mod postures;
-pub mod rules;
-pub mod terms;
+pub(crate) mod postures;
+pub(crate) mod rules;
+pub(crate) mod terms;
 
-pub use rules::*;
-pub use terms::*;
+pub use postures::{DEFAULT_POSTURES, DEFAULT_POSTURES_NAME, PadContact, Posture, PostureLibrary, PostureSpec};
+pub use rules::{
+    CatalogueObject, Conditions, DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME, Decision, ExpectedGrasp, Inference,
+    InferenceSettings, KNOWLEDGE_VERSION, KnowledgeBase, NoRule, ObjectFacts, Range, Rule, TaskGoal, vf2_count,
+    vf2_fingers,
+};
+pub use terms::{
+    FacePreference, GraspKind, Level, Opposition, TaskAttributes, TaskQuery, ThumbPosture, VfMapping, VfMember,
+};

@@ -4,7 +4,7 @@
 //! angles the precision algorithm shapes toward, and the power preshapes.
 
 use crate::error::{GraspError, parse_ron};
-use crate::knowledge::Opposition;
+use crate::knowledge::terms::Opposition;
 use crate::model::hand::typical_adult;
 use crate::model::skeleton::{Digit, Side, SkeletonModel};
 use serde::{Deserialize, Serialize};
@@ -15,7 +15,7 @@ pub const DEFAULT_POSTURES: &str = include_str!("../../postures/postures.ron");
 pub const DEFAULT_POSTURES_NAME: &str = "postures/postures.ron";
 
 /// Tolerance on joint limits when validating a posture, degrees.
-pub const LIMIT_TOLERANCE_DEG: f32 = 1e-3;
+pub(crate) const LIMIT_TOLERANCE_DEG: f32 = 1e-3;
 
 /// One posture as written: angles in degrees by DOF name; DOFs left out keep
 /// the initial posture's value (0: fingers extended, thumb extended and abducted).

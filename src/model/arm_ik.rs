@@ -70,14 +70,14 @@ pub struct ArmIk {
 
 /// The outer part of a DOF's range, each side, where limit avoidance pushes
 /// back (a fraction of the range).
-pub const LIMIT_MARGIN: f32 = 0.15;
+pub(crate) const LIMIT_MARGIN: f32 = 0.15;
 
 /// Largest limit-avoidance move of a DOF per step, radians.
-pub const AVOID_STEP_RAD: f32 = 0.05;
+pub(crate) const AVOID_STEP_RAD: f32 = 0.05;
 
 /// Limit avoidance stops once the error is within this many times the
 /// tolerances.
-pub const POLISH: f32 = 10.0;
+pub(crate) const POLISH: f32 = 10.0;
 
 impl Default for ArmIk {
     fn default() -> Self {
@@ -134,7 +134,7 @@ pub fn wrist_pose(model: &SkeletonModel, base: &Pose, q: &[f32]) -> Pose {
 }
 
 /// Rotation vector (axis * angle, world frame) taking `from` to `to`, shortest way.
-pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
+pub(crate) fn rotation_error(from: Quat, to: Quat) -> Vec3 {
     let mut d = to * from.conjugate();
     if d.w < 0.0 {
         d = -d;
@@ -145,10 +145,10 @@ pub fn rotation_error(from: Quat, to: Quat) -> Vec3 {
 
 /// A solve progresses while its weighted error falls below this fraction of
 /// the best so far at least once in [`ArmIk::stall_iterations`] iterations.
-pub const STALL_RATIO: f32 = 0.99;
+pub(crate) const STALL_RATIO: f32 = 0.99;
 
 /// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
-pub const MAX_ARM_DOFS: usize = 8;
+pub(crate) const MAX_ARM_DOFS: usize = 8;
 
 impl ArmIk {
     /// Like [`ArmIk::solve`], warm-started from `q`; when that does not

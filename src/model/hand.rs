@@ -46,7 +46,7 @@ impl ArmDimensions {
 
 /// Rest angle of the thumb in the palm plane, radial of the distal axis, in the
 /// initial posture (thumb extended and abducted; thesis section 3.3).
-pub const THUMB_REST_RADIAL_DEG: f32 = 70.0;
+pub(crate) const THUMB_REST_RADIAL_DEG: f32 = 70.0;
 
 /// Mirror a right-hand quantity into the left hand (reflection z -> -z).
 struct Mirror(f32);
@@ -136,7 +136,7 @@ fn bone_shape(hand: &HandDimensions, digit: Digit, k: usize, len: f32) -> Contac
 }
 
 /// Half-thickness of the palm, metres: mean metacarpal semi-depth.
-pub fn palm_half_depth(hand: &HandDimensions) -> f32 {
+pub(crate) fn palm_half_depth(hand: &HandDimensions) -> f32 {
     let m = &anth::METACARPAL_SEMI_DEPTH_HB;
     m.iter().sum::<f32>() / m.len() as f32 * hand.breadth
 }

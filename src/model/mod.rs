@@ -1,9 +1,15 @@
-//! The body: anthropometric tables, the kinematic skeleton of one arm and
-//! hand (joints, DOFs, limits, ellipsoid segments, forward kinematics), the
-//! builder that sizes it from hand length and breadth, and the arm's
-//! inverse kinematics. Built on geometry.
+//! The body, on geometry: the anthropometric tables (`anthropometry.rs`,
+//! one per published source), the kinematic skeleton of one arm and hand
+//! (`skeleton.rs`: joints, DOFs, limits, ellipsoid segments, forward
+//! kinematics over a state vector), the builder that sizes it from hand
+//! length and breadth (`hand.rs`), and the arm's inverse kinematics
+//! (`arm_ik.rs`).
 
 pub mod anthropometry;
-pub mod arm_ik;
-pub mod hand;
-pub mod skeleton;
+pub(crate) mod arm_ik;
+pub(crate) mod hand;
+pub(crate) mod skeleton;
+
+pub use arm_ik::{ArmIk, ArmPostureDeg, IkError, IkResidual, RESTARTS_DEG, wrist_pose};
+pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
+pub use skeleton::{ArmDof, Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};

@@ -1,8 +1,13 @@
-//! How the hand moves: the reach path (parabola or edited spline, timed by
-//! minimum jerk), the preshaping step rule, and closing a digit until it
-//! touches. Pure functions over a state vector; used by the systems and by
-//! planning's dry runs alike.
+//! How the hand moves, on the model: the reach path (`trajectory.rs`: the
+//! parabola or an edited spline, timed by minimum jerk), the preshaping rule
+//! (`preshape.rs`), and closing a digit until it touches (`wrap.rs`). Pure
+//! functions over a state vector, used by the systems and by planning's dry
+//! runs alike.
 
-pub mod preshape;
-pub mod trajectory;
-pub mod wrap;
+pub(crate) mod preshape;
+pub(crate) mod trajectory;
+pub(crate) mod wrap;
+
+pub use preshape::{NON_CONTACT_CLEARANCE_M, PRESHAPE_STEP_RAD, PreshapeDof};
+pub use trajectory::{Knot, ReachSpec, Spline, Trajectory, TrajectoryError, minimum_jerk};
+pub use wrap::{CONTACT_GAP_M, DigitWrap, MAX_CLOSE_STEP_RAD, StopCause, WrapMode, close_step};

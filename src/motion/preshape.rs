@@ -15,7 +15,7 @@ pub const PRESHAPE_STEP_RAD: f32 = 0.1;
 /// reach `path`, 0 to 1: spread over the whole reach or, for a `lateral`
 /// pinch (whose anvil, the index, is in place before the straight
 /// approach), over the path before the approach.
-pub fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
+pub(crate) fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
     if lateral {
         (path.s_at(t) / path.approach_s).clamp(0.0, 1.0)
     } else {
@@ -25,7 +25,7 @@ pub fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
 
 /// One preshaping step of a DOF at `at` toward `due`: [`PRESHAPE_STEP_RAD`]
 /// toward it (not clamped to the limits), or None within a step of it.
-pub fn preshape_step(at: f32, due: f32) -> Option<f32> {
+pub(crate) fn preshape_step(at: f32, due: f32) -> Option<f32> {
     let behind = due - at;
     (behind.abs() >= PRESHAPE_STEP_RAD - 1e-6).then(|| at + PRESHAPE_STEP_RAD.copysign(behind))
 }
@@ -62,7 +62,13 @@ impl PreshapeDof {
 /// unless it backs away. Once the whole shape is due (`progress` 1) each
 /// digit takes its goal at once, or keeps its angles when the goal would
 /// bring it nearer than its berth.
-pub fn preshape_tick(scene: &WrapScene, q: &mut Vec<f32>, preshape: &[PreshapeDof], progress: f32, closing: &[Digit]) {
+pub(crate) fn preshape_tick(
+    scene: &WrapScene,
+    q: &mut Vec<f32>,
+    preshape: &[PreshapeDof],
+    progress: f32,
+    closing: &[Digit],
+) {
     let model = scene.model;
     // Each digit segment's separating axis, carried between this tick's queries.
     let mut axes = [[SeparatingAxis::default(); 3]; Digit::ALL.len()];

@@ -76,7 +76,7 @@ fn chord_parameters(points: &[Vec3]) -> Vec<f32> {
 }
 
 /// The time fraction at which the minimum-jerk profile reaches `s` (bisection).
-pub fn minimum_jerk_inverse(s: f32) -> f32 {
+pub(crate) fn minimum_jerk_inverse(s: f32) -> f32 {
     let (mut lo, mut hi) = (0.0f32, 1.0f32);
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);

@@ -12,13 +12,13 @@ use serde::{Deserialize, Serialize};
 /// A contact is declared when a moving segment comes this close, metres.
 pub const CONTACT_GAP_M: f32 = 0.0005;
 /// Bisection aims the final gap of a touching segment at this, metres.
-pub const TARGET_GAP_M: f32 = 0.00025;
+pub(crate) const TARGET_GAP_M: f32 = 0.00025;
 /// A bisection stops early at the first probe whose gap lies between
 /// TARGET_GAP_M and this, metres.
-pub const SETTLE_GAP_M: f32 = 0.00035;
+pub(crate) const SETTLE_GAP_M: f32 = 0.00035;
 /// Most halvings of a closing step when a digit meets something: 0.1 rad / 2^14
 /// is 6 microradians, well under a micrometre at a fingertip.
-pub const BISECTION_STEPS: usize = 14;
+pub(crate) const BISECTION_STEPS: usize = 14;
 /// Longest state vector a digit step copies on the stack.
 const MAX_STATE: usize = 64;
 
@@ -94,7 +94,7 @@ impl DigitWrap {
 }
 
 /// The surroundings a digit closes against.
-pub struct WrapScene<'a> {
+pub(crate) struct WrapScene<'a> {
     pub model: &'a SkeletonModel,
     /// World pose of the wrist joint.
     pub wrist: Pose,
@@ -106,7 +106,13 @@ pub struct WrapScene<'a> {
 
 impl<'a> WrapScene<'a> {
     /// The scene of a hand in state `q` (arm DOFs give the wrist) against an object.
-    pub fn new(model: &'a SkeletonModel, base: &Pose, q: &[f32], object: &'a ContactShape, object_pose: Pose) -> Self {
+    pub(crate) fn new(
+        model: &'a SkeletonModel,
+        base: &Pose,
+        q: &[f32],
+        object: &'a ContactShape,
+        object_pose: Pose,
+    ) -> Self {
         WrapScene {
             model,
             wrist: crate::model::arm_ik::wrist_pose(model, base, q),
@@ -117,7 +123,7 @@ impl<'a> WrapScene<'a> {
     }
 
     /// The same scene with digits closing toward `posture`.
-    pub fn closing_toward(self, posture: &'a [f32]) -> Self {
+    pub(crate) fn closing_toward(self, posture: &'a [f32]) -> Self {
         WrapScene { posture, ..self }
     }
 }
@@ -243,7 +249,7 @@ fn digit_segments<'s>(
 /// Nearest obstacle of segments k..3 of a digit: (clearance m, segment 0..2,
 /// cause). The clearance is [`approximate_distance`]'s: within 0.2% (a
 /// micrometre at the contact gap).
-pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
+pub(crate) fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) -> (f32, usize, StopCause) {
     let mut best = (f32::INFINITY, from, StopCause::Object);
     for (k, seg, sp, spheres_gap) in digit_segments(scene, digit, q, from) {
         // A segment that cannot come nearer than the best so far needs no query.
@@ -265,7 +271,7 @@ pub fn digit_clearance(scene: &WrapScene, digit: Digit, q: &[f32], from: usize) 
 /// object and the table: [`digit_clearance`] > `gap`, decided by threshold
 /// queries ([`farther_than`]) that stop as soon as the answer is certain,
 /// starting from each segment's last separating axis in `axes`.
-pub fn digit_clear_of(
+pub(crate) fn digit_clear_of(
     scene: &WrapScene,
     digit: Digit,
     q: &[f32],
@@ -308,7 +314,7 @@ fn on_contact(w: &mut DigitWrap, touched: usize, cause: StopCause) {
 }
 
 /// Advances one digit by at most `step` radians of its moving joint.
-pub fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
+pub(crate) fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step: f32) {
     if w.done() {
         return;
     }
@@ -367,7 +373,7 @@ pub fn close_step(close_speed: f32, dt: f32) -> f32 {
 
 /// One tick of closing: each digit of `wraps` takes its step of at most
 /// `step` radians ([`wrap_tick`]), in order. WrapContact runs this each tick.
-pub fn close_tick(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], step: f32) {
+pub(crate) fn close_tick(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], step: f32) {
     for w in wraps.iter_mut() {
         wrap_tick(scene, q, w, step);
     }
@@ -375,7 +381,13 @@ pub fn close_tick(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], ste
 
 /// Closes the digits as WrapContact does, tick after tick, until every one
 /// has stopped or `max_ticks` have run (planning's dry run of a grasp).
-pub fn close_until_stopped(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitWrap], step: f32, max_ticks: usize) {
+pub(crate) fn close_until_stopped(
+    scene: &WrapScene,
+    q: &mut [f32],
+    wraps: &mut [DigitWrap],
+    step: f32,
+    max_ticks: usize,
+) {
     for _ in 0..max_ticks {
         if wraps.iter().all(DigitWrap::done) {
             break;
@@ -387,7 +399,7 @@ pub fn close_until_stopped(scene: &WrapScene, q: &mut [f32], wraps: &mut [DigitW
 /// Whether the stopped digits `wraps` hold the object in opposition: a VF2
 /// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
 /// too. Else, in words, what each digit stopped on.
-pub fn opposition_held(wraps: &[DigitWrap], thumb_opposes: bool) -> Result<(), String> {
+pub(crate) fn opposition_held(wraps: &[DigitWrap], thumb_opposes: bool) -> Result<(), String> {
     let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
     let vf2 = wraps.iter().any(|d| d.digit != Digit::Thumb && on(d));
     let thumb = !thumb_opposes || wraps.iter().any(|d| d.digit == Digit::Thumb && on(d));

@@ -10,37 +10,26 @@
 //! the object, the digits shaping as Preshape moves them), then lays out the
 //! reach path and how each digit closes.
 
-pub mod palm;
-pub mod pinch;
-pub mod setting;
+pub(crate) mod output;
+pub(crate) mod palm;
+pub(crate) mod pinch;
+pub(crate) mod setting;
+
+pub use output::{GraspPlan, PinchPlan};
+pub use pinch::{ContactSite, ContactSurface, PinchGeometry};
+pub use setting::{PlanTiming, SearchFailure};
 
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::OpposablePair;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture};
 use crate::model::arm_ik::{ArmIk, IkError, IkResidual};
 use crate::model::skeleton::{ArmDof, Digit, SkeletonModel};
-use crate::motion::preshape::PreshapeDof;
 use crate::motion::trajectory::{Trajectory, TrajectoryError};
 use crate::motion::wrap::{DigitWrap, WrapMode};
-use bevy_ecs::component::Component;
 use glam::Vec3;
-use pinch::{ContactSite, PinchGeometry, closing_mode};
-use setting::{GraspSetting, ReachCheck, SearchFailure};
-
-/// The scene's timing, as planning needs it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlanTiming {
-    /// Reach movement time, seconds.
-    pub reach_s: f32,
-    /// Apex height of the default reach path above the table, metres.
-    pub apex_height_m: f32,
-    /// Seconds per tick.
-    pub tick_s: f32,
-    /// A digit's closing step per tick, radians (as WrapContact closes).
-    pub close_step_rad: f32,
-}
+use pinch::closing_mode;
+use setting::{GraspSetting, ReachCheck};
 
 /// What planning needs to know of one hand.
 #[derive(Clone, Copy)]
@@ -71,54 +60,6 @@ pub struct PlanRequest<'a> {
     pub vf2: &'a [Digit],
     pub vf3: &'a [Digit],
     pub timing: PlanTiming,
-}
-
-/// The planned grasp (set by SearchOpposition), a component of the hand.
-#[derive(Component, Clone, Debug)]
-pub struct GraspPlan {
-    pub pair: OpposablePair,
-    /// Outward normal of the surface the palm meets (palm opposition), or
-    /// the hand's dorsal direction (pad and side), world.
-    pub face_normal: Vec3,
-    /// Whether that face is of the kind the task prefers.
-    pub preferred_face: bool,
-    /// Wrist pose at the grasp, world.
-    pub target: Pose,
-    pub trajectory: Trajectory,
-    /// The shape Preshape moves the digits into while reaching.
-    pub preshape: Vec<PreshapeDof>,
-    /// Digits that close on the object (thumb and VF2).
-    pub closing: Vec<Digit>,
-    /// Pad and side grasps: the pinch (None for palm opposition).
-    pub pinch: Option<PinchPlan>,
-}
-
-impl GraspPlan {
-    /// Whether the grasp is a lateral pinch (its anvil, the index, shaped
-    /// before the straight approach).
-    pub fn lateral(&self) -> bool {
-        self.pinch
-            .as_ref()
-            .is_some_and(|p| p.geometry.site == ContactSite::Side)
-    }
-}
-
-/// The precision algorithm's plan (thesis 4.2.3).
-#[derive(Clone, Debug)]
-pub struct PinchPlan {
-    pub geometry: PinchGeometry,
-    /// Opposition vector's unit direction, VF1 toward VF2, world.
-    pub axis: Vec3,
-    /// Fraction of the posture path whose pinch length is the object's width.
-    pub s_contact: f32,
-    /// Fraction shaped to while reaching (the hand opens wider than the object).
-    pub s_open: f32,
-    /// Pinch line midpoint's depth below the palm at contact, metres.
-    pub depth_m: f32,
-    /// Full state of the library posture: the closing digits move toward it.
-    pub posture_state: Vec<f32>,
-    /// The state planning's dry run closed the digits to at the grasp pose.
-    pub closed_state: Vec<f32>,
 }
 
 /// A plan, with what the hand takes on at once.
@@ -156,19 +97,6 @@ pub enum PlanError {
 pub struct PlanFailure {
     pub error: PlanError,
     pub start_residual: Option<IkResidual>,
-}
-
-/// What either search found, in the terms the plan needs.
-pub(crate) struct Found {
-    pub pair: OpposablePair,
-    /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
-    pub face_normal: Vec3,
-    pub preferred: bool,
-    pub wrist: Pose,
-    pub preshape: Vec<PreshapeDof>,
-    /// Length of the straight final approach, metres.
-    pub approach_m: f32,
-    pub pinch: Option<PinchPlan>,
 }
 
 /// Arm posture the start pose is solved from, radians.
@@ -286,16 +214,4 @@ fn wrap_mode(digit: Digit, pinch: bool, site: ContactSite, thumb: ThumbPosture) 
         (false, Digit::Thumb, ThumbPosture::Adducted) => WrapMode::ThumbCmcOnly,
         (false, _, _) => WrapMode::Finger,
     }
-}
-
-/// The preshape of `goals` (state index, angle), each DOF from its angle in `start`.
-pub(crate) fn preshape_from(start: &[f32], goals: impl IntoIterator<Item = (usize, f32)>) -> Vec<PreshapeDof> {
-    goals
-        .into_iter()
-        .map(|(index, goal)| PreshapeDof {
-            index,
-            from: start[index],
-            goal,
-        })
-        .collect()
 }

@@ -10,19 +10,19 @@ use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
 use crate::plan::setting::{
-    GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
+    Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
+    preshape_from,
 };
-use crate::plan::{Found, preshape_from};
 use glam::{Mat3, Quat, Vec3};
 
 /// Least height of the preshaped hand above the table at a palm grasp, metres.
-pub const PALM_TABLE_CLEARANCE_M: f32 = 0.01;
+pub(crate) const PALM_TABLE_CLEARANCE_M: f32 = 0.01;
 /// Gap left between the palm and the object at the grasp pose, metres.
-pub const PALM_GAP_M: f32 = 0.0002;
+pub(crate) const PALM_GAP_M: f32 = 0.0002;
 
 /// Largest distance from the thumb tip to any finger tip with the hand fully
 /// open (thesis 4.2.2: the hand's spread), metres.
-pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
+pub(crate) fn max_hand_spread(model: &SkeletonModel) -> f32 {
     let mut q = model.neutral_state();
     // The fingers spread as far as they go; the thumb extended radially.
     for d in Digit::FINGERS {
@@ -42,7 +42,7 @@ pub fn max_hand_spread(model: &SkeletonModel) -> f32 {
 
 /// The chosen pair and where the wrist must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PalmGrasp {
+pub(crate) struct PalmGrasp {
     pub pair: OpposablePair,
     /// Outward normal of the surface the palm presses on, world.
     pub face_normal: Vec3,
@@ -55,7 +55,7 @@ pub struct PalmGrasp {
 }
 
 /// Inputs of the palm-opposition search.
-pub struct SearchInput<'a> {
+pub(crate) struct SearchInput<'a> {
     pub setting: GraspSetting<'a>,
     /// State vector of the hand's preshape; the object is placed so the
     /// preshaped thumb clears it while the palm approaches.
@@ -65,14 +65,14 @@ pub struct SearchInput<'a> {
 }
 
 /// Clearance kept between the preshaped thumb and the object's proximal side, metres.
-pub const THUMB_CLEARANCE_M: f32 = 0.003;
+pub(crate) const THUMB_CLEARANCE_M: f32 = 0.003;
 
 /// Shortest straight final approach along the palm normal, metres.
-pub const MIN_APPROACH_M: f32 = 0.05;
+pub(crate) const MIN_APPROACH_M: f32 = 0.05;
 
 /// Length of the final straight approach: far enough that no segment of the
 /// preshaped hand reaches past the palm's surface plane when it starts, metres.
-pub fn approach_distance(model: &SkeletonModel, preshape: &[f32]) -> f32 {
+pub(crate) fn approach_distance(model: &SkeletonModel, preshape: &[f32]) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     model.hand_poses_from_wrist(&Pose::IDENTITY, preshape, &mut poses);
     let deepest = model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
@@ -155,7 +155,7 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 /// `arm_can_reach` tests a candidate's wrist pose (with the direction of
 /// the approach that leads to it), as it will run; a candidate it refuses
 /// is skipped, its reason noted in the failure.
-pub fn search_palm_grasp(
+pub(crate) fn search_palm_grasp(
     input: &SearchInput,
     mut arm_can_reach: impl FnMut(&Pose, Vec3) -> Result<(), Refusal>,
 ) -> Result<PalmGrasp, SearchFailure> {
@@ -189,7 +189,7 @@ fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, u
             continue;
         }
         // The palm comes from the hand's side or from above, never round the far side.
-        if !setting.from_near_side(n) {
+        if !setting.approaches_from_near_side(n) {
             continue;
         }
         let preferred = setting.prefer.admits(n);
@@ -297,7 +297,7 @@ const EASE_STEPS: usize = 10;
 /// times (one slide clears a flat face; the arm's reach was checked before
 /// the back-off, a few millimetres away). Returns the eased preshape and the
 /// wrist pose. The wrap closes the digits from there.
-pub fn fit_preshape(
+pub(crate) fn fit_preshape(
     model: &SkeletonModel,
     start: &[f32],
     preshape: Vec<(usize, f32)>,
@@ -376,7 +376,7 @@ const BACK_OFF_MARGIN_M: f32 = 5e-5;
 
 /// Power-grasp hand shape while reaching (thesis 4.2.4): the posture's angles
 /// for the closing digits (VF2's fingers and VF3's thumb); the others stay extended.
-pub fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]) -> Vec<(usize, f32)> {
+pub(crate) fn power_preshape(model: &SkeletonModel, posture: &Posture, digits: &[Digit]) -> Vec<(usize, f32)> {
     let moving = |i: usize| model.digit_of_dof(i).is_some_and(|d| digits.contains(&d));
     posture
         .angles

@@ -12,16 +12,16 @@ use crate::model::arm_ik::{ArmIk, RESTARTS_DEG};
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
 use crate::motion::trajectory::{ReachSpec, Trajectory};
-use crate::plan::PlanTiming;
+use crate::plan::output::PinchPlan;
 use glam::Vec3;
 
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
-pub const ROTATION_COST_M_PER_RAD: f32 = 0.1;
+pub(crate) const ROTATION_COST_M_PER_RAD: f32 = 0.1;
 
 /// A face whose outward normal is at least this near vertical (its `y`, up
 /// or down) lies on the table when its object rests there: the searches
 /// never put the hand there.
-pub const RESTING_FACE_Y: f32 = 0.7;
+pub(crate) const RESTING_FACE_Y: f32 = 0.7;
 
 /// Why no pair can be grasped, with the search's notes on each candidate.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -47,7 +47,7 @@ pub enum SearchFailure {
 /// What a search met among its candidates, to name its failure when none is
 /// accepted.
 #[derive(Debug, Default)]
-pub struct Tally {
+pub(crate) struct Tally {
     /// Why each candidate or pair was passed over, in the order met.
     pub notes: Vec<String>,
     /// Some pair's width fits the hand (its spread, the pinch's range).
@@ -67,7 +67,7 @@ pub struct Tally {
 
 impl Tally {
     /// Counts a candidate the reach check refused, and notes why.
-    pub fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
+    pub(crate) fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
         self.refused += 1;
         self.path_refused += usize::from(why == Refusal::PathThroughObject);
         self.notes.push(format!("{}: {why}", pair.id));
@@ -78,7 +78,7 @@ impl Tally {
     /// none got as far as a width), blocked when no candidate could be placed
     /// or every path the arm can take enters the object, unreachable when no
     /// wrist pose is within reach, else no arm posture.
-    pub fn failure(self, candidates: usize) -> SearchFailure {
+    pub(crate) fn failure(self, candidates: usize) -> SearchFailure {
         let why = self.notes.join("; ");
         if !self.fits {
             if self.too_narrow {
@@ -102,7 +102,7 @@ impl Tally {
 
 /// The hand, arm and object a grasp search works on.
 #[derive(Clone, Copy)]
-pub struct GraspSetting<'a> {
+pub(crate) struct GraspSetting<'a> {
     pub model: &'a SkeletonModel,
     /// Shoulder base frame, world.
     pub base: Pose,
@@ -119,7 +119,7 @@ pub struct GraspSetting<'a> {
 /// A bound on how far any part of the hand reaches from the wrist, whatever
 /// its angles: along each segment's chain of joints, the offsets, the
 /// segment's place on its joint and its bounding radius, metres.
-pub fn hand_radius(m: &SkeletonModel) -> f32 {
+pub(crate) fn hand_radius(m: &SkeletonModel) -> f32 {
     let mut chain = vec![0f32; m.joints.len()];
     for j in m.wrist + 1..m.joints.len() {
         if let Some(p) = m.joints[j].parent {
@@ -134,7 +134,7 @@ pub fn hand_radius(m: &SkeletonModel) -> f32 {
 
 /// Why a search skipped a candidate it found otherwise graspable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum Refusal {
+pub(crate) enum Refusal {
     /// The arm's IK meets the wrist pose from no posture within the limits.
     #[error("no arm posture within joint limits")]
     NoArmPosture,
@@ -158,7 +158,7 @@ impl GraspSetting<'_> {
     /// move takes the hand, in its last shape, into the object. Ticks where
     /// the whole hand is out of the object's bounding sphere cost one
     /// distance; segments out of it, one each.
-    pub fn reach_is_clear(
+    pub(crate) fn reach_is_clear(
         &self,
         path: &Trajectory,
         tick_s: f32,
@@ -215,26 +215,26 @@ impl GraspSetting<'_> {
     }
 
     /// Shoulder to wrist with the elbow straight, metres.
-    pub fn arm_reach(&self) -> f32 {
+    pub(crate) fn arm_reach(&self) -> f32 {
         let m = self.model;
         m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length()
     }
     /// The shoulder joint's centre, world.
-    pub fn shoulder(&self) -> Vec3 {
+    pub(crate) fn shoulder(&self) -> Vec3 {
         self.base
             .transform_point(self.model.joints[self.model.arm_joints[0]].offset)
     }
     /// The object's three opposable pairs (cylinder radial pairs face the hand's start).
-    pub fn pairs(&self) -> Vec<OpposablePair> {
+    pub(crate) fn pairs(&self) -> Vec<OpposablePair> {
         opposable_pairs(self.shape, &self.pose, self.start_wrist.translation)
     }
     /// Whether the object rests on the table.
-    pub fn resting(&self) -> bool {
+    pub(crate) fn resting(&self) -> bool {
         crate::geometry::contact::height_above_table(self.shape, &self.pose) < 0.001
     }
     /// Whether a hand whose back faces `n` comes from the hand's side or from
     /// above, not round the object's far side.
-    pub fn from_near_side(&self, n: Vec3) -> bool {
+    pub(crate) fn approaches_from_near_side(&self, n: Vec3) -> bool {
         let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
         let to_hand = horizontal(self.start_wrist.translation - self.pose.translation);
         horizontal(n).length() <= 0.5 || horizontal(n).dot(to_hand) >= -1e-3 * to_hand.length()
@@ -246,7 +246,7 @@ impl GraspSetting<'_> {
 /// from one of the restart postures), and the default reach path to it (an
 /// edited path is the scene's own) keeps the hand, shaping from the start
 /// state toward the candidate's preshape, out of the object.
-pub struct ReachCheck<'a> {
+pub(crate) struct ReachCheck<'a> {
     pub setting: GraspSetting<'a>,
     /// The hand's state at the start pose.
     pub start_state: &'a [f32],
@@ -260,7 +260,7 @@ pub struct ReachCheck<'a> {
 impl ReachCheck<'_> {
     /// The default reach path's inputs for a grasp at `end`, approached
     /// along `approach_dir` over `approach_distance` metres.
-    pub fn spec(&self, end: &Pose, approach_dir: Vec3, approach_distance: f32) -> ReachSpec {
+    pub(crate) fn spec(&self, end: &Pose, approach_dir: Vec3, approach_distance: f32) -> ReachSpec {
         ReachSpec {
             start: self.setting.start_wrist,
             end: *end,
@@ -275,7 +275,7 @@ impl ReachCheck<'_> {
     /// `approach_dir` over `approach_distance`, with the hand shaping into
     /// `preshape`, is reached cleanly; else why not. A path that cannot be
     /// built passes here, and fails the plan with its own reason.
-    pub fn check(
+    pub(crate) fn check(
         &self,
         preshape: &[PreshapeDof],
         target: &Pose,
@@ -300,6 +300,44 @@ impl ReachCheck<'_> {
             _ => Ok(()),
         }
     }
+}
+
+/// The scene's timing, as planning needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanTiming {
+    /// Reach movement time, seconds.
+    pub reach_s: f32,
+    /// Apex height of the default reach path above the table, metres.
+    pub apex_height_m: f32,
+    /// Seconds per tick.
+    pub tick_s: f32,
+    /// A digit's closing step per tick, radians (as WrapContact closes).
+    pub close_step_rad: f32,
+}
+
+/// What either search found, in the terms the plan needs.
+pub(crate) struct Found {
+    pub pair: OpposablePair,
+    /// Outward normal of the palm's face (palm), or the hand's dorsal direction (pinch).
+    pub face_normal: Vec3,
+    pub preferred: bool,
+    pub wrist: Pose,
+    pub preshape: Vec<PreshapeDof>,
+    /// Length of the straight final approach, metres.
+    pub approach_m: f32,
+    pub pinch: Option<PinchPlan>,
+}
+
+/// The preshape of `goals` (state index, angle), each DOF from its angle in `start`.
+pub(crate) fn preshape_from(start: &[f32], goals: impl IntoIterator<Item = (usize, f32)>) -> Vec<PreshapeDof> {
+    goals
+        .into_iter()
+        .map(|(index, goal)| PreshapeDof {
+            index,
+            from: start[index],
+            goal,
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -359,7 +397,7 @@ mod tests {
                 curled[i] = model.dof(i).max;
             }
         }
-        let curling = crate::plan::preshape_from(&q, model.digit_dof_range().map(|i| (i, curled[i])));
+        let curling = preshape_from(&q, model.digit_dof_range().map(|i| (i, curled[i])));
         let ticks = (path.duration / dt).ceil() as usize;
         let t = (ticks / 2) as f32 * dt;
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];

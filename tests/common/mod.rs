@@ -1,47 +1,47 @@
 //! Shared helpers for the system-level tests: load a scene, step the schedule.
 #![allow(dead_code)]
 
-use grasp::ecs::simulation::Simulation;
+use grasp::Simulation;
+use grasp::io::Scene;
+use grasp::io::Sequence;
 #[allow(unused_imports)]
-pub use grasp::io::report::{FailureKind, Outcome};
-use grasp::io::report::{HandReport, Report};
-use grasp::io::scene::Scene;
-use grasp::io::sequence::Sequence;
+pub(crate) use grasp::io::{FailureKind, Outcome};
+use grasp::io::{HandReport, Report};
 use std::path::Path;
 
 /// Runs the `grasp` binary with `args`; its exit status and output.
-pub fn grasp_cli(args: &[&str]) -> std::process::Output {
+pub(crate) fn grasp_cli(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_grasp"))
         .args(args)
         .output()
         .expect("the grasp binary runs")
 }
 
-pub fn scene_path(name: &str) -> String {
+pub(crate) fn scene_path(name: &str) -> String {
     format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
-pub fn load(name: &str) -> Scene {
+pub(crate) fn load(name: &str) -> Scene {
     Scene::load(Path::new(&scene_path(name)), None, None).expect("scene loads")
 }
 
-pub fn load_text(text: &str) -> Scene {
-    Scene::from_ron(text, "inline.ron", grasp::io::scene::Libraries::embedded()).expect("scene validates")
+pub(crate) fn load_text(text: &str) -> Scene {
+    Scene::from_ron(text, "inline.ron", grasp::io::Libraries::embedded()).expect("scene validates")
 }
 
 /// Runs a scene to the end and returns the simulation for inspection.
-pub fn run(scene: &Scene) -> (Simulation, Report) {
+pub(crate) fn run(scene: &Scene) -> (Simulation, Report) {
     let mut sim = Simulation::new(scene);
     sim.run();
     let report = sim.report();
     (sim, report)
 }
 
-pub fn hand<'a>(report: &'a Report, name: &str) -> &'a HandReport {
+pub(crate) fn hand<'a>(report: &'a Report, name: &str) -> &'a HandReport {
     report.hands.iter().find(|h| h.name == name).expect("hand in report")
 }
 
-pub fn sequence(sim: &Simulation, name: &str) -> Sequence {
+pub(crate) fn sequence(sim: &Simulation, name: &str) -> Sequence {
     sim.sequences()
         .into_iter()
         .find(|(n, _)| n == name)
@@ -50,7 +50,7 @@ pub fn sequence(sim: &Simulation, name: &str) -> Sequence {
 }
 
 /// The steel-cylinder scene with its task replaced.
-pub fn steel_cylinder_with_task(task: &str) -> Scene {
+pub(crate) fn steel_cylinder_with_task(task: &str) -> Scene {
     let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron")).unwrap();
     load_text(&text.replace("task: Goal(\"lift_steel_cylinder\")", task))
 }
@@ -58,7 +58,7 @@ pub fn steel_cylinder_with_task(task: &str) -> Scene {
 /// What every grasp must keep, whatever its kind: no segment more than 0.5 mm
 /// inside the object or below the table at any keyframe, no joint outside its
 /// limits, and the arm at its last target to 1 mm.
-pub fn assert_clean(h: &HandReport, what: &str) {
+pub(crate) fn assert_clean(h: &HandReport, what: &str) {
     assert!(
         h.max_penetration_m <= 0.0005,
         "{what}: {} mm into the object or the table",

@@ -168,7 +168,7 @@ pub struct SeparatingAxis(pub Vec3);
 /// overlapping when `gap` is below [`GJK_TOUCHING_M`]) is decided by
 /// [`approximate_distance`], so the answer is exact outside a band of twice
 /// [`APPROXIMATE_TOL_M`] about `gap`. False for non-finite input.
-pub fn farther_than(
+pub(crate) fn farther_than(
     a: &ContactShape,
     pose_a: &Pose,
     b: &ContactShape,
@@ -185,7 +185,7 @@ pub fn farther_than(
 /// How deep the shapes overlap, metres (0 when apart): minus [`signed_distance`]
 /// when they overlap; a pair apart costs the proof of a separating axis
 /// (`axis` first, as in [`farther_than`]).
-pub fn penetration_depth(
+pub(crate) fn penetration_depth(
     a: &ContactShape,
     pose_a: &Pose,
     b: &ContactShape,
@@ -200,7 +200,7 @@ pub fn penetration_depth(
 
 /// Below this gap (metres) parry's GJK may call separated shapes intersecting
 /// (it reports gaps under about 0.05 mm as touching).
-pub const GJK_TOUCHING_M: f32 = 1.0e-4;
+pub(crate) const GJK_TOUCHING_M: f32 = 1.0e-4;
 
 /// The certified part of [`farther_than`]: `Some(answer)` when a separating
 /// axis or one GJK run proves it, `None` when it takes a distance query.
@@ -250,7 +250,7 @@ fn decide_farther(
 
 /// The signed distance to within twice [`APPROXIMATE_TOL_M`] (see
 /// [`distance_within`]).
-pub fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
+pub(crate) fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose) -> f32 {
     distance_within(a, pose_a, b, pose_b, APPROXIMATE_TOL_M)
 }
 
@@ -259,7 +259,7 @@ pub fn approximate_distance(a: &ContactShape, pose_a: &Pose, b: &ContactShape, p
 /// the same GJK and polishing passes, stopped once the certified interval
 /// around the distance is that narrow, so close pairs seldom need the final
 /// local search. NaN for non-finite input.
-pub fn distance_within(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, tol_m: f32) -> f32 {
+pub(crate) fn distance_within(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b: &Pose, tol_m: f32) -> f32 {
     match ScaledPair::new(a, pose_a, b, pose_b) {
         Some(pair) => pair.closest_points(tol_m.max(POLISH_TOL_M)).distance / pair.scale,
         None => f32::NAN,
@@ -268,7 +268,7 @@ pub fn distance_within(a: &ContactShape, pose_a: &Pose, b: &ContactShape, pose_b
 
 /// Polishing tolerance of [`approximate_distance`], metres: its answer on a
 /// pair apart is within twice this of the distance.
-pub const APPROXIMATE_TOL_M: f32 = 1e-6;
+pub(crate) const APPROXIMATE_TOL_M: f32 = 1e-6;
 
 /// Two shapes in parry's units: B's pose in A's frame, both scaled by `scale`
 /// parry units per metre (millimetres unless the input is huge).

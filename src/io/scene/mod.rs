@@ -6,7 +6,7 @@
 use crate::error::{GraspError, parse_ron};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-pub use crate::geometry::shapes::ShapeSpec;
+use crate::geometry::shapes::ShapeSpec;
 use crate::io::files::{load_knowledge, load_postures, read};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};

@@ -11,7 +11,7 @@ use crate::model::skeleton::{Digit, SkeletonModel};
 use glam::Vec3;
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
-pub const PINCH_SAMPLES: usize = 65;
+pub(crate) const PINCH_SAMPLES: usize = 65;
 /// Which surface of VF2 meets the object.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactSite {
@@ -35,8 +35,8 @@ impl ContactSite {
 
 /// Where on the distal segment a pad and a tip meet the object: the fraction
 /// of the way from the segment's centre to its end.
-pub const PAD_AXIAL: f32 = 0.5;
-pub const TIP_AXIAL: f32 = 0.9;
+pub(crate) const PAD_AXIAL: f32 = 0.5;
+pub(crate) const TIP_AXIAL: f32 = 0.9;
 
 /// A digit's contact surface: its segment and a reference point on it (segment frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +65,7 @@ fn surface_point(model: &SkeletonModel, segment: usize, dir: Vec3, axial: f32) -
 
 /// The contact surface of `digit` for a grasp at `site`: the distal pad (the
 /// side flexion moves toward), or the index middle phalanx's radial side.
-pub fn contact_surface(model: &SkeletonModel, digit: Digit, site: ContactSite) -> ContactSurface {
+pub(crate) fn contact_surface(model: &SkeletonModel, digit: Digit, site: ContactSite) -> ContactSurface {
     let chain = &model.digits[digit.row()];
     if site == ContactSite::Side && digit != Digit::Thumb {
         // Abduction of the index (first MCP DOF) moves it radially.
@@ -166,7 +166,7 @@ impl PinchGeometry {
 }
 
 /// Digit angles a fraction `s` of the way from `from` to `to` (arm DOFs from `from`).
-pub fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, out: &mut [f32]) {
+pub(crate) fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, out: &mut [f32]) {
     out.copy_from_slice(from);
     for i in model.digit_dof_range() {
         out[i] = from[i] + (to[i] - from[i]) * s;
@@ -175,7 +175,7 @@ pub fn state_between(model: &SkeletonModel, from: &[f32], to: &[f32], s: f32, ou
 
 /// Why no pinch length matches.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PinchFailure {
+pub(crate) enum PinchFailure {
     /// Wider than the initial posture's pinch: the hand cannot open so far.
     TooWide { width: f32, max: f32 },
     /// Narrower than the library posture's pinch: it closes no tighter.
@@ -185,7 +185,7 @@ pub enum PinchFailure {
 /// The array of pinch-line lengths from the initial posture (s = 0) to the
 /// library posture (s = 1).
 #[derive(Clone, Debug, PartialEq)]
-pub struct PinchTable {
+pub(crate) struct PinchTable {
     pub s: Vec<f32>,
     pub lengths: Vec<f32>,
     from: Vec<f32>,
@@ -193,7 +193,7 @@ pub struct PinchTable {
 }
 
 impl PinchTable {
-    pub fn build(model: &SkeletonModel, geom: &PinchGeometry, from: &[f32], to: &[f32]) -> PinchTable {
+    pub(crate) fn build(model: &SkeletonModel, geom: &PinchGeometry, from: &[f32], to: &[f32]) -> PinchTable {
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];
         let mut q = from.to_vec();
         let s: Vec<f32> = (0..PINCH_SAMPLES)
@@ -215,7 +215,7 @@ impl PinchTable {
     }
 
     /// The state at fraction `s`.
-    pub fn state(&self, model: &SkeletonModel, s: f32) -> Vec<f32> {
+    pub(crate) fn state(&self, model: &SkeletonModel, s: f32) -> Vec<f32> {
         let mut q = self.from.clone();
         state_between(model, &self.from, &self.to, s, &mut q);
         q
@@ -223,7 +223,7 @@ impl PinchTable {
 
     /// Fraction s whose pinch length is `width`: a binary search of the array
     /// for the bracketing samples, then bisection between them.
-    pub fn find(&self, model: &SkeletonModel, geom: &PinchGeometry, width: f32) -> Result<f32, PinchFailure> {
+    pub(crate) fn find(&self, model: &SkeletonModel, geom: &PinchGeometry, width: f32) -> Result<f32, PinchFailure> {
         let n = self.lengths.len();
         let (first, last) = (self.lengths[0], self.lengths[n - 1]);
         if width > first {
@@ -258,7 +258,7 @@ impl PinchTable {
     }
 }
 /// How far the fingers reach from the palm: the depth of the hand (middle finger length), metres.
-pub fn hand_depth(model: &SkeletonModel) -> f32 {
+pub(crate) fn hand_depth(model: &SkeletonModel) -> f32 {
     let chain = &model.digits[Digit::Middle.row()];
     chain.joints[1..]
         .iter()
@@ -267,7 +267,13 @@ pub fn hand_depth(model: &SkeletonModel) -> f32 {
         + chain.tip.length()
 }
 /// Angle between the pinch line of state `q` and the opposition vector `axis`, degrees.
-pub fn pinch_alignment_deg(model: &SkeletonModel, geom: &PinchGeometry, wrist: &Pose, q: &[f32], axis: Vec3) -> f32 {
+pub(crate) fn pinch_alignment_deg(
+    model: &SkeletonModel,
+    geom: &PinchGeometry,
+    wrist: &Pose,
+    q: &[f32],
+    axis: Vec3,
+) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     let p = geom.measure(model, wrist, q, &mut poses);
     p.dir.angle_between(axis).to_degrees()

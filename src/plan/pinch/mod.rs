@@ -7,125 +7,25 @@
 //! magnitude; the hand is then turned by quaternion so the pinch line lies
 //! along the opposition vector, with the pinch line's midpoint at the object.
 
-mod geometry;
+mod clearance;
+pub(crate) mod geometry;
+mod input;
 mod search;
 mod table;
 
-use crate::geometry::contact::{height_above_table, signed_distance};
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::OpposablePair;
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::Digit;
-use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
-use crate::motion::wrap::WrapMode;
-use crate::plan::setting::{GraspSetting, ReachCheck, Refusal, SearchFailure, Tally};
-use crate::plan::{Found, PinchPlan, preshape_from};
+use crate::plan::output::PinchPlan;
+use crate::plan::setting::{Found, ReachCheck, Refusal, SearchFailure, Tally, preshape_from};
+use clearance::pinch_approach_distance;
 use glam::Vec3;
-
-pub use geometry::{
-    ContactSite, ContactSurface, PINCH_SAMPLES, Pinch, PinchFailure, PinchGeometry, PinchTable, contact_surface,
-    hand_depth, pinch_alignment_deg, state_between,
-};
+use input::{ALIGNMENT_GOAL_DEG, PinchGrasp, PinchInput};
 use search::PinchSearch;
-pub use table::{CLOSED_MARGIN_M, LEVEL_AXIS_Y, TABLE_LIFT_WEIGHT, TABLE_ROLL_STEPS, TABLE_ROLLS_KEPT};
 
-/// How much wider than the object the hand opens while reaching (maximum grip
-/// aperture; Jeannerod 1984), metres: the widest of these that keeps the open
-/// hand clear of the object and the table at the grasp pose.
-pub const APERTURE_MARGINS_M: [f32; 4] = [0.02, 0.014, 0.008, 0.004];
-/// Roll steps about the opposition vector tried besides the face-aligned rolls.
-pub const ROLL_STEPS: usize = 24;
-/// Pinch lines further than this from the opposition vector after closing rank below the rest, degrees.
-pub const ALIGNMENT_GOAL_DEG: f32 = 5.0;
-/// Turns of the hand that bring the closed pinch line onto the opposition vector.
-pub const ALIGN_ITERATIONS: usize = 6;
-/// Least height of any segment above the table at the grasp pose, metres.
-pub const TABLE_CLEARANCE_M: f32 = 0.0008;
-/// When the hand is moved out along its back to clear the object or the table,
-/// how far every contact segment must still reach past the object's near face,
-/// metres, or this fraction of the object's thickness there when it is thinner.
-pub const LIFT_OVERLAP_M: f32 = 0.001;
-pub const LIFT_OVERLAP_OF_THICKNESS: f32 = 0.3;
-
-/// How far the contact segments must reach past the near face of an object
-/// `half` thick (half its extent) along the lift, metres.
-pub(crate) fn lift_overlap(half: f32) -> f32 {
-    LIFT_OVERLAP_M.min(LIFT_OVERLAP_OF_THICKNESS * 2.0 * half)
-}
-/// Steps of that move, metres, and their number.
-pub const LIFT_STEP_M: f32 = 0.0025;
-pub const LIFT_STEPS: usize = 40;
-/// Step of the fine lifts just above the table, metres, and their number.
-pub const FINE_LIFT_STEP_M: f32 = 0.0003;
-pub const FINE_LIFTS: usize = 4;
-
-/// Inputs of the pinch placement search.
-pub struct PinchInput<'a> {
-    pub setting: GraspSetting<'a>,
-    /// Full state where the pinch path starts (the posture's open form).
-    pub start_state: &'a [f32],
-    /// Full state with the library posture's digit angles.
-    pub posture_state: &'a [f32],
-    /// VF1's digit (the thumb) and VF2's fingers.
-    pub vf1: Digit,
-    pub vf2: &'a [Digit],
-    pub site: ContactSite,
-}
-
-/// A planned pinch.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PinchGrasp {
-    pub pair: OpposablePair,
-    /// Opposition vector's unit direction (VF1 toward VF2), world.
-    pub axis: Vec3,
-    /// Dorsal direction of the hand at the grasp (the hand approaches along its opposite), world.
-    pub dorsal: Vec3,
-    pub preferred: bool,
-    pub wrist: Pose,
-    /// Fraction of the posture path whose pinch equals the object's width (+ contact gaps).
-    pub s_contact: f32,
-    /// Fraction the hand shapes to while reaching (wider by the aperture margin).
-    pub s_open: f32,
-    pub contact_state: Vec<f32>,
-    pub open_state: Vec<f32>,
-    /// The dry run's closed state at the grasp pose.
-    pub closed_state: Vec<f32>,
-    /// Pinch line midpoint's depth below the palm's surface, metres.
-    pub depth_m: f32,
-    /// Length of the straight approach, metres.
-    pub approach_m: f32,
-    pub cost: f32,
-}
-
-/// Whether a hand in state `q` at `wrist` keeps the palm and the fingers
-/// outside the virtual fingers at least NON_CONTACT_CLEARANCE_M off the
-/// object, the virtual fingers' segments other than their contact segments
-/// out of it, and every segment TABLE_CLEARANCE_M above the table.
-pub(super) fn is_clear(
-    input: &PinchInput,
-    geom: &PinchGeometry,
-    contact_digits: &[Digit],
-    wrist: &Pose,
-    q: &[f32],
-    poses: &mut [Pose],
-) -> bool {
-    let m = input.setting.model;
-    m.hand_poses_from_wrist(wrist, q, poses);
-    m.segments.iter().enumerate().all(|(s, seg)| {
-        let sp = m.segment_pose(s, poses);
-        if height_above_table(&seg.shape, &sp) < TABLE_CLEARANCE_M {
-            return false;
-        }
-        if s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s) {
-            return true;
-        }
-        let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
-        match seg.kind {
-            crate::model::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => d >= 0.0,
-            _ => d >= NON_CONTACT_CLEARANCE_M,
-        }
-    })
-}
+pub(crate) use geometry::pinch_alignment_deg;
+pub use geometry::{ContactSite, ContactSurface, PinchGeometry};
+pub(crate) use input::closing_mode;
 
 /// Finds the pinch posture for the best opposable pair and the wrist pose that
 /// aligns its pinch line with the pair's opposition vector. Candidates are
@@ -135,7 +35,7 @@ pub(super) fn is_clear(
 /// approach direction and length, and the open shape). The first candidate
 /// whose every digit stops on the object, aligned, is taken; else the best
 /// tested.
-pub fn search_pinch_grasp(
+pub(crate) fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
@@ -246,60 +146,4 @@ pub(crate) fn plan_pinch(
             closed_state: g.closed_state,
         }),
     })
-}
-
-/// Clearance between the open hand and the object where the approach starts, metres.
-pub const APPROACH_CLEARANCE_M: f32 = 0.01;
-/// Shortest straight approach of a pinch, metres.
-pub const MIN_PINCH_APPROACH_M: f32 = 0.03;
-
-/// Length of a pinch's straight approach along the palm normal: far enough
-/// back that the whole open hand starts clear of the object.
-pub fn pinch_approach_distance(input: &PinchInput, wrist: &Pose, open: &[f32]) -> f32 {
-    let m = input.setting.model;
-    let down = -(wrist.rotation * Vec3::Y);
-    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-    m.hand_poses_from_wrist(wrist, open, &mut poses);
-    let deepest = m.reach_along(&poses, 0..m.segments.len(), down);
-    let shallowest = input.setting.shape.support_point(&input.setting.pose, -down).dot(down);
-    (deepest - shallowest + APPROACH_CLEARANCE_M).max(MIN_PINCH_APPROACH_M)
-}
-
-/// Samples along the straight final approach, one every this many metres.
-pub const APPROACH_SAMPLE_M: f32 = 0.005;
-
-/// Whether the hand, opened to `open`, slides in along `-dorsal` to `wrist`
-/// over the approach distance without entering the object. Checked for
-/// lateral pinches, whose hand is fully shaped before the approach; a pad
-/// grasp goes on opening while it approaches.
-pub(super) fn approach_is_clear(input: &PinchInput, wrist: &Pose, dorsal: Vec3, open: &[f32]) -> bool {
-    let m = input.setting.model;
-    let dist = pinch_approach_distance(input, &Pose::new(wrist.translation, wrist.rotation), open);
-    let n = (dist / APPROACH_SAMPLE_M).ceil() as usize;
-    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-    (1..=n).all(|k| {
-        let w = Pose::new(
-            wrist.translation + dorsal * (dist * k as f32 / n as f32),
-            wrist.rotation,
-        );
-        m.hand_poses_from_wrist(&w, open, &mut poses);
-        (0..m.segments.len()).all(|s| {
-            signed_distance(
-                &m.segments[s].shape,
-                &m.segment_pose(s, &poses),
-                input.setting.shape,
-                &input.setting.pose,
-            ) > 0.0
-        })
-    })
-}
-
-/// How a digit of a pad or side grasp closes: all move toward the posture,
-/// except the index of a lateral pinch, which holds still as the anvil.
-pub fn closing_mode(digit: Digit, site: ContactSite) -> WrapMode {
-    if site == ContactSite::Side && digit != Digit::Thumb {
-        WrapMode::Hold
-    } else {
-        WrapMode::TowardPosture
-    }
 }

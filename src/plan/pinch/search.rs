@@ -3,12 +3,14 @@
 //! and closing it in a dry run while turning the hand onto the opposition
 //! vector.
 
+use super::clearance::{approach_is_clear, is_clear};
+use super::geometry::ContactSite;
 use super::geometry::{Pinch, PinchFailure, PinchGeometry, PinchTable, hand_depth};
-use super::table::{CLOSED_MARGIN_M, table_rolls};
-use super::{
-    ALIGN_ITERATIONS, APERTURE_MARGINS_M, ContactSite, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS,
-    PinchInput, ROLL_STEPS, TABLE_CLEARANCE_M, approach_is_clear, closing_mode, is_clear, lift_overlap,
+use super::input::{
+    ALIGN_ITERATIONS, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS, PinchInput,
+    ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
 };
+use super::table::{CLOSED_MARGIN_M, table_rolls};
 use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
@@ -240,7 +242,7 @@ impl<'a> PinchSearch<'a> {
         for (n, rotation) in low.into_iter().chain(along_faces).chain(rolls).enumerate() {
             let dorsal = rotation * Vec3::Y;
             // The hand comes from the side or above, never from below or round the far side.
-            if dorsal.y < LOWEST_DORSAL_Y || !setting.from_near_side(dorsal) {
+            if dorsal.y < LOWEST_DORSAL_Y || !setting.approaches_from_near_side(dorsal) {
                 continue;
             }
             let wrist_t = setting.pose.translation - rotation * pinch.centre;

@@ -3,26 +3,26 @@
 //! as low as the object (picking a coin or a pencil off the table).
 
 use super::geometry::PinchGeometry;
-use super::{TABLE_CLEARANCE_M, lift_overlap};
+use super::input::{TABLE_CLEARANCE_M, lift_overlap};
 use crate::geometry::pose::Pose;
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
 use glam::{Quat, Vec3};
 
 /// Roll steps of the scan for table-top pinches.
-pub const TABLE_ROLL_STEPS: usize = 360;
+pub(crate) const TABLE_ROLL_STEPS: usize = 360;
 /// How much narrower than the object the table-top roll scan looks, metres.
-pub const CLOSED_MARGIN_M: f32 = 0.003;
+pub(crate) const CLOSED_MARGIN_M: f32 = 0.003;
 /// An opposition axis with at most this vertical component is level enough
 /// for a pinch off the table.
-pub const LEVEL_AXIS_Y: f32 = 0.3;
+pub(crate) const LEVEL_AXIS_Y: f32 = 0.3;
 /// How many of the best table-top rolls become candidates.
-pub const TABLE_ROLLS_KEPT: usize = 3;
+pub(crate) const TABLE_ROLLS_KEPT: usize = 3;
 
 /// Weight of lifting the pinch line above the object's centre in the
 /// table-top roll score (the tips then meet the object further from the
 /// points the pinch was planned for).
-pub const TABLE_LIFT_WEIGHT: f32 = 0.3;
+pub(crate) const TABLE_LIFT_WEIGHT: f32 = 0.3;
 
 /// For an object resting on the table, `half` its half height: the rolls of
 /// the hand about the (horizontal) opposition `axis`, applied after `align`,

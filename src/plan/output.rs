@@ -1,0 +1,59 @@
+//! What planning produces: the plan a hand follows (a component), and the
+//! pinch of a pad or side grasp.
+
+use crate::geometry::pose::Pose;
+use crate::geometry::shapes::OpposablePair;
+use crate::model::skeleton::Digit;
+use crate::motion::preshape::PreshapeDof;
+use crate::motion::trajectory::Trajectory;
+use crate::plan::pinch::geometry::{ContactSite, PinchGeometry};
+use bevy_ecs::component::Component;
+use glam::Vec3;
+
+/// The planned grasp (set by SearchOpposition), a component of the hand.
+#[derive(Component, Clone, Debug)]
+pub struct GraspPlan {
+    pub pair: OpposablePair,
+    /// Outward normal of the surface the palm meets (palm opposition), or
+    /// the hand's dorsal direction (pad and side), world.
+    pub face_normal: Vec3,
+    /// Whether that face is of the kind the task prefers.
+    pub preferred_face: bool,
+    /// Wrist pose at the grasp, world.
+    pub target: Pose,
+    pub trajectory: Trajectory,
+    /// The shape Preshape moves the digits into while reaching.
+    pub preshape: Vec<PreshapeDof>,
+    /// Digits that close on the object (thumb and VF2).
+    pub closing: Vec<Digit>,
+    /// Pad and side grasps: the pinch (None for palm opposition).
+    pub pinch: Option<PinchPlan>,
+}
+
+impl GraspPlan {
+    /// Whether the grasp is a lateral pinch (its anvil, the index, shaped
+    /// before the straight approach).
+    pub fn lateral(&self) -> bool {
+        self.pinch
+            .as_ref()
+            .is_some_and(|p| p.geometry.site == ContactSite::Side)
+    }
+}
+
+/// The precision algorithm's plan (thesis 4.2.3).
+#[derive(Clone, Debug)]
+pub struct PinchPlan {
+    pub geometry: PinchGeometry,
+    /// Opposition vector's unit direction, VF1 toward VF2, world.
+    pub axis: Vec3,
+    /// Fraction of the posture path whose pinch length is the object's width.
+    pub s_contact: f32,
+    /// Fraction shaped to while reaching (the hand opens wider than the object).
+    pub s_open: f32,
+    /// Pinch line midpoint's depth below the palm at contact, metres.
+    pub depth_m: f32,
+    /// Full state of the library posture: the closing digits move toward it.
+    pub posture_state: Vec<f32>,
+    /// The state planning's dry run closed the digits to at the grasp pose.
+    pub closed_state: Vec<f32>,
+}
