@@ -93,3 +93,44 @@ pub fn capture_keyframe(
         });
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::systems::stage_test::{run, simulation};
+    use crate::systems::{infer_rules, search_opposition};
+
+    /// CaptureKeyframe alone, on a reaching hand, one run per tick with 3
+    /// ticks per keyframe: a keyframe at ticks 0, 3, 6 only, each with the
+    /// clock's time, the hand's state and its root; a hand still planning
+    /// records nothing.
+    #[test]
+    fn capture_keyframe_records_at_the_keyframe_interval_only() {
+        let mut sim = simulation("two_hands.ron");
+        let (reaching, planning) = (sim.hands[0], sim.hands[1]);
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        *sim.world.get_mut::<Phase>(planning).unwrap() = Phase::Planning;
+        assert_eq!(*sim.world.get::<Phase>(reaching).unwrap(), Phase::Reaching);
+        sim.world.resource_mut::<SimClock>().ticks_per_keyframe = 3;
+        let mut states = Vec::new();
+        for tick in 0..8 {
+            sim.world.resource_mut::<SimClock>().tick = tick;
+            sim.world.get_mut::<HandState>(reaching).unwrap().0[0] = 0.01 * tick as f32;
+            states.push(sim.world.get::<HandState>(reaching).unwrap().0.clone());
+            run(&mut sim.world, capture_keyframe);
+        }
+        let dt = sim.world.resource::<SimClock>().dt;
+        let rec = sim.world.get::<Recording>(reaching).unwrap();
+        let base = sim.world.get::<Hand>(reaching).unwrap().base;
+        let times: Vec<f32> = rec.keyframes.iter().map(|k| k.time).collect();
+        assert_eq!(times, [0.0, 3.0 * dt, 6.0 * dt]);
+        for (k, tick) in rec.keyframes.iter().zip([0, 3, 6]) {
+            assert_eq!(k.angles, states[tick]);
+            assert_eq!(k.root_translation, base.translation);
+        }
+        assert_eq!(rec.joint_limit_violations, 0);
+        assert!(rec.max_penetration_m == 0.0 && rec.min_table_clearance_m > 0.0);
+        assert!(sim.world.get::<Recording>(planning).unwrap().keyframes.is_empty());
+    }
+}

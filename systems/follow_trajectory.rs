@@ -27,3 +27,75 @@ pub fn follow_trajectory(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ecs::tiles::HandTiles;
+    use crate::geometry::pose::Pose;
+    use crate::systems::stage_test::{run, simulation};
+    use crate::systems::{infer_rules, search_opposition};
+
+    /// The demo's plan, made by the first two stages.
+    fn demo_plan() -> (GraspPlan, SimClock) {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        let plan = sim.world.get::<GraspPlan>(sim.hands[0]).unwrap().clone();
+        (plan, *sim.world.resource::<SimClock>())
+    }
+
+    /// FollowTrajectory alone, over a World of one entity (a plan, a wrist
+    /// target, a phase): the target is the path's pose at the clock's time,
+    /// exactly; once the path's time is over it is the plan's grasp pose and
+    /// the hand encloses; a hand not reaching is left alone.
+    #[test]
+    fn follow_trajectory_puts_the_wrist_target_on_the_path_at_the_clock_s_time() {
+        let (plan, clock) = demo_plan();
+        let mut world = World::new();
+        let hand = world
+            .spawn((
+                plan.clone(),
+                WristTarget {
+                    pose: Pose::IDENTITY,
+                    time: 0.0,
+                },
+                Phase::Reaching,
+            ))
+            .id();
+        let idle = world
+            .spawn((
+                plan.clone(),
+                WristTarget {
+                    pose: Pose::IDENTITY,
+                    time: 0.0,
+                },
+                Phase::Holding,
+            ))
+            .id();
+        world.insert_resource(HandTiles::new([hand, idle], 8));
+        // The first tick whose time is the path's end or later.
+        let reach_ticks = (0..)
+            .find(|&k| k as f32 * clock.dt >= plan.trajectory.duration)
+            .unwrap();
+        for tick in [0, 1, 17, reach_ticks - 1] {
+            world.insert_resource(SimClock { tick, ..clock });
+            run(&mut world, follow_trajectory);
+            let t = tick as f32 * clock.dt;
+            let target = world.get::<WristTarget>(hand).unwrap();
+            assert_eq!(target.pose, plan.trajectory.pose_at(t), "tick {tick}");
+            assert_eq!(target.time, t);
+            assert_eq!(*world.get::<Phase>(hand).unwrap(), Phase::Reaching);
+        }
+        world.insert_resource(SimClock {
+            tick: reach_ticks,
+            ..clock
+        });
+        run(&mut world, follow_trajectory);
+        let target = world.get::<WristTarget>(hand).unwrap();
+        assert_eq!(target.pose, plan.target);
+        assert_eq!(target.time, plan.trajectory.duration);
+        assert_eq!(*world.get::<Phase>(hand).unwrap(), Phase::Enclosing);
+        assert_eq!(world.get::<WristTarget>(idle).unwrap().pose, Pose::IDENTITY);
+    }
+}

@@ -93,3 +93,85 @@ pub fn infer_rules(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::ShapeSpec;
+    use crate::knowledge::{GraspKind, Level, ObjectFacts, TaskQuery};
+    use crate::systems::stage_test::{run, simulation};
+
+    fn vfs_of(world: &World, hand: Entity) -> Vec<VirtualFinger> {
+        let children = world.get::<Children>(hand).map(|c| c.to_vec()).unwrap_or_default();
+        children
+            .iter()
+            .filter_map(|&c| world.get::<VirtualFinger>(c).cloned())
+            .collect()
+    }
+
+    /// InferRules alone on the demo: the rule that fires, the task and mass
+    /// after inference, and the three virtual fingers of a palm grasp as
+    /// children of the hand; run again, it changes nothing.
+    #[test]
+    fn infer_rules_records_the_choice_and_spawns_the_virtual_fingers() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let hand = sim.hands[0];
+        run(&mut sim.world, infer_rules);
+        let choice = sim.world.get::<GraspChoice>(hand).expect("a rule fired");
+        assert_eq!(choice.rule, "cylinder_precision_small_dimensions_large_palm");
+        assert_eq!(
+            (choice.opposition, choice.grasp),
+            (Opposition::Palm, GraspKind::PowerThumbAbducted)
+        );
+        let inferred = sim.world.get::<Inferred>(hand).unwrap();
+        assert_eq!(
+            (inferred.task.force, inferred.task.precision),
+            (Level::High, Level::Low)
+        );
+        assert!((inferred.mass_kg - 2.96).abs() < 1e-6, "given: {}", inferred.mass_kg);
+        let vfs = vfs_of(&sim.world, hand);
+        let members = |role| vfs.iter().find(|v| v.role == role).map(|v| v.members.clone());
+        assert_eq!(members(VfRole::Vf1), Some(vec![VfMember::Palm]));
+        assert_eq!(members(VfRole::Vf2), Some(Digit::FINGERS.map(VfMember::Digit).to_vec()));
+        assert_eq!(members(VfRole::Vf3), Some(vec![VfMember::Digit(Digit::Thumb)]));
+        assert!(vfs.iter().all(|v| v.hand == hand));
+        run(&mut sim.world, infer_rules);
+        assert_eq!(
+            vfs_of(&sim.world, hand).len(),
+            3,
+            "a hand with a choice is not inferred again"
+        );
+        assert_eq!(*sim.world.get::<Phase>(hand).unwrap(), Phase::Planning);
+    }
+
+    /// An object and task no rule covers: the hand fails as `no_rule`, each
+    /// rule's failure in the reason, and still gets what inference completed.
+    #[test]
+    fn a_task_no_rule_covers_fails_the_hand() {
+        let mut sim = simulation("lift_heavy_box.ron");
+        let (hand, object) = (sim.hands[0], sim.objects[0]);
+        let huge = ShapeSpec::Cuboid {
+            size_m: (0.5, 0.5, 0.5),
+        };
+        sim.world.get_mut::<GraspObject>(object).unwrap().facts = ObjectFacts::of(&huge, Some(1.0), None);
+        sim.world.get_mut::<Task>(hand).unwrap().attributes = TaskQuery {
+            force: Some(Level::Low),
+            precision: Some(Level::High),
+        };
+        run(&mut sim.world, infer_rules);
+        let Phase::Failed { kind, reason } = sim.world.get::<Phase>(hand).unwrap() else {
+            panic!("the hand fails");
+        };
+        assert_eq!(*kind, FailureKind::NoRule);
+        for rule in &sim.world.resource::<Knowledge>().0.rules {
+            assert!(
+                reason.contains(&format!("{}: ", rule.name)),
+                "{} not in {reason}",
+                rule.name
+            );
+        }
+        assert!(sim.world.get::<GraspChoice>(hand).is_none());
+        assert!(sim.world.get::<Inferred>(hand).is_some());
+        assert!(vfs_of(&sim.world, hand).is_empty());
+    }
+}

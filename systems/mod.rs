@@ -91,3 +91,27 @@ pub fn build_schedule() -> Schedule {
     ));
     schedule
 }
+
+/// What the per-stage tests share: a shipped scene spawned into a World,
+/// and a schedule holding one system.
+#[cfg(test)]
+pub(crate) mod stage_test {
+    use crate::ecs::Simulation;
+    use crate::io::Scene;
+    use bevy_ecs::prelude::*;
+    use bevy_ecs::schedule::IntoScheduleConfigs;
+    use bevy_ecs::system::ScheduleSystem;
+
+    /// The shipped scene `file`, spawned (nothing run yet).
+    pub(crate) fn simulation(file: &str) -> Simulation {
+        let path = format!("{}/scenes/{file}", env!("CARGO_MANIFEST_DIR"));
+        Simulation::new(&Scene::load(std::path::Path::new(&path), None, None).expect("scene loads"))
+    }
+
+    /// Runs `system` alone, once, over `world` (its HandTiles' current tile).
+    pub(crate) fn run<M>(world: &mut World, system: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        let mut schedule = Schedule::default();
+        schedule.add_systems(system);
+        schedule.run(world);
+    }
+}

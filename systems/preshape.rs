@@ -40,3 +40,74 @@ pub fn preshape(
             store_state(&mut state, q);
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::skeleton::Digit;
+    use crate::motion::preshape::PRESHAPE_STEP_RAD;
+    use crate::systems::stage_test::{run, simulation};
+    use crate::systems::{infer_rules, search_opposition};
+
+    /// Preshape alone, on the demo's planned hand lifted 20 cm off the table
+    /// at its start (far from the object): one tick mid-reach moves each
+    /// preshape DOF one 0.1 rad step toward its share of the shape (none when
+    /// within a step of it) and nothing else; on the tick before arrival
+    /// every DOF takes its goal. On the table, a step that would take the
+    /// thumb into it is refused.
+    #[test]
+    fn preshape_steps_each_dof_toward_its_share_of_the_shape() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let e = sim.hands[0];
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        let plan = sim.world.get::<GraspPlan>(e).unwrap().clone();
+        let clock = *sim.world.resource::<SimClock>();
+        let before = sim.world.get::<HandState>(e).unwrap().0.clone();
+        let tick = (0.5 * plan.trajectory.duration / clock.dt) as u64;
+        sim.world.resource_mut::<SimClock>().tick = tick;
+        // On the table (its start pose is 0.5 mm above it) the thumb's
+        // palmar abduction, toward the table, is refused.
+        run(&mut sim.world, preshape);
+        let abduction = sim
+            .world
+            .get::<Skeleton>(e)
+            .unwrap()
+            .model
+            .abduction_dof(Digit::Thumb, 0);
+        assert!(
+            plan.preshape
+                .iter()
+                .any(|p| p.index == abduction && p.goal > p.from + 0.2)
+        );
+        assert_eq!(sim.world.get::<HandState>(e).unwrap().0[abduction], before[abduction]);
+        sim.world.get_mut::<HandState>(e).unwrap().0 = before.clone();
+        sim.world.get_mut::<Hand>(e).unwrap().base.translation.y += 0.2;
+        run(&mut sim.world, preshape);
+        let after = sim.world.get::<HandState>(e).unwrap().0.clone();
+        let progress = preshape_progress(&plan.trajectory, clock.dt * (tick + 1) as f32, false);
+        assert!(progress > 0.4 && progress < 0.6, "{progress}");
+        let mut moved = 0;
+        for (i, (a, b)) in before.iter().zip(&after).enumerate() {
+            match plan.preshape.iter().find(|p| p.index == i) {
+                Some(p) if (p.due(progress) - a).abs() >= PRESHAPE_STEP_RAD => {
+                    assert!(((b - a).abs() - PRESHAPE_STEP_RAD).abs() < 1e-6, "DOF {i}: {a} -> {b}");
+                    assert!(
+                        (b - a).signum() == (p.goal - p.from).signum(),
+                        "DOF {i} moves toward its goal"
+                    );
+                    moved += 1;
+                }
+                _ => assert_eq!(a, b, "DOF {i}"),
+            }
+        }
+        assert!(moved >= 4, "{moved} DOFs stepped");
+        let last = (plan.trajectory.duration / clock.dt).ceil() as u64;
+        sim.world.resource_mut::<SimClock>().tick = last;
+        run(&mut sim.world, preshape);
+        let shaped = &sim.world.get::<HandState>(e).unwrap().0;
+        for p in &plan.preshape {
+            assert_eq!(shaped[p.index], p.goal, "DOF {} in shape", p.index);
+        }
+    }
+}

@@ -130,3 +130,59 @@ fn digits_of(children: Option<&Children>, role: VfRole, vfs: &Query<&VirtualFing
         .filter_map(|m| m.digit())
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ecs::components::GlobalPose;
+    use crate::geometry::pose::rotation_angle_between;
+    use crate::model::arm_ik::wrist_pose;
+    use crate::systems::infer_rules;
+    use crate::systems::stage_test::{run, simulation};
+
+    /// SearchOpposition alone, after InferRules: the hand gets a plan whose
+    /// path ends at its target, its arm posed at the start, its wrist target
+    /// at the start and a closing state per digit, and starts reaching; a
+    /// planned hand is not planned again.
+    #[test]
+    fn search_opposition_plans_the_grasp_and_poses_the_arm_at_the_start() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let e = sim.hands[0];
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        let w = &sim.world;
+        assert_eq!(*w.get::<Phase>(e).unwrap(), Phase::Reaching);
+        let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());
+        let plan = w.get::<GraspPlan>(e).expect("planned");
+        let end = plan.trajectory.pose_at(plan.trajectory.duration);
+        assert!((end.translation - plan.target.translation).length() < 1e-6);
+        assert!(rotation_angle_between(end.rotation, plan.target.rotation) < 1e-4);
+        let wrist = wrist_pose(&skel.model, &hand.base, &w.get::<HandState>(e).unwrap().0);
+        assert!((wrist.translation - hand.start.translation).length() < 1e-4);
+        assert!(rotation_angle_between(wrist.rotation, hand.start.rotation) < 1e-3);
+        assert_eq!(w.get::<WristTarget>(e).unwrap().pose, hand.start);
+        let wraps = &w.get::<WrapState>(e).unwrap().digits;
+        assert_eq!(wraps.iter().map(|d| d.digit).collect::<Vec<_>>(), plan.closing);
+        assert_eq!(plan.closing.len(), 5, "four fingers and the thumb close");
+        let target = plan.target;
+        run(&mut sim.world, search_opposition);
+        assert_eq!(sim.world.get::<GraspPlan>(e).unwrap().target, target);
+    }
+
+    /// An object beyond the arm's reach: the hand fails as unreachable with
+    /// the search's reason, and gets no plan.
+    #[test]
+    fn an_object_out_of_reach_fails_the_hand() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let (e, object) = (sim.hands[0], sim.objects[0]);
+        sim.world.get_mut::<GlobalPose>(object).unwrap().0.translation.x += 1.0;
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        let Phase::Failed { kind, reason } = sim.world.get::<Phase>(e).unwrap() else {
+            panic!("the hand fails");
+        };
+        assert_eq!(*kind, FailureKind::Unreachable);
+        assert!(reason.contains("arm reach"), "{reason}");
+        assert!(sim.world.get::<GraspPlan>(e).is_none());
+    }
+}

@@ -75,3 +75,46 @@ pub fn solve_ik(
             }
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::pose::rotation_angle_between;
+    use crate::model::arm_ik::wrist_pose;
+    use crate::systems::stage_test::{run, simulation};
+    use crate::systems::{infer_rules, search_opposition};
+
+    /// SolveIk alone, on a planned hand whose wrist target is half way along
+    /// its path: the arm meets it to the solver's tolerances, the digits keep
+    /// their angles, and the solve is recorded as met; solved again toward
+    /// the same target from the same angles, nothing changes.
+    #[test]
+    fn solve_ik_meets_the_wrist_target_and_leaves_the_digits() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let e = sim.hands[0];
+        run(&mut sim.world, infer_rules);
+        run(&mut sim.world, search_opposition);
+        let plan = sim.world.get::<GraspPlan>(e).unwrap();
+        let pose = plan.trajectory.pose_at(0.5 * plan.trajectory.duration);
+        *sim.world.get_mut::<WristTarget>(e).unwrap() = WristTarget { pose, time: 0.6 };
+        let before = sim.world.get::<HandState>(e).unwrap().0.clone();
+        run(&mut sim.world, solve_ik);
+        let w = &sim.world;
+        let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());
+        let q = &w.get::<HandState>(e).unwrap().0;
+        let wrist = wrist_pose(&skel.model, &hand.base, q);
+        let ik = ArmIk::default();
+        assert!((wrist.translation - pose.translation).length() < ik.position_tolerance);
+        assert!(rotation_angle_between(wrist.rotation, pose.rotation) < ik.angle_tolerance);
+        let arm = skel.model.arm_dofs();
+        assert_ne!(q[arm.clone()], before[arm.clone()], "the arm moved");
+        assert_eq!(q[arm.end..], before[arm.end..], "the digits did not");
+        let status = *w.get::<IkStatus>(e).unwrap();
+        assert!(status.met.is_some() && status.missed_ticks == 0);
+        assert!(status.position_error_m < ik.position_tolerance);
+        assert!(status.arrival.is_none(), "not arrived at 0.6 s of 1.2 s");
+        let solved = q.clone();
+        run(&mut sim.world, solve_ik);
+        assert_eq!(sim.world.get::<HandState>(e).unwrap().0, solved);
+    }
+}

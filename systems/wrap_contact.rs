@@ -48,3 +48,56 @@ pub fn wrap_contact(
             }
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::wrap::{CONTACT_GAP_M, StopCause, digit_clearance};
+    use crate::systems::stage_test::{run, simulation};
+
+    /// WrapContact alone, run tick by tick on the demo's hand once it has
+    /// arrived: no DOF moves more than a closing step a tick, the digits stop
+    /// one by one until all have (on the object, each within the contact gap
+    /// of it), and the hand then holds.
+    #[test]
+    fn wrap_contact_closes_each_digit_until_it_touches() {
+        let mut sim = simulation("lift_steel_cylinder.ron");
+        let e = sim.hands[0];
+        while *sim.world.get::<Phase>(e).unwrap() != Phase::Enclosing {
+            sim.step();
+        }
+        let clock = *sim.world.resource::<SimClock>();
+        let step = close_step(clock.close_speed, clock.dt);
+        let mut ticks = 0;
+        while *sim.world.get::<Phase>(e).unwrap() == Phase::Enclosing {
+            let before = sim.world.get::<HandState>(e).unwrap().0.clone();
+            run(&mut sim.world, wrap_contact);
+            let after = &sim.world.get::<HandState>(e).unwrap().0;
+            for (i, (a, b)) in before.iter().zip(after).enumerate() {
+                assert!((b - a).abs() <= step + 1e-6, "DOF {i} moved {} rad in a tick", b - a);
+            }
+            ticks += 1;
+            assert!(ticks < 100, "the digits stop");
+        }
+        assert_eq!(*sim.world.get::<Phase>(e).unwrap(), Phase::Holding);
+        let w = &sim.world;
+        let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());
+        let (object, pose) = (
+            w.get::<GraspObject>(hand.object).unwrap(),
+            w.get::<GlobalPose>(hand.object).unwrap(),
+        );
+        let q = &w.get::<HandState>(e).unwrap().0;
+        let scene = WrapScene::new(&skel.model, &hand.base, q, &object.shape, pose.0);
+        for d in &w.get::<WrapState>(e).unwrap().digits {
+            assert!(d.done());
+            assert_eq!(d.stopped_by, Some(StopCause::Object), "{:?}", d.digit);
+            let (gap, _, cause) = digit_clearance(&scene, d.digit, q, 0);
+            assert_eq!(cause, StopCause::Object);
+            assert!(
+                (0.0..=CONTACT_GAP_M).contains(&gap),
+                "{:?} stopped {gap} m from the bar",
+                d.digit
+            );
+        }
+    }
+}
