@@ -15,6 +15,9 @@ use bevy_ecs::prelude::*;
 /// Tolerance on joint limits when counting violations, radians.
 pub(crate) const LIMIT_TOLERANCE_RAD: f32 = 1e-5;
 
+/// A tick this close after the scene's end still records (rounding), seconds.
+const LAST_TICK_S: f32 = 1e-4;
+
 pub fn capture_keyframe(
     clock: Res<SimClock>,
     tiles: Res<HandTiles>,
@@ -37,7 +40,8 @@ pub fn capture_keyframe(
             *miss = miss.min((wrist.0.translation - *p).length());
         }
     }
-    if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + 1e-4 {
+    if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + LAST_TICK_S
+    {
         return;
     }
     hands.par_iter_many_unique_mut(tiles.current()).for_each(|item| {

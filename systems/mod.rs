@@ -1,9 +1,11 @@
-//! The per-tick pipeline: one system per file, in run order. `GraspSystems` is
-//! the single set enum; `build_schedule` chains its variants once, with
+//! The per-tick pipeline, the ECS layer's stages: one system per file, in
+//! run order, each gathering its inputs from the World, calling the plain
+//! functions of the layers below and writing back. `GraspSystems` is the
+//! single set enum; `build_schedule` chains its variants once, with
 //! ambiguity detection as an error and the single-threaded executor.
 //!
-//! A tick runs the schedule once per tile of hands ([`HandTiles`](crate::ecs::tiles::HandTiles), at most
-//! [`TILE_HANDS`](crate::ecs::tiles::TILE_HANDS) hands each): every system visits the current tile's hands
+//! A tick runs the schedule once per tile of hands ([`HandTiles`], at most
+//! [`TILE_HANDS`] hands each): every system visits the current tile's hands
 //! only, so a tile passes through all eight stages while its data is still
 //! in the cache: a large World reads each hand's data from memory once a
 //! tick, not once per stage.
@@ -12,8 +14,8 @@
 //! default build, over bevy's compute pool with the `bevy-multi-threaded`
 //! feature. Hands are independent (a joint or segment belongs to one hand),
 //! so any tiling and either build give the same bytes. They work on each
-//! hand's state vector (`HandState`, on the hand); PropagatePoses writes it
-//! out to the joint entities.
+//! hand's state vector (`HandState`, on the hand); PropagatePoses turns it
+//! into the global poses of the hand's joint and segment entities.
 
 pub use crate::ecs::tiles::{HandTiles, TILE_HANDS};
 use bevy_ecs::prelude::*;

@@ -20,6 +20,11 @@ use bevy_ecs::prelude::*;
 /// once in this many ticks.
 pub(crate) const RESTART_EVERY_TICKS: u32 = 8;
 
+/// The tracking solve's limit-avoidance gain: each step moves a DOF in the
+/// outer margin of its range back by this fraction of its depth there
+/// ([`ArmIk::limit_avoidance`]).
+const TRACKING_LIMIT_AVOIDANCE: f32 = 0.5;
+
 pub fn solve_ik(
     tiles: Res<HandTiles>,
     mut hands: Query<(
@@ -33,7 +38,7 @@ pub fn solve_ik(
     )>,
 ) {
     let ik = ArmIk {
-        limit_avoidance: 0.5,
+        limit_avoidance: TRACKING_LIMIT_AVOIDANCE,
         ..ArmIk::default()
     };
     hands

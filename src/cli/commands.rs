@@ -251,7 +251,7 @@ fn load_scene(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspError> {
     Scene::load(path, knowledge, postures)
 }
 
-/// Runs a scene and writes DIR/report.ron (+ .json), DIR/<hand>.seq.ron
+/// Runs a scene and writes DIR/report.ron (+ .json), `DIR/<hand>.seq.ron`
 /// (+ DIR/scene.glb).
 pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<Report, GraspError> {
     let mut sim = Simulation::new(scene);

@@ -117,11 +117,17 @@ impl FacePreference {
     pub fn admits(self, n: Vec3) -> bool {
         match self {
             FacePreference::Any => true,
-            FacePreference::Side => n.y.abs() < 0.5,
-            FacePreference::Top => n.y > std::f32::consts::FRAC_1_SQRT_2,
+            FacePreference::Side => n.y.abs() < SIDE_FACE_MAX_Y,
+            FacePreference::Top => n.y > TOP_FACE_MIN_Y,
         }
     }
 }
+
+/// A side face's outward normal is within 30 degrees of horizontal: its
+/// `y` below sin 30 degrees.
+const SIDE_FACE_MAX_Y: f32 = 0.5;
+/// The top face's outward normal is within 45 degrees of up.
+const TOP_FACE_MIN_Y: f32 = std::f32::consts::FRAC_1_SQRT_2;
 
 /// Task requirements: force and precision (thesis table 2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

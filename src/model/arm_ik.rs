@@ -70,14 +70,14 @@ pub struct ArmIk {
 
 /// The outer part of a DOF's range, each side, where limit avoidance pushes
 /// back (a fraction of the range).
-pub(crate) const LIMIT_MARGIN: f32 = 0.15;
+pub const LIMIT_MARGIN: f32 = 0.15;
 
 /// Largest limit-avoidance move of a DOF per step, radians.
-pub(crate) const AVOID_STEP_RAD: f32 = 0.05;
+pub const AVOID_STEP_RAD: f32 = 0.05;
 
 /// Limit avoidance stops once the error is within this many times the
 /// tolerances.
-pub(crate) const POLISH: f32 = 10.0;
+pub const POLISH: f32 = 10.0;
 
 impl Default for ArmIk {
     fn default() -> Self {
@@ -145,7 +145,7 @@ pub(crate) fn rotation_error(from: Quat, to: Quat) -> Vec3 {
 
 /// A solve progresses while its weighted error falls below this fraction of
 /// the best so far at least once in [`ArmIk::stall_iterations`] iterations.
-pub(crate) const STALL_RATIO: f32 = 0.99;
+pub const STALL_RATIO: f32 = 0.99;
 
 /// Upper bound on the arm's DOFs (shoulder 3 + elbow 1 + wrist 3 = 7).
 pub(crate) const MAX_ARM_DOFS: usize = 8;

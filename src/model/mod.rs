@@ -10,6 +10,9 @@ pub(crate) mod arm_ik;
 pub(crate) mod hand;
 pub(crate) mod skeleton;
 
-pub use arm_ik::{ArmIk, ArmPostureDeg, IkError, IkResidual, RESTARTS_DEG, wrist_pose};
+pub use arm_ik::{
+    AVOID_STEP_RAD, ArmIk, ArmPostureDeg, IkError, IkResidual, LIMIT_MARGIN, POLISH, RESTARTS_DEG, STALL_RATIO,
+    wrist_pose,
+};
 pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
 pub use skeleton::{ArmDof, Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};

@@ -11,11 +11,14 @@ use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of, digit_cleara
 /// moves a digit DOF by this much a tick toward its share of the shape.
 pub const PRESHAPE_STEP_RAD: f32 = 0.1;
 
+/// A DOF this close to a whole step behind still takes the step, radians.
+const STEP_TOLERANCE_RAD: f32 = 1e-6;
+
 /// How much of its planned shape a hand is due to have at time `t` of its
 /// reach `path`, 0 to 1: spread over the whole reach or, for a `lateral`
 /// pinch (whose anvil, the index, is in place before the straight
 /// approach), over the path before the approach.
-pub(crate) fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
+pub fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
     if lateral {
         (path.s_at(t) / path.approach_s).clamp(0.0, 1.0)
     } else {
@@ -27,7 +30,7 @@ pub(crate) fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32
 /// toward it (not clamped to the limits), or None within a step of it.
 pub(crate) fn preshape_step(at: f32, due: f32) -> Option<f32> {
     let behind = due - at;
-    (behind.abs() >= PRESHAPE_STEP_RAD - 1e-6).then(|| at + PRESHAPE_STEP_RAD.copysign(behind))
+    (behind.abs() >= PRESHAPE_STEP_RAD - STEP_TOLERANCE_RAD).then(|| at + PRESHAPE_STEP_RAD.copysign(behind))
 }
 
 /// Least gap kept between the object and the parts of the hand that are not

@@ -7,6 +7,19 @@ use crate::geometry::pose::Pose;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
+/// Shortest chord and parameter span a spline divides by (metres, or a
+/// fraction of the path).
+const MIN_SPAN: f32 = 1e-9;
+/// The apex must be at least this far above both ends of the path, metres.
+const APEX_ABOVE_ENDS_M: f32 = 1e-4;
+/// Least gap between the parameters of neighbouring control points.
+const MIN_KNOT_GAP: f32 = 1e-4;
+/// An approach shorter than this is none, metres.
+const NO_APPROACH_M: f32 = 1e-6;
+/// The hand has turned to its grasp orientation at this fraction of the
+/// path before the approach.
+const TURNED_BY: f32 = 0.85;
+
 /// One spline knot: position and tangent with respect to the path parameter s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Knot {
@@ -53,7 +66,7 @@ impl Spline {
         let knots = (0..n)
             .map(|i| {
                 let (lo, hi) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                let tangent = (points[hi] - points[lo]) / (s[hi] - s[lo]).max(1e-9);
+                let tangent = (points[hi] - points[lo]) / (s[hi] - s[lo]).max(MIN_SPAN);
                 Knot {
                     s: s[i],
                     position: points[i],
@@ -69,7 +82,7 @@ impl Spline {
 fn chord_parameters(points: &[Vec3]) -> Vec<f32> {
     let mut acc = vec![0.0f32];
     for w in points.windows(2) {
-        acc.push(acc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length().max(1e-9));
+        acc.push(acc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length().max(MIN_SPAN));
     }
     let total = *acc.last().unwrap_or(&1.0);
     acc.iter().map(|a| a / total).collect()
@@ -142,7 +155,7 @@ impl Trajectory {
         let p1 = p_end - spec.approach_dir * spec.approach_distance;
         let h = spec.apex_height;
         let highest = p0.y.max(p1.y);
-        if h <= highest + 1e-4 {
+        if h <= highest + APEX_ABOVE_ENDS_M {
             return Err(TrajectoryError::ApexTooLow {
                 apex_m: h,
                 highest_m: highest,
@@ -189,7 +202,7 @@ impl Trajectory {
         let ticks = (spec.duration / tick_s).round().max(1.0);
         for k in 1..points.len() - 1 {
             let tick = (minimum_jerk_inverse(s[k] * s_p) * ticks).round() / ticks;
-            s[k] = (minimum_jerk(tick) / s_p).clamp(s[k - 1] + 1e-4, 1.0 - 1e-4);
+            s[k] = (minimum_jerk(tick) / s_p).clamp(s[k - 1] + MIN_KNOT_GAP, 1.0 - MIN_KNOT_GAP);
         }
         let knots = Spline::through_points_at(&points, &s)
             .knots
@@ -206,7 +219,7 @@ impl Trajectory {
 
     /// A path whose `knots` cover s in [0, s_p], then the straight approach.
     fn then_approach(mut knots: Vec<Knot>, s_p: f32, spec: &ReachSpec, apex_height: f32) -> Trajectory {
-        if spec.approach_distance > 1e-6 {
+        if spec.approach_distance > NO_APPROACH_M {
             let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
             // The hand comes to rest at the pre-grasp point (the low-velocity
             // phase before the grasp): with a zero tangent there, the path
@@ -225,8 +238,12 @@ impl Trajectory {
             spline: Spline { knots },
             start_rotation: spec.start.rotation,
             end_rotation: spec.end.rotation,
-            rotation_done_s: s_p * 0.85,
-            approach_s: if spec.approach_distance > 1e-6 { s_p } else { 1.0 },
+            rotation_done_s: s_p * TURNED_BY,
+            approach_s: if spec.approach_distance > NO_APPROACH_M {
+                s_p
+            } else {
+                1.0
+            },
             duration: spec.duration,
             apex_height,
         }

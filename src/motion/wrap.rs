@@ -19,6 +19,8 @@ pub(crate) const SETTLE_GAP_M: f32 = 0.00035;
 /// Most halvings of a closing step when a digit meets something: 0.1 rad / 2^14
 /// is 6 microradians, well under a micrometre at a fingertip.
 pub(crate) const BISECTION_STEPS: usize = 14;
+/// A joint this close to an angle (its posture's, its limit) has reached it, radians.
+const REACHED_RAD: f32 = 1e-6;
 /// Longest state vector a digit step copies on the stack.
 const MAX_STATE: usize = 64;
 
@@ -146,7 +148,7 @@ fn toward_posture_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, step
     }
     let dofs = scene.model.digit_dofs(w.digit);
     let remaining = dofs.map(|i| (scene.posture[i] - q[i]).abs()).fold(0.0, f32::max);
-    if remaining < 1e-6 {
+    if remaining < REACHED_RAD {
         // The posture is reached without a touch: go on closing joint by joint
         // (fingers MCP -> PIP -> DIP, the thumb wrapped) until it touches.
         w.mode = if w.digit == Digit::Thumb {
@@ -341,7 +343,7 @@ pub(crate) fn wrap_tick(scene: &WrapScene, q: &mut [f32], w: &mut DigitWrap, ste
     let i = m.flexion_dof(w.digit, k);
     let dof = m.dof(i);
     let lo = q[i];
-    if lo >= dof.max - 1e-6 {
+    if lo >= dof.max - REACHED_RAD {
         w.stage = if w.mode == WrapMode::ThumbCmcOnly {
             3
         } else {

@@ -70,14 +70,21 @@ pub(crate) const THUMB_CLEARANCE_M: f32 = 0.003;
 /// Shortest straight final approach along the palm normal, metres.
 pub(crate) const MIN_APPROACH_M: f32 = 0.05;
 
+/// How much farther than the preshaped hand's deepest point the approach
+/// starts, metres.
+const APPROACH_MARGIN_M: f32 = 0.01;
+
 /// Length of the final straight approach: far enough that no segment of the
 /// preshaped hand reaches past the palm's surface plane when it starts, metres.
 pub(crate) fn approach_distance(model: &SkeletonModel, preshape: &[f32]) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     model.hand_poses_from_wrist(&Pose::IDENTITY, preshape, &mut poses);
     let deepest = model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
-    (deepest - model.palm_extent(-Vec3::Y) + 0.01).max(MIN_APPROACH_M)
+    (deepest - model.palm_extent(-Vec3::Y) + APPROACH_MARGIN_M).max(MIN_APPROACH_M)
 }
+
+/// Steps of the shaping at which the thumb's reach is measured.
+const THUMB_REACH_STEPS: usize = 10;
 
 /// Most distal point (hand-frame x, metres) the thumb reaches while the hand
 /// shapes linearly from `from` to `to`.
@@ -85,8 +92,8 @@ fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     let mut q = to.to_vec();
     let mut reach = f32::MIN;
-    for k in 0..=10 {
-        let u = k as f32 / 10.0;
+    for k in 0..=THUMB_REACH_STEPS {
+        let u = k as f32 / THUMB_REACH_STEPS as f32;
         for (i, v) in q.iter_mut().enumerate() {
             *v = from[i] + (to[i] - from[i]) * u;
         }
@@ -114,11 +121,15 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
     let palm_bottom = m.palm_extent(-Vec3::Y);
     let behind_x = half_extent(input.setting.shape, &input.setting.pose, -x);
     let clear_x = thumb_x + THUMB_CLEARANCE_M + behind_x;
-    let c_hand = Vec3::new((mcp_x - 0.9 * depth_x).max(clear_x), -(palm_bottom + depth_n), palm_z);
+    let c_hand = Vec3::new(
+        (mcp_x - MCP_ROW_INSET * depth_x).max(clear_x),
+        -(palm_bottom + depth_n),
+        palm_z,
+    );
     let mut wrist = Pose::new(input.setting.pose.translation - rotation * c_hand, rotation);
     // Touch exactly: slide along n until the palm's gap is PALM_GAP_M (a
     // flat face needs one slide, a curved one a few).
-    for _ in 0..3 {
+    for _ in 0..PALM_SLIDES {
         let palm_pose = wrist.mul(&palm.local);
         let d = distance_within(
             &palm.shape,
@@ -135,7 +146,7 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
     // A short object on the table: slide the hand up along the face until the
     // preshaped hand clears the table (the fingers then wrap its upper part).
     let up = Vec3::Y - n * n.y;
-    if up.length() > 0.5 {
+    if up.length() > SLOPED_FACE_UP {
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         m.hand_poses_from_wrist(&wrist, input.preshape, &mut poses);
         let low = -m.reach_along(&poses, 0..m.segments.len(), -Vec3::Y);
@@ -146,6 +157,15 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
     }
     wrist
 }
+
+/// The object's centre sits this fraction of its depth along the fingers
+/// short of the MCP row: its far side just inside the row.
+const MCP_ROW_INSET: f32 = 0.9;
+/// Most slides of the palm onto a face (a flat face needs one).
+const PALM_SLIDES: usize = 3;
+/// A face along which "up" has at least this component is one the hand
+/// slides up, to clear the table.
+const SLOPED_FACE_UP: f32 = 0.5;
 
 /// The palm's slide onto a face stops once its correction is this small, metres.
 const PALM_SLIDE_TOL_M: f32 = 1e-5;

@@ -18,6 +18,16 @@ use glam::Vec3;
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
 pub(crate) const ROTATION_COST_M_PER_RAD: f32 = 0.1;
 
+/// An object whose lowest point is less than this above the table rests on
+/// it, metres.
+const RESTING_HEIGHT_M: f32 = 0.001;
+/// A direction with at most this horizontal component is up or down: a hand
+/// whose back faces so comes from above (or below), not round a side.
+const FROM_ABOVE_XZ: f32 = 0.5;
+/// How far past square to the direction toward the hand a back may face and
+/// still count as on the near side (a cosine).
+const FAR_SIDE_TOLERANCE: f32 = 1e-3;
+
 /// A face whose outward normal is at least this near vertical (its `y`, up
 /// or down) lies on the table when its object rests there: the searches
 /// never put the hand there.
@@ -230,14 +240,14 @@ impl GraspSetting<'_> {
     }
     /// Whether the object rests on the table.
     pub(crate) fn resting(&self) -> bool {
-        crate::geometry::contact::height_above_table(self.shape, &self.pose) < 0.001
+        crate::geometry::contact::height_above_table(self.shape, &self.pose) < RESTING_HEIGHT_M
     }
     /// Whether a hand whose back faces `n` comes from the hand's side or from
     /// above, not round the object's far side.
     pub(crate) fn approaches_from_near_side(&self, n: Vec3) -> bool {
         let horizontal = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
         let to_hand = horizontal(self.start_wrist.translation - self.pose.translation);
-        horizontal(n).length() <= 0.5 || horizontal(n).dot(to_hand) >= -1e-3 * to_hand.length()
+        horizontal(n).length() <= FROM_ABOVE_XZ || horizontal(n).dot(to_hand) >= -FAR_SIDE_TOLERANCE * to_hand.length()
     }
 }
 

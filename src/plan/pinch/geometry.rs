@@ -52,12 +52,15 @@ fn motion_direction(model: &SkeletonModel, j: usize, k: usize) -> Vec3 {
     model.joints[j].dofs[k].axis.cross(Vec3::X).normalize()
 }
 
+/// Semi-axes assumed for a digit segment that is not an ellipsoid, metres.
+const NON_ELLIPSOID_SEMI_AXIS_M: f32 = 0.005;
+
 /// Surface point of an ellipsoid segment `axial` of the way from its centre to
 /// its tip, on the side facing `dir` (a segment-frame axis).
 fn surface_point(model: &SkeletonModel, segment: usize, dir: Vec3, axial: f32) -> Vec3 {
     let s = match model.segments[segment].shape {
         ContactShape::Ellipsoid { semi_axes } => semi_axes,
-        _ => Vec3::splat(0.005),
+        _ => Vec3::splat(NON_ELLIPSOID_SEMI_AXIS_M),
     };
     let r = (dir * s).length();
     Vec3::new(axial * s.x, 0.0, 0.0) + dir * r * (1.0 - axial * axial).sqrt()
