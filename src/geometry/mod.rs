@@ -1,7 +1,7 @@
 //! Geometry, the bottom layer: rigid poses (`pose.rs`), the contact queries
 //! between convex shapes (`contact/`, in millimetres inside parry), and the
 //! object shapes a scene names with what follows from them (`shapes.rs`).
-//! Depends on nothing else in the crate.
+//! Depends on nothing else in the crate but `names` (serde spellings).
 
 pub(crate) mod contact;
 pub(crate) mod pose;

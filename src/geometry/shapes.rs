@@ -7,7 +7,7 @@
 //!
 //! A new primitive is a variant of [`ShapeSpec`] and [`ShapeDraw`] here, with
 //! its arms in this file's matches; and, when it needs a contact shape of its
-//! own, a [`ContactShape`] variant (contact), a mesh (`io/export.rs`) and an
+//! own, a [`ContactShape`] variant (contact), a mesh (`io/export/mesh.rs`) and an
 //! outline (`io/render.rs`).
 
 use crate::geometry::contact::ContactShape;

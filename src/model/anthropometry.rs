@@ -1,6 +1,6 @@
 //! Anthropometric data tables for the hand and arm: one table per published
 //! source, each as fractions of hand length (HL) or hand breadth (HB).
-//! `hand_model` turns them into a skeleton; no other file holds these numbers.
+//! `hand.rs` turns them into a skeleton; no other file holds these numbers.
 
 /// Digits in table order: thumb (I), index (II), middle (III), ring (IV), little (V).
 pub const DIGITS: usize = 5;

@@ -1,6 +1,7 @@
 //! Preshaping (thesis 4.2.4): while the hand travels, each digit DOF moves
-//! toward its share of the planned shape in fixed steps. The rule is written
-//! once here; the Preshape system and planning's reach-path check both use it.
+//! toward its share of the planned shape in fixed steps. The step rule
+//! (`preshape_step`, `PreshapeDof::due`) is written once here; the Preshape
+//! system and planning's reach-path check both call it, each from its own loop.
 
 use crate::geometry::contact::SeparatingAxis;
 use crate::model::skeleton::Digit;
@@ -51,7 +52,10 @@ pub struct PreshapeDof {
 
 impl PreshapeDof {
     /// The angle due when `progress` (0 to 1, [`preshape_progress`]) of the
-    /// shape is due, radians.
+    /// shape is due, radians: from `from` to `goal` in proportion, so a hand
+    /// whose digits start the reach bent shapes from where they are. With the
+    /// digits starting straight (`from` 0, as every shipped scene and study
+    /// starts) it is `goal * progress`, the rule before issue 12.
     pub fn due(&self, progress: f32) -> f32 {
         self.from + (self.goal - self.from) * progress
     }
@@ -131,5 +135,39 @@ pub(crate) fn preshape_tick(
                 q[i] = new;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn due_interpolates_from_the_start_angle() {
+        let bent = PreshapeDof {
+            index: 0,
+            from: 0.4,
+            goal: 1.2,
+        };
+        assert!((bent.due(0.0) - 0.4).abs() < 1e-6);
+        assert!((bent.due(0.5) - 0.8).abs() < 1e-6);
+        assert!((bent.due(1.0) - 1.2).abs() < 1e-6);
+        let straight = PreshapeDof {
+            index: 0,
+            from: 0.0,
+            goal: 1.2,
+        };
+        for p in [0.0, 0.25, 0.7, 1.0] {
+            assert!((straight.due(p) - 1.2 * p).abs() < 1e-6, "progress {p}");
+        }
+    }
+
+    #[test]
+    fn a_step_moves_a_fixed_amount_or_none_within_a_step() {
+        let up = preshape_step(0.0, 1.0).expect("a step toward 1 rad");
+        assert!((up - PRESHAPE_STEP_RAD).abs() < 1e-6);
+        let down = preshape_step(1.0, 0.0).expect("a step toward 0 rad");
+        assert!((down - (1.0 - PRESHAPE_STEP_RAD)).abs() < 1e-6);
+        assert_eq!(preshape_step(0.5, 0.5 + 0.5 * PRESHAPE_STEP_RAD), None);
     }
 }

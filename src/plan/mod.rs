@@ -4,7 +4,7 @@
 //! system gathers the request, calls [`plan`] and inserts what it returns.
 //!
 //! [`plan`] poses the arm at the start, searches for the opposition the rules
-//! chose (`palm.rs`: the opposable faces under the palm; `pinch.rs`: the
+//! chose (`palm.rs`: the opposable faces under the palm; `pinch/`: the
 //! precision algorithm and side opposition), each candidate tested as it will
 //! run (`setting.rs`: the arm's IK at the grasp pose, the reach path clear of
 //! the object, the digits shaping as Preshape moves them), then lays out the
