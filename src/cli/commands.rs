@@ -246,9 +246,12 @@ pub(super) fn stretch(seq: &Path, duration: Option<f32>, fps: Option<f32>, out: 
 }
 
 /// A scene file with the libraries `libs` names in place of its own.
+/// The scene file is read first, so a missing scene is the error reported
+/// even when a `--knowledge` or `--postures` file is bad too.
 fn load_scene(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspError> {
+    let text = read(path)?;
     let (knowledge, postures) = libs.load()?;
-    Scene::load(path, knowledge, postures)
+    Scene::from_file_text(path, &text, knowledge, postures)
 }
 
 /// Runs a scene and writes DIR/report.ron (+ .json), `DIR/<hand>.seq.ron`

@@ -295,7 +295,6 @@ impl Builder {
 /// A digit's joint names, their DOFs (right-hand axes), its base joint's
 /// dorsal offset and rest rotation.
 fn digit_joints(hand: &HandDimensions, digit: Digit) -> ([&'static str; 3], [Vec<Dof>; 3], f32, Quat) {
-    let n = digit;
     if digit == Digit::Thumb {
         let rest = Quat::from_rotation_y(THUMB_REST_RADIAL_DEG.to_radians());
         // Palmar abduction turns about the palm's distal axis (-x for a right
@@ -305,14 +304,14 @@ fn digit_joints(hand: &HandDimensions, digit: Digit) -> ([&'static str; 3], [Vec
             ["cmc", "mcp", "ip"],
             [
                 vec![
-                    dof(format!("{n}_cmc_abd"), abd_axis, lim::THUMB_CMC_ABD),
-                    dof(format!("{n}_cmc_flex"), -Vec3::Y, lim::THUMB_CMC_FLEX),
+                    dof(format!("{digit}_cmc_abd"), abd_axis, lim::THUMB_CMC_ABD),
+                    dof(format!("{digit}_cmc_flex"), -Vec3::Y, lim::THUMB_CMC_FLEX),
                 ],
                 vec![
-                    dof(format!("{n}_mcp_abd"), Vec3::Z, lim::THUMB_MCP_ABD),
-                    dof(format!("{n}_mcp_flex"), -Vec3::Y, lim::THUMB_MCP_FLEX),
+                    dof(format!("{digit}_mcp_abd"), Vec3::Z, lim::THUMB_MCP_ABD),
+                    dof(format!("{digit}_mcp_flex"), -Vec3::Y, lim::THUMB_MCP_FLEX),
                 ],
-                vec![dof(format!("{n}_ip_flex"), -Vec3::Y, lim::THUMB_IP_FLEX)],
+                vec![dof(format!("{digit}_ip_flex"), -Vec3::Y, lim::THUMB_IP_FLEX)],
             ],
             -0.5 * palm_half_depth(hand),
             rest,
@@ -328,11 +327,11 @@ fn digit_joints(hand: &HandDimensions, digit: Digit) -> ([&'static str; 3], [Vec
         ["mcp", "pip", "dip"],
         [
             vec![
-                dof(format!("{n}_mcp_abd"), abd, lim::FINGER_MCP_ABD),
-                dof(format!("{n}_mcp_flex"), -Vec3::Z, lim::FINGER_MCP_FLEX),
+                dof(format!("{digit}_mcp_abd"), abd, lim::FINGER_MCP_ABD),
+                dof(format!("{digit}_mcp_flex"), -Vec3::Z, lim::FINGER_MCP_FLEX),
             ],
-            vec![dof(format!("{n}_pip_flex"), -Vec3::Z, lim::FINGER_PIP_FLEX)],
-            vec![dof(format!("{n}_dip_flex"), -Vec3::Z, lim::FINGER_DIP_FLEX)],
+            vec![dof(format!("{digit}_pip_flex"), -Vec3::Z, lim::FINGER_PIP_FLEX)],
+            vec![dof(format!("{digit}_dip_flex"), -Vec3::Z, lim::FINGER_DIP_FLEX)],
         ],
         0.0,
         Quat::IDENTITY,

@@ -54,6 +54,4 @@ pub struct PinchPlan {
     pub depth_m: f32,
     /// Full state of the library posture: the closing digits move toward it.
     pub posture_state: Vec<f32>,
-    /// The state planning's dry run closed the digits to at the grasp pose.
-    pub closed_state: Vec<f32>,
 }

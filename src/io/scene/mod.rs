@@ -209,9 +209,19 @@ impl Scene {
         postures: Option<PostureLibrary>,
     ) -> Result<Scene, GraspError> {
         let text = read(path)?;
+        Scene::from_file_text(path, &text, knowledge, postures)
+    }
+
+    /// [`Scene::load`] on the text already read from `path`.
+    pub(crate) fn from_file_text(
+        path: &Path,
+        text: &str,
+        knowledge: Option<(KnowledgeBase, String)>,
+        postures: Option<PostureLibrary>,
+    ) -> Result<Scene, GraspError> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Scene::from_ron(
-            &text,
+            text,
             &path.display().to_string(),
             Libraries {
                 load_knowledge: &|name| load_knowledge(&dir.join(name)),

@@ -65,7 +65,7 @@ pub(crate) const APPROACH_SAMPLE_M: f32 = 0.005;
 /// grasp goes on opening while it approaches.
 pub(super) fn approach_is_clear(input: &PinchInput, wrist: &Pose, dorsal: Vec3, open: &[f32]) -> bool {
     let m = input.setting.model;
-    let dist = pinch_approach_distance(input, &Pose::new(wrist.translation, wrist.rotation), open);
+    let dist = pinch_approach_distance(input, wrist, open);
     let n = (dist / APPROACH_SAMPLE_M).ceil() as usize;
     let mut poses = vec![Pose::IDENTITY; m.joints.len()];
     (1..=n).all(|k| {

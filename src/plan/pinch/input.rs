@@ -66,15 +66,11 @@ pub(crate) struct PinchGrasp {
     pub s_contact: f32,
     /// Fraction the hand shapes to while reaching (wider by the aperture margin).
     pub s_open: f32,
-    pub contact_state: Vec<f32>,
     pub open_state: Vec<f32>,
-    /// The dry run's closed state at the grasp pose.
-    pub closed_state: Vec<f32>,
     /// Pinch line midpoint's depth below the palm's surface, metres.
     pub depth_m: f32,
     /// Length of the straight approach, metres.
     pub approach_m: f32,
-    pub cost: f32,
 }
 /// How a digit of a pad or side grasp closes: all move toward the posture,
 /// except the index of a lateral pinch, which holds still as the anvil.

@@ -81,12 +81,9 @@ pub(crate) fn search_pinch_grasp(
             wrist,
             s_contact: c.s_contact,
             s_open,
-            contact_state,
             open_state,
-            closed_state: closed,
             depth_m: c.depth,
             approach_m: approach,
-            cost: c.cost,
         };
         if quality == 2 {
             return Ok(grasp);
@@ -143,7 +140,6 @@ pub(crate) fn plan_pinch(
             s_open: g.s_open,
             depth_m: g.depth_m,
             posture_state,
-            closed_state: g.closed_state,
         }),
     })
 }

@@ -50,8 +50,9 @@ const LIFT_UP_Y: f32 = 0.1;
 const ALIGNED_DEG: f32 = 0.2;
 /// Fractions of the turn onto the opposition vector tried, the whole first.
 const TURN_FRACTIONS: [f32; 2] = [1.0, 0.5];
-/// Most ticks of a dry-run closing (a digit stops long before).
-const DRY_RUN_TICKS: usize = 400;
+/// Most travel of a digit DOF in a dry-run closing, radians (a digit stops
+/// long before): 400 ticks at the default 0.1 rad step.
+const DRY_RUN_TRAVEL_RAD: f32 = 40.0;
 
 /// A hand orientation for an opposable pair, before it is placed.
 pub(super) struct Candidate {
@@ -422,7 +423,9 @@ impl<'a> PinchSearch<'a> {
             .iter()
             .map(|&d| DigitWrap::new(d, closing_mode(d, input.site)))
             .collect();
-        close_until_stopped(&scene, &mut q, &mut wraps, input.setting.close_step, DRY_RUN_TICKS);
+        let step = input.setting.close_step;
+        let ticks = (DRY_RUN_TRAVEL_RAD / step).ceil().clamp(1.0, 1.0e6) as usize;
+        close_until_stopped(&scene, &mut q, &mut wraps, step, ticks);
         let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
         (q, all)
     }
