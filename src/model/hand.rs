@@ -358,6 +358,49 @@ pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::skeleton::ArmDof;
+
+    /// The typed DOF lookups planning uses resolve to the DOFs of those
+    /// names, at the same state indices on both sides and every hand size.
+    #[test]
+    fn typed_dof_lookups_name_the_same_dofs_on_every_hand() {
+        let arm = [
+            (ArmDof::ShoulderPitch, "shoulder_pitch"),
+            (ArmDof::ShoulderYaw, "shoulder_yaw"),
+            (ArmDof::ShoulderRoll, "shoulder_roll"),
+            (ArmDof::ElbowFlex, "elbow_flex"),
+            (ArmDof::ForearmSupination, "forearm_supination"),
+            (ArmDof::WristFlex, "wrist_flex"),
+            (ArmDof::WristDeviation, "wrist_deviation"),
+        ];
+        let reference = typical_adult(Side::Right);
+        for side in [Side::Right, Side::Left] {
+            for (length, breadth) in [(0.15, 0.07), (0.19, 0.085), (0.22, 0.10)] {
+                let m = build_skeleton(&HandDimensions { length, breadth }, &ArmDimensions::TYPICAL_ADULT, side);
+                for (dof, name) in arm {
+                    assert_eq!(m.dof(m.arm_dof(dof)).name, name, "{side:?} HL {length}");
+                    assert_eq!(m.arm_dof(dof), reference.arm_dof(dof), "{side:?} HL {length} {name}");
+                }
+                for digit in Digit::ALL {
+                    let (abd, flex) = if digit == Digit::Thumb {
+                        (["cmc_abd", "mcp_abd"], ["cmc_flex", "mcp_flex", "ip_flex"])
+                    } else {
+                        (["mcp_abd", ""], ["mcp_flex", "pip_flex", "dip_flex"])
+                    };
+                    for (k, joint) in flex.iter().enumerate() {
+                        let i = m.flexion_dof(digit, k);
+                        assert_eq!(m.dof(i).name, format!("{digit}_{joint}"), "{side:?} HL {length}");
+                        assert_eq!(i, reference.flexion_dof(digit, k));
+                    }
+                    for (k, joint) in abd.iter().enumerate().filter(|(_, j)| !j.is_empty()) {
+                        let i = m.abduction_dof(digit, k);
+                        assert_eq!(m.dof(i).name, format!("{digit}_{joint}"), "{side:?} HL {length}");
+                        assert_eq!(i, reference.abduction_dof(digit, k));
+                    }
+                }
+            }
+        }
+    }
 
     /// `dof(i)` (a binary search over the joints) is the i-th DOF in state
     /// order, on both sides, with the fixed joints in between.

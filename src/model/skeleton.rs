@@ -303,7 +303,9 @@ impl SkeletonModel {
     /// State index of the abduction DOF of a digit's chain joint `k`: the
     /// first DOF of a joint with two (a finger's MCP, the thumb's CMC and MCP).
     pub fn abduction_dof(&self, digit: Digit, k: usize) -> usize {
-        self.joints[self.digits[digit.row()].joints[k]].first_dof
+        let j = &self.joints[self.digits[digit.row()].joints[k]];
+        debug_assert_eq!(j.dofs.len(), 2, "{} has no abduction DOF", j.name);
+        j.first_dof
     }
 
     /// The DOF at state index `i`.
