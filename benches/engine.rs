@@ -7,8 +7,8 @@
 
 use grasp::Simulation;
 use grasp::batch::BatchSpec;
+use grasp::ecs::TILE_HANDS;
 use grasp::ecs::components::SimClock;
-use grasp::systems::TILE_HANDS;
 
 fn main() {
     divan::main();

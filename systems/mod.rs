@@ -4,8 +4,8 @@
 //! single set enum; `build_schedule` chains its variants once, with
 //! ambiguity detection as an error and the single-threaded executor.
 //!
-//! A tick runs the schedule once per tile of hands ([`HandTiles`], at most
-//! [`TILE_HANDS`] hands each): every system visits the current tile's hands
+//! A tick runs the schedule once per tile of hands ([`HandTiles`](crate::ecs::HandTiles), at most
+//! [`TILE_HANDS`](crate::ecs::TILE_HANDS) hands each): every system visits the current tile's hands
 //! only, so a tile passes through all eight stages while its data is still
 //! in the cache: a large World reads each hand's data from memory once a
 //! tick, not once per stage.
@@ -17,7 +17,6 @@
 //! hand's state vector (`HandState`, on the hand); PropagatePoses turns it
 //! into the global poses of the hand's joint and segment entities.
 
-pub use crate::ecs::tiles::{HandTiles, TILE_HANDS};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, SingleThreadedExecutor};
 

@@ -6,11 +6,12 @@ mod common;
 use bevy_ecs::system::RunSystemOnce;
 use common::{FailureKind, Outcome, hand, load, load_text, run, scene_path, sequence};
 use grasp::Simulation;
-use grasp::ecs::components::{GraspPlan, Skeleton, VfRole, VirtualFinger};
+use grasp::ecs::components::{Skeleton, VfRole, VirtualFinger};
 use grasp::io::HandReport;
 use grasp::knowledge::{GraspKind, Level, Opposition, ThumbPosture, VfMember};
 use grasp::model::{Digit, SkeletonModel};
 use grasp::motion::StopCause;
+use grasp::plan::GraspPlan;
 
 /// Within this of the object a segment touches it, metres.
 const TOUCH_M: f32 = 0.001;

@@ -7,11 +7,13 @@ mod common;
 use common::*;
 use grasp::Simulation;
 use grasp::ecs::components::{
-    GlobalPose, GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Recording, SimClock, Skeleton, WristTarget,
+    GlobalPose, Hand, HandState, IkMet, IkStatus, Phase, Recording, SimClock, Skeleton, WristTarget,
 };
+use grasp::ecs::{HandTiles, TILE_HANDS};
 use grasp::geometry::Pose;
 use grasp::model::{ArmIk, RESTARTS_DEG};
-use grasp::systems::{HandTiles, TILE_HANDS, build_schedule};
+use grasp::plan::GraspPlan;
+use grasp::systems::build_schedule;
 
 #[test]
 fn schedule_builds_without_ambiguities() {

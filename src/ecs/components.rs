@@ -12,7 +12,9 @@ use crate::knowledge::{
 };
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::wrap::DigitWrap;
-pub use crate::plan::{GraspPlan, PinchPlan};
+// The plan a hand carries is the plan layer's output (`grasp::plan`); the
+// systems name it beside the components they read.
+pub(crate) use crate::plan::GraspPlan;
 use bevy_ecs::prelude::*;
 use bevy_ecs::world::WorldId;
 use glam::Vec3;
