@@ -87,7 +87,7 @@ impl Skeleton {
 /// Two hands of one World whose skeletons list the same entity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("entity {entity} belongs to the skeletons of hand {first} and hand {second}")]
-pub struct SharedEntity {
+pub(crate) struct SharedEntity {
     pub entity: Entity,
     pub first: Entity,
     pub second: Entity,
@@ -95,7 +95,7 @@ pub struct SharedEntity {
 
 /// Checks that no joint or segment entity belongs to the skeletons of two
 /// of `hands` (what PropagatePoses's parallel writes rely on).
-pub fn check_skeletons(world: &World, hands: &[Entity]) -> Result<(), SharedEntity> {
+pub(crate) fn check_skeletons(world: &World, hands: &[Entity]) -> Result<(), SharedEntity> {
     let mut owner: bevy_ecs::entity::EntityHashMap<Entity> = Default::default();
     for &hand in hands {
         let Some(skel) = world.get::<Skeleton>(hand) else {
