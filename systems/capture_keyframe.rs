@@ -101,8 +101,7 @@ pub fn capture_keyframe(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::systems::stage_test::{run, simulation};
-    use crate::systems::{infer_rules, search_opposition};
+    use crate::systems::stage_test::{planned, run};
 
     /// CaptureKeyframe alone, on a reaching hand, one run per tick with 3
     /// ticks per keyframe: a keyframe at ticks 0, 3, 6 only, each with the
@@ -110,10 +109,8 @@ mod tests {
     /// records nothing.
     #[test]
     fn capture_keyframe_records_at_the_keyframe_interval_only() {
-        let mut sim = simulation("two_hands.ron");
+        let mut sim = planned("two_hands.ron");
         let (reaching, planning) = (sim.hands[0], sim.hands[1]);
-        run(&mut sim.world, infer_rules);
-        run(&mut sim.world, search_opposition);
         *sim.world.get_mut::<Phase>(planning).unwrap() = Phase::Planning;
         assert_eq!(*sim.world.get::<Phase>(reaching).unwrap(), Phase::Reaching);
         sim.world.resource_mut::<SimClock>().ticks_per_keyframe = 3;

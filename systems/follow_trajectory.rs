@@ -33,14 +33,11 @@ mod tests {
     use super::*;
     use crate::ecs::tiles::HandTiles;
     use crate::geometry::pose::Pose;
-    use crate::systems::stage_test::{run, simulation};
-    use crate::systems::{infer_rules, search_opposition};
+    use crate::systems::stage_test::{planned, run};
 
     /// The demo's plan, made by the first two stages.
     fn demo_plan() -> (GraspPlan, SimClock) {
-        let mut sim = simulation("lift_steel_cylinder.ron");
-        run(&mut sim.world, infer_rules);
-        run(&mut sim.world, search_opposition);
+        let sim = planned("lift_steel_cylinder.ron");
         let plan = sim.world.get::<GraspPlan>(sim.hands[0]).unwrap().clone();
         (plan, *sim.world.resource::<SimClock>())
     }

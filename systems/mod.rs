@@ -109,6 +109,15 @@ pub(crate) mod stage_test {
         Simulation::new(&Scene::load(std::path::Path::new(&path), None, None).expect("scene loads"))
     }
 
+    /// The shipped scene `file` after the first two stages, InferRules and
+    /// SearchOpposition, each run once alone: its hands planned.
+    pub(crate) fn planned(file: &str) -> Simulation {
+        let mut sim = simulation(file);
+        run(&mut sim.world, super::infer_rules);
+        run(&mut sim.world, super::search_opposition);
+        sim
+    }
+
     /// Runs `system` alone, once, over `world` (its HandTiles' current tile).
     pub(crate) fn run<M>(world: &mut World, system: impl IntoScheduleConfigs<ScheduleSystem, M>) {
         let mut schedule = Schedule::default();

@@ -46,8 +46,7 @@ mod tests {
     use super::*;
     use crate::model::skeleton::Digit;
     use crate::motion::preshape::PRESHAPE_STEP_RAD;
-    use crate::systems::stage_test::{run, simulation};
-    use crate::systems::{infer_rules, search_opposition};
+    use crate::systems::stage_test::{planned, run};
 
     /// Preshape alone, on the demo's planned hand lifted 20 cm off the table
     /// at its start (far from the object): one tick mid-reach moves each
@@ -57,10 +56,8 @@ mod tests {
     /// thumb into it is refused.
     #[test]
     fn preshape_steps_each_dof_toward_its_share_of_the_shape() {
-        let mut sim = simulation("lift_steel_cylinder.ron");
+        let mut sim = planned("lift_steel_cylinder.ron");
         let e = sim.hands[0];
-        run(&mut sim.world, infer_rules);
-        run(&mut sim.world, search_opposition);
         let plan = sim.world.get::<GraspPlan>(e).unwrap().clone();
         let clock = *sim.world.resource::<SimClock>();
         let before = sim.world.get::<HandState>(e).unwrap().0.clone();

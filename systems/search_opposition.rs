@@ -138,7 +138,7 @@ mod tests {
     use crate::geometry::pose::rotation_angle_between;
     use crate::model::arm_ik::wrist_pose;
     use crate::systems::infer_rules;
-    use crate::systems::stage_test::{run, simulation};
+    use crate::systems::stage_test::{planned, run, simulation};
 
     /// SearchOpposition alone, after InferRules: the hand gets a plan whose
     /// path ends at its target, its arm posed at the start, its wrist target
@@ -146,10 +146,8 @@ mod tests {
     /// planned hand is not planned again.
     #[test]
     fn search_opposition_plans_the_grasp_and_poses_the_arm_at_the_start() {
-        let mut sim = simulation("lift_steel_cylinder.ron");
+        let mut sim = planned("lift_steel_cylinder.ron");
         let e = sim.hands[0];
-        run(&mut sim.world, infer_rules);
-        run(&mut sim.world, search_opposition);
         let w = &sim.world;
         assert_eq!(*w.get::<Phase>(e).unwrap(), Phase::Reaching);
         let (hand, skel) = (w.get::<Hand>(e).unwrap(), w.get::<Skeleton>(e).unwrap());

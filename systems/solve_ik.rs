@@ -86,8 +86,7 @@ mod tests {
     use super::*;
     use crate::geometry::pose::rotation_angle_between;
     use crate::model::arm_ik::wrist_pose;
-    use crate::systems::stage_test::{run, simulation};
-    use crate::systems::{infer_rules, search_opposition};
+    use crate::systems::stage_test::{planned, run};
 
     /// SolveIk alone, on a planned hand whose wrist target is half way along
     /// its path: the arm meets it to the solver's tolerances, the digits keep
@@ -95,10 +94,8 @@ mod tests {
     /// the same target from the same angles, nothing changes.
     #[test]
     fn solve_ik_meets_the_wrist_target_and_leaves_the_digits() {
-        let mut sim = simulation("lift_steel_cylinder.ron");
+        let mut sim = planned("lift_steel_cylinder.ron");
         let e = sim.hands[0];
-        run(&mut sim.world, infer_rules);
-        run(&mut sim.world, search_opposition);
         let plan = sim.world.get::<GraspPlan>(e).unwrap();
         let pose = plan.trajectory.pose_at(0.5 * plan.trajectory.duration);
         *sim.world.get_mut::<WristTarget>(e).unwrap() = WristTarget { pose, time: 0.6 };
