@@ -377,12 +377,12 @@ fn arm_frames(model: &SkeletonModel, base: &Pose, q: &[f32]) -> (Pose, [(Vec3, V
     let mut axes = [(Vec3::ZERO, Vec3::ZERO); MAX_ARM_DOFS];
     for &j in &model.arm_joints {
         let p = model.packed_joint(j);
-        let pivot = pose.transform_point(p.offset);
+        let pivot = pose.transform_point(p.offset.into());
         let mut rot = pose.rotation * p.rest;
         let first = usize::from(p.first_dof);
         for (k, axis) in p.axes[..usize::from(p.dof_count)].iter().enumerate() {
-            axes[col] = (rot * *axis, pivot);
-            rot *= Quat::from_axis_angle(*axis, q[first + k]);
+            axes[col] = (Vec3::from(rot * *axis), pivot);
+            rot *= Quat::from_axis_angle(Vec3::from(*axis), q[first + k]);
             col += 1;
         }
         pose = Pose::new(pivot, rot.normalize());

@@ -4,7 +4,7 @@
 
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec3A};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
@@ -207,15 +207,20 @@ pub struct PackedSegment {
 /// What forward kinematics reads of one joint, in one block with the other
 /// joints (no names, no heap block per joint): every tick walks the joints of
 /// every hand, so this is what a large World streams through the cache.
+///
+/// The vectors are `Vec3A`, whose fourth lane is a copy of z: glam's SSE2
+/// maths loads a `Vec3` as 16 bytes, and the 4 bytes after one here would be
+/// `parent` or padding, which read as denormal floats and cost a microcode
+/// assist in every multiply that ignores them (see [`Pose`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PackedJoint {
     pub rest: Quat,
-    pub offset: Vec3,
+    pub offset: Vec3A,
+    pub axes: [Vec3A; 3],
     /// Parent joint index, `u32::MAX` for the root.
     pub parent: u32,
     pub first_dof: u16,
     pub dof_count: u16,
-    pub axes: [Vec3; 3],
 }
 
 impl SkeletonModel {
@@ -226,13 +231,13 @@ impl SkeletonModel {
                 .joints
                 .iter()
                 .map(|def| {
-                    let mut axes = [Vec3::ZERO; 3];
+                    let mut axes = [Vec3A::ZERO; 3];
                     for (a, dof) in axes.iter_mut().zip(&def.dofs) {
-                        *a = dof.axis;
+                        *a = dof.axis.into();
                     }
                     PackedJoint {
                         rest: def.rest,
-                        offset: def.offset,
+                        offset: def.offset.into(),
                         parent: def.parent.map_or(u32::MAX, |p| p as u32),
                         first_dof: def.first_dof as u16,
                         dof_count: def.dofs.len() as u16,
@@ -265,9 +270,9 @@ impl SkeletonModel {
         let first = usize::from(p.first_dof);
         let mut r = p.rest;
         for (axis, &a) in p.axes.iter().zip(&q[first..first + usize::from(p.dof_count)]) {
-            r *= Quat::from_axis_angle(*axis, a);
+            r *= Quat::from_axis_angle(Vec3::from(*axis), a);
         }
-        Pose::new(p.offset, r.normalize())
+        Pose::new(p.offset.into(), r.normalize())
     }
 
     /// Joint `j` of the packed table.
