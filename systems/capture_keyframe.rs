@@ -1,14 +1,16 @@
 //! Stage 8, CaptureKeyframe: at constant intervals record each moving hand's
-//! state vector and root translation, and measure what the keyframe shows:
-//! penetration into the object and the table, and joint-limit violations.
-//! Every tick, for a hand on an edited reach path, how close its wrist comes
-//! to each control point.
+//! state vector and root translation, and count the joint-limit violations
+//! the keyframe shows. Every tick, measure each moving hand's penetration
+//! into its object and below the table top (the deepest, where and when),
+//! and, for a hand on an edited reach path, how close its wrist comes to each
+//! control point.
 
 use crate::ecs::components::{
-    GlobalPose, GraspObject, Hand, HandState, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
+    GlobalPose, GraspObject, Hand, HandState, Penetration, Phase, Recording, Segment, SegmentCheck, SimClock, Skeleton,
 };
 use crate::ecs::tiles::HandTiles;
 use crate::geometry::contact::{height_above_table, penetration_depth};
+use crate::geometry::pose::Pose;
 use crate::io::sequence::Keyframe;
 use bevy_ecs::prelude::*;
 
@@ -40,10 +42,10 @@ pub fn capture_keyframe(
             *miss = miss.min((wrist.0.translation - *p).length());
         }
     }
-    if !clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe)) || clock.time() > clock.duration_s + LAST_TICK_S
-    {
+    if clock.time() > clock.duration_s + LAST_TICK_S {
         return;
     }
+    let keyframe = clock.tick.is_multiple_of(u64::from(clock.ticks_per_keyframe));
     hands.par_iter_many_unique_mut(tiles.current()).for_each(|item| {
         let Ok((hand, skel, phase, mut rec, state)) = item else {
             return;
@@ -54,41 +56,10 @@ pub fn capture_keyframe(
         let Ok((object, opose)) = objects.get(hand.object) else {
             return;
         };
-        let mut deepest = 0f32;
-        let mut lowest = f32::INFINITY;
-        let object_radius = object.shape.bounding_radius();
-        rec.segment_checks
-            .resize(skel.segments().len(), SegmentCheck::default());
-        if rec.checked_object != Some(opose.0) {
-            // The object moved: every segment is measured afresh.
-            rec.segment_checks.iter_mut().for_each(|c| c.at = None);
-            rec.checked_object = Some(opose.0);
+        measure(&mut rec, skel, &segments, object, &opose.0, clock.time());
+        if !keyframe {
+            return;
         }
-        for (&e, check) in skel.segments().iter().zip(rec.segment_checks.iter_mut()) {
-            let Ok((seg, pose)) = segments.get(e) else {
-                continue;
-            };
-            let seg = skel.model.packed_segment(seg.index);
-            // A segment that has not moved against the object since the last
-            // keyframe (the palm while the fingers close, a hand holding
-            // still) overlaps it as deeply as it did then.
-            if check.at != Some(pose.0) {
-                // Only a segment whose bounding sphere meets the object's can
-                // be in it; the others cost no distance query.
-                let apart = (pose.0.translation - opose.0.translation).length();
-                check.depth = if apart <= seg.shape.bounding_radius() + object_radius {
-                    penetration_depth(&seg.shape, &pose.0, &object.shape, &opose.0, &mut check.axis)
-                } else {
-                    0.0
-                };
-                check.at = Some(pose.0);
-            }
-            let h = height_above_table(&seg.shape, &pose.0);
-            deepest = deepest.max(check.depth).max(-h);
-            lowest = lowest.min(h);
-        }
-        rec.max_penetration_m = rec.max_penetration_m.max(deepest);
-        rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
         rec.joint_limit_violations += skel.model.limit_violations(&state.0, LIMIT_TOLERANCE_RAD);
         rec.keyframes.push(Keyframe {
             time: clock.time(),
@@ -96,6 +67,66 @@ pub fn capture_keyframe(
             root_translation: hand.base.translation,
         });
     });
+}
+
+/// Measures hand `skel`'s segments against `object` at `object_pose` and
+/// the table top at time `t`: the deepest penetration so far (where and
+/// when) and the lowest clearance. A segment that has not moved against the
+/// object since its last measurement (the palm while the fingers close, a
+/// hand holding still) overlaps it as deeply as it did then.
+fn measure(
+    rec: &mut Recording,
+    skel: &Skeleton,
+    segments: &Query<(&Segment, &GlobalPose)>,
+    object: &GraspObject,
+    object_pose: &Pose,
+    t: f32,
+) {
+    let mut deepest = (0f32, 0, false);
+    let mut lowest = f32::INFINITY;
+    let object_radius = object.shape.bounding_radius();
+    rec.segment_checks
+        .resize(skel.segments().len(), SegmentCheck::default());
+    if rec.checked_object != Some(*object_pose) {
+        // The object moved: every segment is measured afresh.
+        rec.segment_checks.iter_mut().for_each(|c| c.at = None);
+        rec.checked_object = Some(*object_pose);
+    }
+    for (k, (&e, check)) in skel.segments().iter().zip(rec.segment_checks.iter_mut()).enumerate() {
+        let Ok((seg, pose)) = segments.get(e) else {
+            continue;
+        };
+        let seg = skel.model.packed_segment(seg.index);
+        if check.at != Some(pose.0) {
+            // Only a segment whose bounding sphere meets the object's can be
+            // in it; the others cost no distance query.
+            let apart = (pose.0.translation - object_pose.translation).length();
+            check.depth = if apart <= seg.shape.bounding_radius() + object_radius {
+                penetration_depth(&seg.shape, &pose.0, &object.shape, object_pose, &mut check.axis)
+            } else {
+                0.0
+            };
+            check.at = Some(pose.0);
+        }
+        let h = height_above_table(&seg.shape, &pose.0);
+        if check.depth > deepest.0 {
+            deepest = (check.depth, k, false);
+        }
+        if -h > deepest.0 {
+            deepest = (-h, k, true);
+        }
+        lowest = lowest.min(h);
+    }
+    if deepest.0 > rec.max_penetration_m {
+        rec.max_penetration_m = deepest.0;
+        rec.deepest = Some(Penetration {
+            depth_m: deepest.0,
+            segment: deepest.1,
+            time_s: t,
+            table: deepest.2,
+        });
+    }
+    rec.min_table_clearance_m = rec.min_table_clearance_m.min(lowest);
 }
 
 #[cfg(test)]

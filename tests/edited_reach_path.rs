@@ -52,7 +52,16 @@ fn the_wrist_passes_within_a_millimetre_of_each_control_point() {
         }
         let report = sim.report();
         let h = hand(&report, "right");
-        assert_eq!(h.outcome, Outcome::Grasped, "{name}: {}", h.reason);
+        if name == "tight" {
+            // These points sweep the thumb through the bar between two
+            // keyframes (planning does not second-guess an edited path):
+            // the hand closes on it, and the report says it penetrated.
+            assert_eq!(h.outcome, Outcome::Failed(grasp::io::FailureKind::Penetrated), "{name}");
+            assert!(h.reason.contains("into the object"), "{name}: {}", h.reason);
+            assert!(h.max_penetration_m > 0.01, "{name}: {}", h.max_penetration_m);
+        } else {
+            assert_eq!(h.outcome, Outcome::Grasped, "{name}: {}", h.reason);
+        }
         let miss = h.path_miss_m.expect("an edited path reports its miss");
         assert!(miss <= 0.001, "{name}: reported miss {miss} m");
         assert_eq!(

@@ -131,7 +131,8 @@ fn the_glb_passes_the_khronos_validator_and_ends_where_the_engine_does() {
     for file in ["lift_steel_cylinder.ron", "move_glass.ron", "two_hands.ron"] {
         let (sim, _) = run(&load(file));
         let seqs: Vec<Sequence> = sim.sequences().into_iter().map(|(_, s)| s).collect();
-        let glb = grasp::io::to_glb(&seqs.iter().collect::<Vec<_>>());
+        let objects = sim.objects();
+        let glb = grasp::io::to_glb_with_objects(&seqs.iter().collect::<Vec<_>>(), &objects);
         let path = temp_dir("glb").join(file.replace(".ron", ".glb"));
         std::fs::write(&path, &glb).unwrap();
         let report = node_script("gltf_validate.mjs", &path);

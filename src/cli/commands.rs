@@ -266,7 +266,11 @@ pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<Re
     }
     if gltf && !sequences.is_empty() {
         let all: Vec<&Sequence> = sequences.iter().map(|(_, s)| s).collect();
-        write_atomic(&out.join("scene.glb"), &crate::io::export::to_glb(&all))?;
+        let objects = sim.objects();
+        write_atomic(
+            &out.join("scene.glb"),
+            &crate::io::export::to_glb_with_objects(&all, &objects),
+        )?;
     }
     if json {
         write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;

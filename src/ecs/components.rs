@@ -264,9 +264,12 @@ pub struct WrapState {
 #[derive(Component, Clone, Debug)]
 pub struct Recording {
     pub keyframes: Vec<Keyframe>,
-    /// Deepest penetration into the object or below the table over all keyframes, metres (>= 0).
+    /// Deepest penetration into the object or below the table at any tick
+    /// the hand moved, metres (>= 0).
     pub max_penetration_m: f32,
-    /// Lowest segment height above the table over all keyframes, metres.
+    /// Where and when that deepest penetration was.
+    pub deepest: Option<Penetration>,
+    /// Lowest segment height above the table at any tick the hand moved, metres.
     pub min_table_clearance_m: f32,
     /// DOFs outside their limits, summed over keyframes.
     pub joint_limit_violations: usize,
@@ -279,7 +282,20 @@ pub struct Recording {
     pub checked_object: Option<Pose>,
 }
 
-/// One segment against the hand's object at the last keyframe.
+/// A segment inside the object or below the table top.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Penetration {
+    /// How deep, metres (> 0).
+    pub depth_m: f32,
+    /// Segment index in the skeleton model.
+    pub segment: usize,
+    /// Seconds from the start.
+    pub time_s: f32,
+    /// Below the table top (else into the object).
+    pub table: bool,
+}
+
+/// One segment against the hand's object at the last measurement.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SegmentCheck {
     /// Segment pose when measured.
@@ -295,6 +311,7 @@ impl Default for Recording {
         Recording {
             keyframes: Vec::new(),
             max_penetration_m: 0.0,
+            deepest: None,
             min_table_clearance_m: f32::INFINITY,
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),

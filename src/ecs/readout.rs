@@ -5,9 +5,12 @@ use crate::ecs::components::*;
 use crate::ecs::simulation::Simulation;
 use crate::geometry::contact::{SeparatingAxis, approximate_distance, farther_than};
 use crate::geometry::pose::Pose;
-use crate::io::report::{ContactReport, DigitReport, HandReport, Outcome, Report};
+use crate::io::report::{
+    ContactReport, DigitReport, FailureKind, GRASP_PENETRATION_LIMIT_M, HandReport, Outcome, Report,
+};
 use crate::io::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::knowledge::VfMember;
+use crate::model::skeleton::SkeletonModel;
 use crate::plan::pinch::pinch_alignment_deg;
 use bevy_ecs::prelude::*;
 
@@ -26,18 +29,22 @@ impl Simulation {
         }
     }
 
+    /// Every object of the scene at its current pose, in scene order.
+    pub fn objects(&self) -> Vec<SequenceObject> {
+        self.objects
+            .iter()
+            .filter_map(|&e| sequence_object(&self.world, e))
+            .collect()
+    }
+
     /// The recorded sequence of every hand that moved, by hand name; each
-    /// carries every object of the scene, its own first.
+    /// carries its own object first, then every other object some part of the
+    /// hand or arm could touch (its bounding sphere within the skeleton's
+    /// reach of the base), in scene order: a sequence's size does not grow
+    /// with the scene's.
     pub fn sequences(&self) -> Vec<(String, Sequence)> {
         let w = &self.world;
-        let object = |e: Entity| {
-            let o = w.get::<GraspObject>(e)?;
-            Some(SequenceObject {
-                name: o.name.clone(),
-                shape: o.shape,
-                pose: w.get::<GlobalPose>(e)?.0,
-            })
-        };
+        let object = |e: Entity| sequence_object(w, e);
         self.hands
             .iter()
             .filter_map(|&e| {
@@ -47,10 +54,14 @@ impl Simulation {
                     return None;
                 }
                 let skel = w.get::<Skeleton>(e)?;
-                let objects = std::iter::once(hand.object)
-                    .chain(self.objects.iter().copied().filter(|&o| o != hand.object))
+                let reach = skel.model.reach_from_base();
+                let touchable = |o: &SequenceObject| {
+                    (o.pose.translation - hand.base.translation).length() - o.shape.bounding_radius() <= reach
+                };
+                let others = (self.objects.iter().copied().filter(|&o| o != hand.object))
                     .filter_map(object)
-                    .collect();
+                    .filter(touchable);
+                let objects = object(hand.object).into_iter().chain(others).collect();
                 Some((
                     hand.name.clone(),
                     Sequence {
@@ -69,6 +80,16 @@ impl Simulation {
     }
 }
 
+/// Object `e` as a sequence holds it: name, shape, current pose.
+fn sequence_object(w: &World, e: Entity) -> Option<SequenceObject> {
+    let o = w.get::<GraspObject>(e)?;
+    Some(SequenceObject {
+        name: o.name.clone(),
+        shape: o.shape,
+        pose: w.get::<GlobalPose>(e)?.0,
+    })
+}
+
 /// The report of hand `e`.
 fn hand_report(w: &World, e: Entity) -> HandReport {
     let hand = w.get::<Hand>(e).expect("hand");
@@ -78,7 +99,7 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
     let choice = w.get::<GraspChoice>(e);
     let plan = w.get::<GraspPlan>(e);
     let object = w.get::<GraspObject>(hand.object).expect("object");
-    let (outcome, reason) = outcome(phase);
+    let (outcome, reason) = outcome(phase, rec, &w.get::<Skeleton>(e).expect("skeleton").model);
     let moved = !matches!(phase, Phase::Failed { .. }) || !rec.keyframes.is_empty();
     let pinch = pinch_figures(w, e, plan);
     let task = w.get::<Task>(e).expect("task");
@@ -127,10 +148,29 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
     }
 }
 
-/// The report's outcome of a hand in `phase`, and the reason of a failure.
-fn outcome(phase: &Phase) -> (Outcome, String) {
+/// The report's outcome of a hand in `phase` with recording `rec`, and the
+/// reason of a failure: a hand holding after a segment went deeper than
+/// [`GRASP_PENETRATION_LIMIT_M`] into the object or the table did not grasp.
+fn outcome(phase: &Phase, rec: &Recording, model: &SkeletonModel) -> (Outcome, String) {
     match phase {
-        Phase::Holding => (Outcome::Grasped, String::new()),
+        Phase::Holding => match rec.deepest {
+            Some(p) if p.depth_m > GRASP_PENETRATION_LIMIT_M => (
+                Outcome::Failed(FailureKind::Penetrated),
+                format!(
+                    "the {} went {:.1} mm {} at t = {:.3} s (a grasp allows {} mm)",
+                    model.segments[p.segment].name,
+                    p.depth_m * 1e3,
+                    if p.table {
+                        "below the table top"
+                    } else {
+                        "into the object"
+                    },
+                    p.time_s,
+                    GRASP_PENETRATION_LIMIT_M * 1e3
+                ),
+            ),
+            _ => (Outcome::Grasped, String::new()),
+        },
         Phase::Failed { kind, reason } => (Outcome::Failed(*kind), reason.clone()),
         Phase::Planning => (Outcome::Planning, String::new()),
         Phase::Reaching => (Outcome::Reaching, String::new()),

@@ -10,15 +10,17 @@ pub(crate) mod report;
 pub(crate) mod scene;
 pub(crate) mod sequence;
 
-pub use export::{BVH_DEFAULT_FPS, OBJECT_RGBA, ROUND_SEGMENTS, SKIN_RGBA, SPHERE_RINGS, to_bvh, to_glb};
+pub use export::{
+    BVH_DEFAULT_FPS, OBJECT_RGBA, ROUND_SEGMENTS, SKIN_RGBA, SPHERE_RINGS, to_bvh, to_glb, to_glb_with_objects,
+};
 pub use files::{load_knowledge, load_postures, read, write_atomic};
 pub use render::{
     BACKGROUND_RGB, Camera, HAND_RGB, MAX_FRAMES, OBJECT_RGB, Panel, Picture, RenderError, RenderOptions, TABLE_RGB,
     View, is_hand_colour, is_object_colour, render,
 };
-pub use report::{ContactReport, DigitReport, FailureKind, HandReport, Outcome, Report};
+pub use report::{ContactReport, DigitReport, FailureKind, GRASP_PENETRATION_LIMIT_M, HandReport, Outcome, Report};
 pub use scene::{
-    DEMO_SCENE, DEMO_SCENE_NAME, HandSpec, Libraries, MAX_PATH_POINTS, ObjectSpec, Scene, SceneHand, SceneObject,
-    SceneSpec, TaskSpec, tick_count,
+    DEMO_SCENE, DEMO_SCENE_NAME, HandSpec, Libraries, MAX_HAND_TICKS, MAX_HANDS, MAX_OBJECTS, MAX_PATH_POINTS,
+    MAX_SCENE_KEYFRAMES, MAX_TICKS, ObjectSpec, Scene, SceneHand, SceneObject, SceneSpec, TaskSpec, tick_count,
 };
 pub use sequence::{Keyframe, RESAMPLE_MERGE_S, SEQUENCE_VERSION, Sample, Sequence, SequenceObject};

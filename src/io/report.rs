@@ -19,7 +19,15 @@ pub enum FailureKind {
     Blocked,
     NotClosed,
     NotHeld,
+    /// The digits touched, but some segment went more than
+    /// [`GRASP_PENETRATION_LIMIT_M`] into the object or below the table top
+    /// at some tick: no clean grasp.
+    Penetrated,
 }
+
+/// How far a segment may go into the object or below the table top at any
+/// tick of a `grasped` hand, metres.
+pub const GRASP_PENETRATION_LIMIT_M: f32 = 5e-4;
 
 /// How a hand ended: `grasped`, or the failure's kind; or, in a report taken
 /// before the scene's end, the phase it is in (`planning`, `reaching`,

@@ -328,6 +328,33 @@ impl SkeletonModel {
         self.joints.iter().flat_map(|j| j.dofs.iter())
     }
 
+    /// A bound on how far any segment at or after joint `root` (its
+    /// descendants: joints come after their parents) reaches from that
+    /// joint's origin, whatever the angles: along each segment's chain of
+    /// joints, the offsets, the segment's place on its joint and its
+    /// bounding radius, metres.
+    pub fn reach_from(&self, root: usize) -> f32 {
+        let mut chain = vec![0f32; self.joints.len()];
+        for j in root + 1..self.joints.len() {
+            if let Some(p) = self.joints[j].parent {
+                chain[j] = chain[p] + self.joints[j].offset.length();
+            }
+        }
+        self.segments
+            .iter()
+            .filter(|s| s.joint >= root)
+            .map(|s| chain[s.joint] + s.local.translation.length() + s.shape.bounding_radius())
+            .fold(0.0, f32::max)
+    }
+
+    /// A bound on how far any segment reaches from the skeleton's base (the
+    /// root joint's offset, then [`SkeletonModel::reach_from`] the root), metres.
+    pub fn reach_from_base(&self) -> f32 {
+        self.joints
+            .first()
+            .map_or(0.0, |r| r.offset.length() + self.reach_from(0))
+    }
+
     /// A state vector of zeros (arm straight forward, hand flat), clamped into limits.
     pub fn neutral_state(&self) -> Vec<f32> {
         self.dofs().map(|d| d.clamp(0.0)).collect()

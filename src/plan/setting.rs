@@ -4,7 +4,7 @@
 //! the object), why candidates are refused and why a search fails (`Tally`),
 //! and the ranking's cost of rotation.
 
-use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than};
+use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than, height_above_table};
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::{OpposablePair, opposable_pairs};
 use crate::knowledge::FacePreference;
@@ -79,7 +79,7 @@ impl Tally {
     /// Counts a candidate the reach check refused, and notes why.
     pub(crate) fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
         self.refused += 1;
-        self.path_refused += usize::from(why == Refusal::PathThroughObject);
+        self.path_refused += usize::from(matches!(why, Refusal::PathThroughObject | Refusal::PathThroughTable));
         self.notes.push(format!("{}: {why}", pair.id));
     }
 
@@ -127,19 +127,9 @@ pub(crate) struct GraspSetting<'a> {
 }
 
 /// A bound on how far any part of the hand reaches from the wrist, whatever
-/// its angles: along each segment's chain of joints, the offsets, the
-/// segment's place on its joint and its bounding radius, metres.
+/// its angles, metres.
 pub(crate) fn hand_radius(m: &SkeletonModel) -> f32 {
-    let mut chain = vec![0f32; m.joints.len()];
-    for j in m.wrist + 1..m.joints.len() {
-        if let Some(p) = m.joints[j].parent {
-            chain[j] = chain[p] + m.joints[j].offset.length();
-        }
-    }
-    m.segments
-        .iter()
-        .map(|s| chain[s.joint] + s.local.translation.length() + s.shape.bounding_radius())
-        .fold(0.0, f32::max)
+    m.reach_from(m.wrist)
 }
 
 /// Why a search skipped a candidate it found otherwise graspable.
@@ -151,44 +141,58 @@ pub(crate) enum Refusal {
     /// The reach path to it carries the hand through the object.
     #[error("the reach path takes the hand through the object")]
     PathThroughObject,
+    /// The reach path to it sweeps a segment through the table top.
+    #[error("the reach path takes the hand through the table")]
+    PathThroughTable,
 }
 
+/// How far below the table top planning lets a segment go on the reach path,
+/// metres: a touch, well inside the 0.5 mm a `grasped` hand may reach.
+pub(crate) const TABLE_PLAN_TOLERANCE_M: f32 = 2e-4;
+
 impl GraspSetting<'_> {
-    /// Whether the hand stays out of the object along the reach `path`,
-    /// short of its final straight approach (which ends at the object by
-    /// design): on every tick (`tick_s`) the wrist moves on and the digits
-    /// move from `start` (the start state) toward the planned shape as
-    /// Preshape moves them ([`PreshapeDof::due`] and [`preshape_step`]: 0.1
-    /// rad steps toward their share of the shape, due over the whole reach
-    /// or, for a `lateral` pinch, over the path before the approach, in
-    /// shape a tick early), and the hand must be out of the object as each
-    /// tick shows it. Preshape refuses steps that would take a digit in, and
-    /// so does this check (it keeps the last shape for the tick, where
-    /// Preshape refuses digit by digit): the path fails where the wrist's
+    /// Whether the hand stays out of the object and above the table along
+    /// the reach `path`: on every tick (`tick_s`) the wrist moves on and the
+    /// digits move from `start` (the start state) toward the planned shape
+    /// as Preshape moves them ([`PreshapeDof::due`] and [`preshape_step`]:
+    /// 0.1 rad steps toward their share of the shape, due over the whole
+    /// reach or, for a `lateral` pinch, over the path before the approach, in
+    /// shape a tick early), and the hand must be clear as each tick shows it.
+    ///
+    /// The object, short of the final straight approach (which ends at the
+    /// object by design): Preshape refuses steps that would take a digit in,
+    /// and so does this check (it keeps the last shape for the tick, where
+    /// Preshape refuses digit by digit); the path fails where the wrist's
     /// move takes the hand, in its last shape, into the object. Ticks where
     /// the whole hand is out of the object's bounding sphere cost one
     /// distance; segments out of it, one each.
-    pub(crate) fn reach_is_clear(
+    ///
+    /// The table, over the whole path, approach included: no segment more
+    /// than [`TABLE_PLAN_TOLERANCE_M`] below the top (an opening hand that
+    /// descends onto a low object would sweep its fingertips through it).
+    /// Ticks where the wrist is higher than the hand reaches cost nothing.
+    pub(crate) fn reach_clearance(
         &self,
         path: &Trajectory,
         tick_s: f32,
         lateral: bool,
         start: &[f32],
         preshape: &[PreshapeDof],
-    ) -> bool {
+    ) -> Result<(), Refusal> {
         let m = self.model;
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let mut q = start.to_vec();
         let mut stepped = start.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
         let object_radius = self.shape.bounding_radius();
-        let clear_above = hand_radius(m) + object_radius;
+        let reach = hand_radius(m);
+        let clear_above = reach + object_radius;
         let radii: Vec<f32> = m.segments.iter().map(|s| s.shape.bounding_radius()).collect();
         let ticks = (path.duration / tick_s).ceil() as usize;
-        let mut outside = |wrist: &Pose, q: &[f32]| {
-            m.hand_poses_from_wrist(wrist, q, &mut poses);
+        let mut outside = |wrist: &Pose, q: &[f32], poses: &mut Vec<Pose>| {
+            m.hand_poses_from_wrist(wrist, q, poses);
             axes.iter_mut().zip(&radii).enumerate().all(|(s, (axis, radius))| {
-                let pose = m.segment_pose(s, &poses);
+                let pose = m.segment_pose(s, poses);
                 pose.translation.distance(self.pose.translation) > radius + object_radius
                     || farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
             })
@@ -205,23 +209,33 @@ impl GraspSetting<'_> {
                 };
             }
             let wrist = path.pose_at(t);
-            if path.s_at(t) >= path.approach_s {
-                break;
-            }
-            if wrist.translation.distance(self.pose.translation) > clear_above {
-                q.copy_from_slice(&stepped);
-                continue;
-            }
+            let near_object =
+                path.s_at(t) < path.approach_s && wrist.translation.distance(self.pose.translation) <= clear_above;
+            let near_table = wrist.translation.y <= reach;
+            let mut clear = |q: &[f32]| {
+                if near_object && !outside(&wrist, q, &mut poses) {
+                    return Err(Refusal::PathThroughObject);
+                }
+                if near_table {
+                    m.hand_poses_from_wrist(&wrist, q, &mut poses);
+                    let h = |s: usize| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses));
+                    if (0..m.segments.len()).any(|s| h(s) < -TABLE_PLAN_TOLERANCE_M) {
+                        return Err(Refusal::PathThroughTable);
+                    }
+                }
+                Ok(())
+            };
             // What the tick shows is the hand after Preshape's step: a step
-            // that keeps it out is taken; one that would enter is refused,
-            // and then the wrist's move alone must keep the hand out.
-            if stepped != q && outside(&wrist, &stepped) {
+            // that keeps it clear is taken; one that would enter the object
+            // or the table is refused, and then the wrist's move alone must
+            // keep the hand clear.
+            if stepped == q || clear(&stepped).is_err() {
+                clear(&q)?;
+            } else {
                 q.copy_from_slice(&stepped);
-            } else if !outside(&wrist, &q) {
-                return false;
             }
         }
-        true
+        Ok(())
     }
 
     /// Shoulder to wrist with the elbow straight, metres.
@@ -304,10 +318,8 @@ impl ReachCheck<'_> {
             return Ok(());
         }
         match Trajectory::reach(&self.spec(target, approach_dir, approach_distance)) {
-            Ok(path) if !s.reach_is_clear(&path, self.timing.tick_s, self.lateral, self.start_state, preshape) => {
-                Err(Refusal::PathThroughObject)
-            }
-            _ => Ok(()),
+            Ok(path) => s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape),
+            Err(_) => Ok(()),
         }
     }
 }
@@ -364,7 +376,9 @@ mod tests {
     fn a_reach_path_through_the_object_is_refused() {
         use crate::motion::trajectory::{ReachSpec, Trajectory};
         let model = typical_adult(Side::Right);
-        let start = crate::model::hand::start_pose(&model, (0.25, 0.25), 0.0);
+        // Raised off the table, so a hand curled from the start clears it.
+        let mut start = crate::model::hand::start_pose(&model, (0.25, 0.25), 0.0);
+        start.translation.y += 0.05;
         let end = Pose::new(Vec3::new(0.45, 0.12, 0.0), Quat::from_rotation_z(-0.5));
         let spec = ReachSpec {
             start,
@@ -391,13 +405,17 @@ mod tests {
         let dt = 1.0 / 60.0;
         let mid = path.pose_at(0.6).translation;
         assert!(
-            !setting(mid).reach_is_clear(&path, dt, false, &q, &[]),
+            setting(mid).reach_clearance(&path, dt, false, &q, &[]) == Err(Refusal::PathThroughObject),
             "through the hand at mid-reach"
         );
-        assert!(setting(mid + Vec3::new(0.0, 0.0, 0.4)).reach_is_clear(&path, dt, false, &q, &[]));
+        assert!(
+            setting(mid + Vec3::new(0.0, 0.0, 0.4))
+                .reach_clearance(&path, dt, false, &q, &[])
+                .is_ok()
+        );
         let on_approach = path.pose_at(1.2 - dt).translation;
         assert!(path.s_at(1.2 - dt) > path.approach_s);
-        assert!(setting(on_approach).reach_is_clear(&path, dt, false, &q, &[]));
+        assert!(setting(on_approach).reach_clearance(&path, dt, false, &q, &[]).is_ok());
         // The digits follow Preshape's schedule: a cube where the curled index
         // tip passes at mid-reach blocks a hand that is curled from the start,
         // not one that curls over the reach (half way at mid-reach).
@@ -422,13 +440,38 @@ mod tests {
             ..setting(Vec3::ZERO)
         };
         assert!(
-            !at_tip.reach_is_clear(&path, dt, false, &curled, &[]),
+            at_tip.reach_clearance(&path, dt, false, &curled, &[]) == Err(Refusal::PathThroughObject),
             "curled all the way"
         );
         assert!(
-            at_tip.reach_is_clear(&path, dt, false, &q, &curling),
+            at_tip.reach_clearance(&path, dt, false, &q, &curling).is_ok(),
             "curling over the reach"
         );
+        // The table, approach included: the same reach ending 4 cm lower
+        // sweeps the open hand's fingertips through the table top.
+        let low = Trajectory::reach(&ReachSpec {
+            end: Pose::new(end.translation - Vec3::new(0.0, 0.04, 0.0), end.rotation),
+            ..spec
+        })
+        .unwrap();
+        let far = setting(mid + Vec3::new(0.0, 0.0, 0.4));
+        assert_eq!(
+            far.reach_clearance(&low, dt, false, &q, &[]),
+            Err(Refusal::PathThroughTable)
+        );
+        let mut lowest = |path: &Trajectory| {
+            (0..=(path.duration / dt) as usize)
+                .map(|k| {
+                    model.hand_poses_from_wrist(&path.pose_at(k as f32 * dt), &q, &mut poses);
+                    (0..model.segments.len())
+                        .map(|s| height_above_table(&model.segments[s].shape, &model.segment_pose(s, &poses)))
+                        .fold(f32::INFINITY, f32::min)
+                })
+                .fold(f32::INFINITY, f32::min)
+        };
+        assert!(lowest(&low) < -TABLE_PLAN_TOLERANCE_M, "the low reach enters the table");
+        let planned = lowest(&path);
+        assert!(planned >= 0.0, "the reach as planned clears it: {planned}");
     }
 
     /// `hand_radius` bounds the whole hand's reach from the wrist in any

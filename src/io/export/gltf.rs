@@ -2,7 +2,7 @@
 
 use super::mesh::{UnitMesh, cube, cylinder, mesh_for, sphere};
 use crate::geometry::pose::Pose;
-use crate::io::sequence::Sequence;
+use crate::io::sequence::{Sequence, SequenceObject};
 use glam::{Quat, Vec3};
 use gltf_json as json;
 use json::validation::{Checked, USize64};
@@ -161,6 +161,12 @@ impl Builder {
 /// 2.0 binary: every hand, every object the sequences name (once), one
 /// animation.
 pub fn to_glb(sequences: &[&Sequence]) -> Vec<u8> {
+    to_glb_with_objects(sequences, &[])
+}
+
+/// As [`to_glb`], adding the `objects` no sequence names (a scene's objects
+/// out of every hand's reach), after the sequences' own.
+pub fn to_glb_with_objects<'s>(sequences: &[&'s Sequence], objects: &'s [SequenceObject]) -> Vec<u8> {
     let mut w = GlbWriter::new();
     // Node names are the skeleton's; with several hands, prefixed by the
     // hand's name so every name stays unique.
@@ -175,8 +181,9 @@ pub fn to_glb(sequences: &[&Sequence]) -> Vec<u8> {
         };
         let (root, joint_nodes) = w.hand(seq, &name);
         w.animate(seq, root, &joint_nodes);
-        w.objects(seq);
+        w.objects(&seq.objects);
     }
+    w.objects(objects);
     w.finish()
 }
 
@@ -193,7 +200,7 @@ struct GlbWriter<'s> {
     scene_nodes: Vec<json::Index<json::Node>>,
     channels: Vec<json::animation::Channel>,
     samplers: Vec<json::animation::Sampler>,
-    objects_done: Vec<&'s str>,
+    objects_done: std::collections::HashSet<&'s str>,
 }
 
 /// Names of the unit meshes and of the materials, as the file names them.
@@ -225,7 +232,7 @@ impl<'s> GlbWriter<'s> {
             scene_nodes: Vec::new(),
             channels: Vec::new(),
             samplers: Vec::new(),
-            objects_done: Vec::new(),
+            objects_done: std::collections::HashSet::new(),
         }
     }
 
@@ -359,13 +366,12 @@ impl<'s> GlbWriter<'s> {
         });
     }
 
-    /// A node for each of the sequence's objects not written yet.
-    fn objects(&mut self, seq: &'s Sequence) {
-        for o in &seq.objects {
-            if self.objects_done.contains(&o.name.as_str()) {
+    /// A node for each of the objects not written yet.
+    fn objects(&mut self, objects: &'s [SequenceObject]) {
+        for o in objects {
+            if !self.objects_done.insert(&o.name) {
                 continue;
             }
-            self.objects_done.push(&o.name);
             let (shape, scale) = mesh_for(&o.shape);
             let mesh = self.mesh(1, shape);
             let node = self.b.node(&o.name, &o.pose, Some(scale), Some(mesh));

@@ -15,5 +15,5 @@ mod gltf;
 mod mesh;
 
 pub use bvh::{BVH_DEFAULT_FPS, to_bvh};
-pub use gltf::{OBJECT_RGBA, SKIN_RGBA, to_glb};
+pub use gltf::{OBJECT_RGBA, SKIN_RGBA, to_glb, to_glb_with_objects};
 pub use mesh::{ROUND_SEGMENTS, SPHERE_RINGS};

@@ -50,6 +50,20 @@ pub enum TaskSpec {
 /// Most control points an edited reach path may have.
 pub const MAX_PATH_POINTS: usize = 32;
 
+/// Most ticks one scene (or one batch hand) steps, tick 0 included: 4.6 hours
+/// at 60 Hz, 1,000 s at 1 kHz.
+pub const MAX_TICKS: u64 = 1_000_000;
+/// Most hands in one scene (a `grasp batch` runs more, shard by shard).
+pub const MAX_HANDS: usize = 10_000;
+/// Most objects in one scene.
+pub const MAX_OBJECTS: usize = 100_000;
+/// Most hand-ticks one scene steps (hands x ticks): about a quarter of an
+/// hour on one core at the measured speed.
+pub const MAX_HAND_TICKS: u64 = 100_000_000;
+/// Most keyframes the sequences of one scene hold together (hands x keyframes
+/// per hand): about 1.2 GB of sequence files at ~600 bytes a keyframe.
+pub const MAX_SCENE_KEYFRAMES: u64 = 2_000_000;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandSpec {
@@ -194,9 +208,15 @@ impl Libraries<'_> {
     }
 }
 
-/// Ticks a run of `duration_s` at `tick_hz` steps, tick 0 included.
+/// Ticks a run of `duration_s` at `tick_hz` steps, tick 0 included; a timing
+/// over [`MAX_TICKS`] (which scene and batch validation refuse) saturates.
 pub fn tick_count(duration_s: f32, tick_hz: f32) -> u64 {
-    (duration_s * tick_hz).round() as u64 + 1
+    let ticks = (duration_s * tick_hz).round();
+    if ticks.is_finite() && ticks >= 0.0 {
+        (ticks as u64).saturating_add(1)
+    } else {
+        u64::MAX
+    }
 }
 
 impl Scene {

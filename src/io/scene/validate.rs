@@ -2,7 +2,10 @@
 //! the runtime [`Scene`]: each broken rule is an error naming the field's
 //! path (`hands[0].hand_length_m`) and the rule.
 
-use super::{HandSpec, MAX_PATH_POINTS, ObjectSpec, Scene, SceneHand, SceneObject, SceneSpec, TaskSpec};
+use super::{
+    HandSpec, MAX_HAND_TICKS, MAX_HANDS, MAX_OBJECTS, MAX_PATH_POINTS, MAX_SCENE_KEYFRAMES, MAX_TICKS, ObjectSpec,
+    Scene, SceneHand, SceneObject, SceneSpec, TaskSpec, tick_count,
+};
 use crate::error::GraspError;
 use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::Pose;
@@ -10,6 +13,7 @@ use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::hand::{ArmDimensions, HandDimensions};
 use glam::{EulerRot, Quat, Vec3};
+use std::collections::{HashMap, HashSet};
 
 /// How far an object may reach below the table top (rounding), metres.
 const SINK_TOLERANCE_M: f32 = 1e-4;
@@ -55,6 +59,16 @@ impl Check<'_> {
                 format!("must lie strictly between 0 and 1, got {}", spec.reach_fraction),
             ));
         }
+        let ticks = tick_count(spec.duration_s, spec.tick_rate_hz);
+        if ticks > MAX_TICKS {
+            return Err(self.broken(
+                "duration_s",
+                format!(
+                    "duration_s x tick_rate_hz must be at most {MAX_TICKS} ticks, got {} s x {} Hz",
+                    spec.duration_s, spec.tick_rate_hz
+                ),
+            ));
+        }
         let ratio = spec.tick_rate_hz / spec.keyframe_rate_hz;
         if ratio < 1.0 - RATE_RATIO_TOLERANCE || (ratio - ratio.round()).abs() > RATE_RATIO_TOLERANCE {
             return Err(self.broken(
@@ -68,10 +82,57 @@ impl Check<'_> {
         Ok(ratio.round() as u32)
     }
 
-    /// Object `i`, named unlike the objects before it.
-    fn object(&self, i: usize, o: &ObjectSpec, before: &[ObjectSpec]) -> Result<SceneObject, GraspError> {
+    /// The scene's size: at least one hand, and the hands, objects,
+    /// hand-ticks and keyframes within their limits.
+    fn size(&self, spec: &SceneSpec, ticks_per_keyframe: u32) -> Result<(), GraspError> {
+        if spec.hands.is_empty() {
+            return Err(self.broken("hands", "must list at least one hand"));
+        }
+        if spec.hands.len() > MAX_HANDS {
+            return Err(self.broken(
+                "hands",
+                format!(
+                    "at most {MAX_HANDS} hands in one scene (`grasp batch` runs more), got {}",
+                    spec.hands.len()
+                ),
+            ));
+        }
+        if spec.objects.len() > MAX_OBJECTS {
+            return Err(self.broken(
+                "objects",
+                format!("at most {MAX_OBJECTS} objects in one scene, got {}", spec.objects.len()),
+            ));
+        }
+        let hands = spec.hands.len() as u64;
+        let ticks = tick_count(spec.duration_s, spec.tick_rate_hz);
+        if hands * ticks > MAX_HAND_TICKS {
+            return Err(self.broken(
+                "hands",
+                format!("{hands} hands x {ticks} ticks exceed the {MAX_HAND_TICKS} hand-ticks of one scene"),
+            ));
+        }
+        let keyframes = (ticks - 1) / u64::from(ticks_per_keyframe) + 1;
+        if hands * keyframes > MAX_SCENE_KEYFRAMES {
+            return Err(self.broken(
+                "keyframe_rate_hz",
+                format!(
+                    "{hands} hands x {keyframes} keyframes exceed the {MAX_SCENE_KEYFRAMES} keyframes of one scene"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Object `i`, named unlike the objects before it (whose names and
+    /// indices `names` holds; this one's is added).
+    fn object<'s>(
+        &self,
+        i: usize,
+        o: &'s ObjectSpec,
+        names: &mut HashMap<&'s str, usize>,
+    ) -> Result<SceneObject, GraspError> {
         let f = |name: &str| format!("objects[{i}].{name}");
-        if before.iter().any(|p| p.name == o.name) {
+        if names.insert(&o.name, i).is_some() {
             return Err(self.broken(f("name"), format!("duplicate object name {:?}", o.name)));
         }
         for (name, v) in o.shape.dimensions() {
@@ -107,16 +168,16 @@ impl Check<'_> {
 
     /// Hand `i`, named unlike the hands before it, its object among `objects`
     /// and its task in `knowledge`.
-    fn hand(
+    fn hand<'s>(
         &self,
         i: usize,
-        h: &HandSpec,
-        before: &[HandSpec],
-        objects: &[SceneObject],
+        h: &'s HandSpec,
+        hand_names: &mut HashSet<&'s str>,
+        objects: &HashMap<&str, usize>,
         knowledge: &KnowledgeBase,
     ) -> Result<SceneHand, GraspError> {
         let f = |name: &str| format!("hands[{i}].{name}");
-        self.hand_name(&f("name"), h, before)?;
+        self.hand_name(&f("name"), h, hand_names)?;
         let (hand, arm) = self.body(&f, h)?;
         let (sx, sy, sz) = h.shoulder_m;
         self.finite(&f("shoulder_m"), &[sx, sy, sz])?;
@@ -130,9 +191,8 @@ impl Check<'_> {
         self.finite(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
         self.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
         self.path(&f, h, &arm)?;
-        let object = objects
-            .iter()
-            .position(|o| o.name == h.object)
+        let object = *objects
+            .get(h.object.as_str())
             .ok_or_else(|| self.broken(f("object"), format!("names no object in `objects`: {:?}", h.object)))?;
         let (task, goal) = self.task(&f("task"), &h.task, knowledge)?;
         Ok(SceneHand {
@@ -150,9 +210,10 @@ impl Check<'_> {
         })
     }
 
-    /// A hand's name names its files: unique, ASCII letters, digits, `_`, `-`.
-    fn hand_name(&self, field: &str, h: &HandSpec, before: &[HandSpec]) -> Result<(), GraspError> {
-        if before.iter().any(|p| p.name == h.name) {
+    /// A hand's name names its files: unique (unlike `before`, to which it is
+    /// added), ASCII letters, digits, `_`, `-`.
+    fn hand_name<'s>(&self, field: &str, h: &'s HandSpec, before: &mut HashSet<&'s str>) -> Result<(), GraspError> {
+        if !before.insert(&h.name) {
             return Err(self.broken(field, format!("duplicate hand name {:?}", h.name)));
         }
         let file_safe = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
@@ -261,14 +322,14 @@ impl Scene {
     ) -> Result<Scene, GraspError> {
         let c = Check { origin };
         let ticks_per_keyframe = c.timing(spec)?;
-        if spec.hands.is_empty() {
-            return Err(c.broken("hands", "must list at least one hand"));
-        }
+        c.size(spec, ticks_per_keyframe)?;
+        let mut object_names = HashMap::with_capacity(spec.objects.len());
         let objects = (spec.objects.iter().enumerate())
-            .map(|(i, o)| c.object(i, o, &spec.objects[..i]))
+            .map(|(i, o)| c.object(i, o, &mut object_names))
             .collect::<Result<Vec<_>, _>>()?;
+        let mut hand_names = HashSet::with_capacity(spec.hands.len());
         let hands = (spec.hands.iter().enumerate())
-            .map(|(i, h)| c.hand(i, h, &spec.hands[..i], &objects, &knowledge))
+            .map(|(i, h)| c.hand(i, h, &mut hand_names, &object_names, &knowledge))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Scene {
             name: spec.name.clone(),
