@@ -3,7 +3,7 @@
 
 use crate::error::{GraspError, parse_ron};
 use crate::geometry::shapes::ShapeDraw;
-use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec};
+use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec, tick_count};
 use crate::knowledge::KnowledgeBase;
 use crate::knowledge::postures::PostureLibrary;
 use crate::model::skeleton::Side;
@@ -11,6 +11,17 @@ use serde::{Deserialize, Serialize};
 
 /// Batch spec format version this build reads.
 pub const BATCH_VERSION: u32 = 1;
+
+/// Most hands one batch spec may hold (`count`): about 10,000 core-seconds
+/// of work at the measured speed, and some 30 GB of `hands.jsonl`.
+pub const MAX_BATCH_HANDS: u32 = 10_000_000;
+/// Most ticks one batch hand steps, tick 0 included (`timing.duration_s` x
+/// `timing.tick_rate_hz` + 1): 4.6 hours at 60 Hz.
+pub const MAX_TICKS: u64 = 1_000_000;
+/// Most keyframes one batch hand records (`timing.duration_s` x
+/// `timing.keyframe_rate_hz` + 1): a sub-world of 100 hands then holds at
+/// most 2,000,000 keyframes, about 320 MB.
+pub const MAX_KEYFRAMES: u64 = 20_000;
 
 /// A number drawn per hand: fixed, uniform in a range, or one of a list.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,6 +112,15 @@ pub struct ObjectPopulation {
     pub tasks: Vec<String>,
 }
 
+/// A scene's timing fields, which a batch's `timing` holds.
+pub(super) const TIMING_FIELDS: [&str; 5] = [
+    "duration_s",
+    "reach_fraction",
+    "tick_rate_hz",
+    "keyframe_rate_hz",
+    "apex_height_m",
+];
+
 fn zero() -> Sampled {
     Sampled::Fixed(0.0)
 }
@@ -109,6 +129,10 @@ fn zero() -> Sampled {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BatchSpec {
+    /// Where the spec was read from, for messages (not part of the spec:
+    /// neither read from the file nor in its digest).
+    #[serde(skip)]
+    pub origin: String,
     pub version: u32,
     pub name: String,
     pub seed: u64,
@@ -171,18 +195,48 @@ impl Shard {
     pub fn ids(self, total: u32) -> impl Iterator<Item = u32> {
         (self.index..total).step_by(self.count as usize)
     }
+
+    /// How many of the ids 0..total this shard takes.
+    pub fn len(self, total: u32) -> u64 {
+        if self.index >= total {
+            0
+        } else {
+            u64::from(total - self.index - 1) / u64::from(self.count) + 1
+        }
+    }
+
+    /// Whether this shard takes no id of 0..total.
+    pub fn is_empty(self, total: u32) -> bool {
+        self.len(total) == 0
+    }
+
+    /// The shard's `k`th id (`k` < `len`).
+    pub fn id(self, k: u64) -> u32 {
+        (u64::from(self.index) + k * u64::from(self.count)) as u32
+    }
+
+    /// Whether this shard takes hand `id`.
+    pub fn takes(self, id: u32) -> bool {
+        id % self.count == self.index
+    }
 }
 
 impl BatchSpec {
-    /// Parses and checks a batch spec; a syntax error gives file:line:column.
+    /// Parses and checks a batch spec; a syntax error gives file:line:column,
+    /// a broken rule or limit the field's path. Values drawn per hand are
+    /// checked by [`crate::batch::validate`], before a run's first tick.
     pub fn from_ron(text: &str, origin: &str) -> Result<BatchSpec, GraspError> {
-        let spec: BatchSpec = parse_ron(text, origin)?;
+        let mut spec: BatchSpec = parse_ron(text, origin)?;
+        spec.origin = origin.to_string();
         let bad = |field: &str, rule: &str| Err(GraspError::invalid(origin, field, rule));
         if spec.version != BATCH_VERSION {
             return bad("version", &format!("must be {BATCH_VERSION}, got {}", spec.version));
         }
-        if spec.count == 0 {
-            return bad("count", "must be at least 1");
+        if spec.count == 0 || spec.count > MAX_BATCH_HANDS {
+            return bad(
+                "count",
+                &format!("must be 1 to {MAX_BATCH_HANDS} hands per spec, got {}", spec.count),
+            );
         }
         if spec.hands.sides.is_empty() {
             return bad("hands.sides", "must list Right, Left or both");
@@ -196,11 +250,23 @@ impl BatchSpec {
         ] {
             s.check(f, origin)?;
         }
-        if spec.objects.is_empty() {
-            return bad("objects", "must list one or more object populations");
+        spec.check_objects()?;
+        spec.check_timing()?;
+        Ok(spec)
+    }
+
+    /// The object populations: their drawn numbers and their tasks.
+    fn check_objects(&self) -> Result<(), GraspError> {
+        let origin = self.origin.as_str();
+        if self.objects.is_empty() {
+            return Err(GraspError::invalid(
+                origin,
+                "objects",
+                "must list one or more object populations",
+            ));
         }
         let kb = KnowledgeBase::default_base();
-        for (k, o) in spec.objects.iter().enumerate() {
+        for (k, o) in self.objects.iter().enumerate() {
             let f = |name: &str| format!("objects[{k}].{name}");
             for (name, dimension) in o.shape.fields() {
                 dimension.check(&f(&format!("shape.{name}")), origin)?;
@@ -209,7 +275,7 @@ impl BatchSpec {
             o.z_m.check(&f("z_m"), origin)?;
             o.yaw_deg.check(&f("yaw_deg"), origin)?;
             if o.tasks.is_empty() {
-                return bad(&f("tasks"), "must name one or more task goals");
+                return Err(GraspError::invalid(origin, f("tasks"), "must name one or more task goals"));
             }
             for (t, goal) in o.tasks.iter().enumerate() {
                 if kb.task(goal).is_none() {
@@ -222,11 +288,66 @@ impl BatchSpec {
                 }
             }
         }
-        Ok(spec)
+        Ok(())
+    }
+
+    /// The timing, by the rules of a scene's (`timing.keyframe_rate_hz`
+    /// must divide the tick rate, ...), and within [`MAX_TICKS`] and
+    /// [`MAX_KEYFRAMES`] per hand.
+    fn check_timing(&self) -> Result<(), GraspError> {
+        // A scene checks its timing before its hands and objects: an error
+        // about them means the timing passed (they are checked per hand later).
+        let (hand, object) = self.draw(0);
+        if let Err(GraspError::Invalid { field, rule, .. }) = self.validate_scene(&self.scene_spec(vec![hand], vec![object]))
+            && TIMING_FIELDS.contains(&field.as_str())
+        {
+            return Err(GraspError::invalid(&self.origin, format!("timing.{field}"), rule));
+        }
+        let t = &self.timing;
+        let within = |rate: f32, most: u64| f64::from(t.duration_s) * f64::from(rate) < 2.0 * most as f64;
+        let ticks = if within(t.tick_rate_hz, MAX_TICKS) {
+            tick_count(t.duration_s, t.tick_rate_hz)
+        } else {
+            u64::MAX
+        };
+        if ticks > MAX_TICKS {
+            return Err(GraspError::invalid(
+                &self.origin,
+                "timing.duration_s",
+                format!(
+                    "duration_s x tick_rate_hz must be at most {MAX_TICKS} ticks per hand, got {} s x {} Hz",
+                    t.duration_s, t.tick_rate_hz
+                ),
+            ));
+        }
+        let per_keyframe = (t.tick_rate_hz / t.keyframe_rate_hz).round().max(1.0) as u64;
+        let keyframes = (ticks - 1) / per_keyframe + 1;
+        if keyframes > MAX_KEYFRAMES {
+            return Err(GraspError::invalid(
+                &self.origin,
+                "timing.keyframe_rate_hz",
+                format!(
+                    "duration_s x keyframe_rate_hz must be at most {MAX_KEYFRAMES} keyframes per hand, got {} s x {} Hz ({keyframes} keyframes)",
+                    t.duration_s, t.keyframe_rate_hz
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Ticks each hand steps, tick 0 included.
+    pub fn ticks_per_hand(&self) -> u64 {
+        tick_count(self.timing.duration_s, self.timing.tick_rate_hz)
     }
 
     /// The hand and object of hand `id`, drawn from (seed, id) alone.
     pub fn draw(&self, id: u32) -> (HandSpec, ObjectSpec) {
+        let (hand, object, _) = self.draw_with_population(id);
+        (hand, object)
+    }
+
+    /// As [`BatchSpec::draw`], with the index of the object population drawn from.
+    pub(super) fn draw_with_population(&self, id: u32) -> (HandSpec, ObjectSpec, usize) {
         let mut rng = SplitMix64::for_hand(self.seed, id);
         let h = &self.hands;
         let side = h.sides[rng.below(h.sides.len())];
@@ -235,7 +356,8 @@ impl BatchSpec {
         // A breadth below the length, as hands have.
         let breadth = h.hand_breadth_m.draw(&mut rng).min(0.95 * length);
         let (upper, fore) = (h.upper_arm_m.draw(&mut rng), h.forearm_m.draw(&mut rng));
-        let o = &self.objects[rng.below(self.objects.len())];
+        let population = rng.below(self.objects.len());
+        let o = &self.objects[population];
         let shape = o.shape.draw(|d| d.draw(&mut rng));
         let half_height = shape.standing_half_height_m();
         let (x, z, yaw) = (o.x_m.draw(&mut rng), o.z_m.draw(&mut rng), o.yaw_deg.draw(&mut rng));
@@ -264,20 +386,39 @@ impl BatchSpec {
             object: object.name.clone(),
             task: TaskSpec::Goal(task),
         };
-        (hand, object)
+        (hand, object, population)
     }
 
-    /// One scene with the given hands, each with its own object.
+    /// One scene with the given hands, each with its own object; a broken
+    /// rule names the spec's field and the hand that drew the value.
     pub fn scene(&self, ids: &[u32]) -> Result<Scene, GraspError> {
-        let drawn: Vec<(HandSpec, ObjectSpec)> = ids.iter().map(|&id| self.draw(id)).collect();
-        self.scene_of(&drawn)
+        Ok(self.draw_scene(ids)?.2)
     }
 
-    /// One scene of hands already drawn.
-    pub(super) fn scene_of(&self, drawn: &[(HandSpec, ObjectSpec)]) -> Result<Scene, GraspError> {
-        let (hands, objects): (Vec<HandSpec>, Vec<ObjectSpec>) = drawn.iter().cloned().unzip();
+    /// The hands `ids` drawn, their objects (hand k's is object k) and one
+    /// scene of them all; a broken rule names the spec's field and the hand
+    /// that drew the value, e.g. `objects[1].shape.x_m (hand 35)`.
+    pub(super) fn draw_scene(&self, ids: &[u32]) -> Result<(Vec<HandSpec>, Vec<ObjectSpec>, Scene), GraspError> {
+        let mut populations = Vec::with_capacity(ids.len());
+        let (hands, objects) = ids
+            .iter()
+            .map(|&id| {
+                let (hand, object, population) = self.draw_with_population(id);
+                populations.push(population);
+                (hand, object)
+            })
+            .unzip();
+        let spec = self.scene_spec(hands, objects);
+        match self.validate_scene(&spec) {
+            Ok(scene) => Ok((spec.hands, spec.objects, scene)),
+            Err(e) => Err(self.spec_error(e, ids, &spec.objects, &populations)),
+        }
+    }
+
+    /// A scene of these hands and objects with the batch's timing.
+    fn scene_spec(&self, hands: Vec<HandSpec>, objects: Vec<ObjectSpec>) -> SceneSpec {
         let t = &self.timing;
-        let spec = SceneSpec {
+        SceneSpec {
             name: self.name.clone(),
             duration_s: t.duration_s,
             reach_fraction: t.reach_fraction,
@@ -289,12 +430,62 @@ impl BatchSpec {
             postures: None,
             objects,
             hands,
-        };
+        }
+    }
+
+    fn validate_scene(&self, spec: &SceneSpec) -> Result<Scene, GraspError> {
         Scene::validate(
-            &spec,
-            &format!("batch {}", self.name),
+            spec,
+            &self.origin,
             KnowledgeBase::default_base(),
             PostureLibrary::default_library(),
         )
+    }
+
+    /// A scene's error about hand or object k of `ids` (hand k drew from
+    /// object population `populations[k]`), or about its timing, as the
+    /// spec's: the path of the spec's field and the hand that drew the value.
+    fn spec_error(&self, e: GraspError, ids: &[u32], objects: &[ObjectSpec], populations: &[usize]) -> GraspError {
+        let GraspError::Invalid { field, rule, .. } = e else {
+            return e;
+        };
+        let indexed = |prefix: &str| {
+            let (k, rest) = field.strip_prefix(prefix)?.split_once("].")?;
+            let k: usize = k.parse().ok().filter(|&k| k < ids.len())?;
+            Some((k, rest))
+        };
+        let path = if let Some((k, rest)) = indexed("hands[") {
+            format!("hands.{rest} (hand {})", ids[k])
+        } else if let Some((k, rest)) = indexed("objects[") {
+            let p = populations[k];
+            let name = self.object_field(p, &objects[k], rest);
+            format!("objects[{p}].{name} (hand {})", ids[k])
+        } else if TIMING_FIELDS.contains(&field.as_str()) {
+            format!("timing.{field}")
+        } else {
+            let (first, last) = (ids.first().copied().unwrap_or(0), ids.last().copied().unwrap_or(0));
+            format!("{field} (hands {first} to {last})")
+        };
+        GraspError::invalid(&self.origin, path, rule)
+    }
+
+    /// The name in object population `p` of a drawn object's field `field`
+    /// (a scene's `shape.size_m.x` is the population's `shape.x_m`, its
+    /// `rotation_deg` the `yaw_deg`, its `position_m` the `x_m` or `z_m`).
+    fn object_field(&self, p: usize, o: &ObjectSpec, field: &str) -> String {
+        // The drawn shape's dimensions come in the order of the draw's fields.
+        let drawn = o.shape.dimensions();
+        let fields = self.objects[p].shape.fields();
+        if let Some(k) = drawn.iter().position(|(name, _)| field == format!("shape.{name}"))
+            && let Some((name, _)) = fields.get(k)
+        {
+            return format!("shape.{name}");
+        }
+        match field {
+            "rotation_deg" => "yaw_deg".into(),
+            "position_m" if !o.position_m.0.is_finite() => "x_m".into(),
+            "position_m" if !o.position_m.2.is_finite() => "z_m".into(),
+            other => other.into(),
+        }
     }
 }

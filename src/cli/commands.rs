@@ -2,7 +2,7 @@
 //! process's exit code; bad input is a [`GraspError`] (exit code 2).
 
 use super::args::LibraryArgs;
-use crate::batch::{BatchSpec, BatchSummary};
+use crate::batch::BatchSpec;
 use crate::ecs::simulation::Simulation;
 use crate::error::GraspError;
 use crate::io::files::{read, write_atomic};
@@ -125,7 +125,8 @@ pub(super) fn render(
 }
 
 /// `grasp batch`: the spec's hands (the shard's, on `threads` threads)
-/// written to `out`, unless `out` already holds this batch and shard.
+/// written to `out`, unless `out` already holds this batch and shard (by its
+/// summary's digest, and a `hands.jsonl` that matches the summary).
 pub(super) fn batch(
     spec: &Path,
     out: &Path,
@@ -133,33 +134,29 @@ pub(super) fn batch(
     shards: Option<u32>,
     threads: Option<usize>,
 ) -> Result<i32, GraspError> {
+    use crate::batch::Finished;
     let origin = spec.display().to_string();
     let batch = BatchSpec::from_ron(&read(spec)?, &origin)?;
     let shard = shard_from(shard, shards, |k| std::env::var(k).ok())?;
-    let summary_path = out.join("summary.json");
-    if let Ok(done) = std::fs::read_to_string(&summary_path)
-        && let Ok(s) = serde_json::from_str::<BatchSummary>(&done)
-        && s.name == batch.name
-        && s.seed == batch.seed
-        && s.shard == shard
-        && out.join("hands.jsonl").exists()
-    {
-        println!("{}: shard {}/{} already done", out.display(), shard.index, shard.count);
-        return Ok(0);
+    match crate::batch::finished(out, &batch, shard) {
+        Finished::Done(_) => {
+            println!("{}: shard {}/{} already done", out.display(), shard.index, shard.count);
+            return Ok(0);
+        }
+        Finished::Stale(why) => eprintln!(
+            "{}: {why}: running shard {}/{} again",
+            out.display(),
+            shard.index,
+            shard.count
+        ),
+        Finished::Absent => {}
     }
     let threads = threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
-    let (hands, summary) = with_progress(crate::batch::hand_ticks(&batch, shard), |done| {
-        crate::batch::run_counting(&batch, shard, threads, done)
+    let summary = with_progress(crate::batch::hand_ticks(&batch, shard), |done| {
+        crate::batch::run_to_dir(&batch, shard, threads, done, out)
     })?;
-    write_atomic(&out.join("hands.jsonl"), crate::batch::to_jsonl(&hands).as_bytes())?;
-    write_atomic(
-        &summary_path,
-        serde_json::to_string_pretty(&summary)
-            .expect("summary serialises")
-            .as_bytes(),
-    )?;
     println!(
         "{}: {} hands, {:?}, {:.0} hand-ticks/s",
         out.display(),
