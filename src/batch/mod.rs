@@ -74,7 +74,13 @@ pub fn run_counting(
 /// temporary) and `summary.json`, each renamed into place at the end,
 /// `hands.jsonl` first. On any error nothing new is left in `dir` (and a
 /// spec error is found before `dir` is touched).
-pub fn run_to_dir(spec: &BatchSpec, shard: Shard, threads: usize, done: &AtomicU64, dir: &Path) -> Result<BatchSummary, GraspError> {
+pub fn run_to_dir(
+    spec: &BatchSpec,
+    shard: Shard,
+    threads: usize,
+    done: &AtomicU64,
+    dir: &Path,
+) -> Result<BatchSummary, GraspError> {
     let started = std::time::Instant::now();
     validate(spec, shard, threads)?;
     let mut staged = output::Staged::create(dir)?;

@@ -65,7 +65,10 @@ impl Staged {
 
     /// What the hands written so far make of `hands.jsonl`.
     pub(super) fn check(&self) -> FileCheck {
-        self.hands.as_ref().map(Checked::check).expect("hands before the commit")
+        self.hands
+            .as_ref()
+            .map(Checked::check)
+            .expect("hands before the commit")
     }
 
     /// Finishes: the temporaries synced, the old summary removed (so the
@@ -219,7 +222,8 @@ fn shard_hands(text: &str, shard: Shard, origin: &str) -> Result<Vec<BatchHand>,
     let mut hands: Vec<BatchHand> = Vec::new();
     for (k, line) in text.lines().enumerate() {
         let field = || format!("line {}", k + 1);
-        let h: BatchHand = serde_json::from_str(line).map_err(|e| GraspError::invalid(origin, field(), e.to_string()))?;
+        let h: BatchHand =
+            serde_json::from_str(line).map_err(|e| GraspError::invalid(origin, field(), e.to_string()))?;
         if !shard.takes(h.id) || hands.last().is_some_and(|p| p.id >= h.id) {
             return Err(GraspError::invalid(
                 origin,

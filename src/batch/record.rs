@@ -67,11 +67,7 @@ pub fn spec_digest(spec: &BatchSpec) -> String {
         h.update(&(library.len() as u64).to_le_bytes());
         h.update(library.as_bytes());
     }
-    h.update(
-        serde_json::to_string(spec)
-            .expect("a batch spec serialises")
-            .as_bytes(),
-    );
+    h.update(serde_json::to_string(spec).expect("a batch spec serialises").as_bytes());
     h.hex()
 }
 

@@ -275,7 +275,11 @@ impl BatchSpec {
             o.z_m.check(&f("z_m"), origin)?;
             o.yaw_deg.check(&f("yaw_deg"), origin)?;
             if o.tasks.is_empty() {
-                return Err(GraspError::invalid(origin, f("tasks"), "must name one or more task goals"));
+                return Err(GraspError::invalid(
+                    origin,
+                    f("tasks"),
+                    "must name one or more task goals",
+                ));
             }
             for (t, goal) in o.tasks.iter().enumerate() {
                 if kb.task(goal).is_none() {
@@ -298,7 +302,8 @@ impl BatchSpec {
         // A scene checks its timing before its hands and objects: an error
         // about them means the timing passed (they are checked per hand later).
         let (hand, object) = self.draw(0);
-        if let Err(GraspError::Invalid { field, rule, .. }) = self.validate_scene(&self.scene_spec(vec![hand], vec![object]))
+        if let Err(GraspError::Invalid { field, rule, .. }) =
+            self.validate_scene(&self.scene_spec(vec![hand], vec![object]))
             && TIMING_FIELDS.contains(&field.as_str())
         {
             return Err(GraspError::invalid(&self.origin, format!("timing.{field}"), rule));
