@@ -12,15 +12,16 @@ use serde::{Deserialize, Serialize};
 /// Batch spec format version this build reads.
 pub const BATCH_VERSION: u32 = 1;
 
-/// Most hands one batch spec may hold (`count`): about 10,000 core-seconds
-/// of work at the measured speed, and some 30 GB of `hands.jsonl`.
+/// Most hands one batch spec may hold (`count`): at the study's timing about
+/// 5 core-hours of work at the measured speed, and 23 GB of `hands.jsonl`
+/// (2.3 KB a line).
 pub const MAX_BATCH_HANDS: u32 = 10_000_000;
 /// Most ticks one batch hand steps, tick 0 included (`timing.duration_s` x
 /// `timing.tick_rate_hz` + 1): 4.6 hours at 60 Hz.
 pub const MAX_TICKS: u64 = 1_000_000;
 /// Most keyframes one batch hand records (`timing.duration_s` x
 /// `timing.keyframe_rate_hz` + 1): a sub-world of 100 hands then holds at
-/// most 2,000,000 keyframes, about 320 MB.
+/// most 2,000,000 keyframes, about 300 MB.
 pub const MAX_KEYFRAMES: u64 = 20_000;
 
 /// A number drawn per hand: fixed, uniform in a range, or one of a list.
@@ -203,11 +204,6 @@ impl Shard {
         } else {
             u64::from(total - self.index - 1) / u64::from(self.count) + 1
         }
-    }
-
-    /// Whether this shard takes no id of 0..total.
-    pub fn is_empty(self, total: u32) -> bool {
-        self.len(total) == 0
     }
 
     /// The shard's `k`th id (`k` < `len`).
