@@ -327,7 +327,7 @@ fn counts_ticks_and_keyframes_over_the_limits_are_refused_when_parsed() {
         ))
     };
     let too_many_ticks =
-        format!("b.ron: timing.duration_s: duration_s x tick_rate_hz must be at most {MAX_TICKS} ticks per hand");
+        format!("b.ron: timing.duration_s: duration_s x tick_rate_hz must be at most {MAX_TICKS} ticks");
     for (d, t) in [("2.0", "4294967295"), ("1e38", "1e38"), ("1000000", "1")] {
         let err = timing(d, t, t).unwrap_err();
         assert!(err.starts_with(&too_many_ticks), "{d} s at {t} Hz: {err}");

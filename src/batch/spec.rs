@@ -17,8 +17,8 @@ pub const BATCH_VERSION: u32 = 1;
 /// (2.3 KB a line).
 pub const MAX_BATCH_HANDS: u32 = 10_000_000;
 /// Most ticks one batch hand steps, tick 0 included (`timing.duration_s` x
-/// `timing.tick_rate_hz` + 1): 4.6 hours at 60 Hz.
-pub const MAX_TICKS: u64 = 1_000_000;
+/// `timing.tick_rate_hz` + 1): a scene's limit, 4.6 hours at 60 Hz.
+pub use crate::io::scene::MAX_TICKS;
 /// Most keyframes one batch hand records (`timing.duration_s` x
 /// `timing.keyframe_rate_hz` + 1): a sub-world of 100 hands then holds at
 /// most 2,000,000 keyframes, about 300 MB.
@@ -304,23 +304,10 @@ impl BatchSpec {
         {
             return Err(GraspError::invalid(&self.origin, format!("timing.{field}"), rule));
         }
+        // The scene's rules bound the ticks ([`MAX_TICKS`]); the keyframes
+        // per hand are the batch's own bound.
         let t = &self.timing;
-        let within = |rate: f32, most: u64| f64::from(t.duration_s) * f64::from(rate) < 2.0 * most as f64;
-        let ticks = if within(t.tick_rate_hz, MAX_TICKS) {
-            tick_count(t.duration_s, t.tick_rate_hz)
-        } else {
-            u64::MAX
-        };
-        if ticks > MAX_TICKS {
-            return Err(GraspError::invalid(
-                &self.origin,
-                "timing.duration_s",
-                format!(
-                    "duration_s x tick_rate_hz must be at most {MAX_TICKS} ticks per hand, got {} s x {} Hz",
-                    t.duration_s, t.tick_rate_hz
-                ),
-            ));
-        }
+        let ticks = tick_count(t.duration_s, t.tick_rate_hz);
         let per_keyframe = (t.tick_rate_hz / t.keyframe_rate_hz).round().max(1.0) as u64;
         let keyframes = (ticks - 1) / per_keyframe + 1;
         if keyframes > MAX_KEYFRAMES {
