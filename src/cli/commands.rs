@@ -221,20 +221,17 @@ pub(super) fn stretch(seq: &Path, duration: Option<f32>, fps: Option<f32>, out: 
             "give a new duration, a new keyframe rate, or both",
         ));
     }
+    let duration = duration.map(|d| positive(d, "--duration")).transpose()?;
+    let fps = fps.map(|f| positive(f, "--fps")).transpose()?;
+    sequence.check_retiming(&seq.display().to_string(), duration, fps)?;
     if let Some(d) = duration {
-        let d = positive(d, "--duration")?;
-        if sequence.duration() <= 0.0 {
-            return Err(GraspError::invalid(
-                &seq.display().to_string(),
-                "keyframes",
-                "a sequence of no duration cannot be stretched",
-            ));
-        }
         sequence = sequence.stretched(d);
     }
     if let Some(f) = fps {
-        sequence = sequence.resampled(positive(f, "--fps")?);
+        sequence = sequence.resampled(f);
     }
+    // What grasp writes it reads back: the result passes the same check.
+    sequence.check(&format!("{} (the stretched sequence, not written)", out.display()))?;
     write_atomic(out, sequence.to_ron().as_bytes())?;
     println!(
         "wrote {} ({} keyframes over {:.4} s)",

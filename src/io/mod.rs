@@ -21,4 +21,7 @@ pub use scene::{
     DEMO_SCENE, DEMO_SCENE_NAME, HandSpec, Libraries, MAX_PATH_POINTS, ObjectSpec, Scene, SceneHand, SceneObject,
     SceneSpec, TaskSpec, tick_count,
 };
-pub use sequence::{Keyframe, RESAMPLE_MERGE_S, SEQUENCE_VERSION, Sample, Sequence, SequenceObject};
+pub use sequence::{
+    Keyframe, MAX_KEYFRAMES, MAX_TIME_S, MIN_FPS, MIN_KEYFRAME_INTERVAL_S, RESAMPLE_MERGE_S, SEQUENCE_UNITS,
+    SEQUENCE_VERSION, Sample, Sequence, SequenceObject,
+};

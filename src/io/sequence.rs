@@ -5,12 +5,32 @@
 use crate::error::{GraspError, parse_ron};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-use crate::model::skeleton::SkeletonModel;
+use crate::io::scene::MAX_PATH_POINTS;
+use crate::model::skeleton::{Checker, MAX_ANGLE_RAD, SkeletonModel};
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Format version written by this build.
 pub const SEQUENCE_VERSION: u32 = 2;
+
+/// The units a sequence's numbers are in, as its `units` field says.
+pub const SEQUENCE_UNITS: &str = "metres, seconds, radians";
+
+/// Most keyframes a sequence may hold, loaded or resampled (`grasp stretch
+/// --fps` refuses a rate that would make more, before any work).
+pub const MAX_KEYFRAMES: usize = 1_000_000;
+
+/// Latest keyframe time, seconds (about 28 hours; f32 times there are still
+/// 8 ms apart, so a million keyframes over the span stay distinct).
+pub const MAX_TIME_S: f32 = 1e5;
+
+/// Shortest interval between keyframes, seconds (a BVH file prints its
+/// frame time to a microsecond; resampling keeps its grid
+/// [`RESAMPLE_MERGE_S`] away from the last keyframe).
+pub const MIN_KEYFRAME_INTERVAL_S: f32 = 1e-5;
+
+/// Lowest resampling rate, keyframes per second: one per [`MAX_TIME_S`].
+pub const MIN_FPS: f32 = 1.0 / MAX_TIME_S;
 
 /// A resampling grid time this close to the last keyframe merges with it, seconds.
 pub const RESAMPLE_MERGE_S: f32 = 1e-4;
@@ -118,52 +138,101 @@ impl Sequence {
         Ok(seq)
     }
 
-    /// What a loaded sequence must be for sampling and export: keyframes with
-    /// a full, finite state each, at finite, increasing times.
+    /// What a loaded sequence must be for sampling, stretching, export and
+    /// rendering: the hand's name file-safe, the units this build writes,
+    /// the base and every object's pose and shape within their bounds, the
+    /// skeleton as [`SkeletonModel::check`] says, at most [`MAX_PATH_POINTS`]
+    /// path points, and 1 to [`MAX_KEYFRAMES`] keyframes, each with a full
+    /// state of angles within a turn, its root translation in bounds and a
+    /// time in [0, [`MAX_TIME_S`]], at least [`MIN_KEYFRAME_INTERVAL_S`] after the
+    /// one before.
     pub fn check(&self, origin: &str) -> Result<(), GraspError> {
-        let n = self.skeleton.dof_count;
-        if self.keyframes.is_empty() {
-            return Err(GraspError::invalid(
-                origin,
-                "keyframes",
-                "must hold at least one keyframe",
+        let c = Checker { origin };
+        let file_safe = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
+        if self.hand.is_empty() || !self.hand.chars().all(file_safe) {
+            return Err(c.broken(
+                "hand",
+                format!(
+                    "must be non-empty ASCII letters, digits, '_' or '-', got {:?}",
+                    self.hand
+                ),
             ));
         }
-        if self.skeleton.joints.iter().map(|j| j.dofs.len()).sum::<usize>() != n {
-            return Err(GraspError::invalid(
-                origin,
-                "skeleton.dof_count",
-                "must equal the number of DOFs of the joints",
+        if self.units != SEQUENCE_UNITS {
+            return Err(c.broken(
+                "units",
+                format!(
+                    "must be {SEQUENCE_UNITS:?} (what every number is in), got {:?}",
+                    self.units
+                ),
+            ));
+        }
+        c.pose("base", &self.base)?;
+        self.skeleton.check(origin, "skeleton")?;
+        for (i, o) in self.objects.iter().enumerate() {
+            c.shape(&format!("objects[{i}].shape"), &o.shape)?;
+            c.pose(&format!("objects[{i}].pose"), &o.pose)?;
+        }
+        if self.path.len() > MAX_PATH_POINTS {
+            return Err(c.broken(
+                "path",
+                format!("at most {MAX_PATH_POINTS} control points, got {}", self.path.len()),
+            ));
+        }
+        for (k, p) in self.path.iter().enumerate() {
+            c.point(&format!("path[{k}]"), *p)?;
+        }
+        self.check_keyframes(&c)
+    }
+
+    /// The keyframes' part of [`Sequence::check`].
+    fn check_keyframes(&self, c: &Checker) -> Result<(), GraspError> {
+        let n = self.skeleton.dof_count;
+        if !(1..=MAX_KEYFRAMES).contains(&self.keyframes.len()) {
+            return Err(c.broken(
+                "keyframes",
+                format!("must hold 1 to {MAX_KEYFRAMES} keyframes, got {}", self.keyframes.len()),
             ));
         }
         let mut last = f32::NEG_INFINITY;
         for (i, k) in self.keyframes.iter().enumerate() {
             let f = |name: &str| format!("keyframes[{i}].{name}");
-            if k.angles.len() != n {
-                return Err(GraspError::invalid(
-                    origin,
-                    f("angles"),
-                    format!("must hold the skeleton's {n} DOFs, got {}", k.angles.len()),
-                ));
-            }
-            if !k.angles.iter().all(|a| a.is_finite()) || !k.root_translation.is_finite() {
-                return Err(GraspError::invalid(
-                    origin,
-                    f("angles"),
-                    "angles and root_translation must be finite",
-                ));
-            }
-            if !k.time.is_finite() || k.time <= last {
-                return Err(GraspError::invalid(
-                    origin,
+            c.number(&f("time"), k.time, (0.0, MAX_TIME_S), "seconds")?;
+            if k.time - last < MIN_KEYFRAME_INTERVAL_S {
+                return Err(c.broken(
                     f("time"),
                     format!(
-                        "must be finite and after the keyframe before ({last} s), got {} s",
+                        "must be at least {MIN_KEYFRAME_INTERVAL_S} s after the keyframe before ({last} s), got {} s",
                         k.time
                     ),
                 ));
             }
             last = k.time;
+            if k.angles.len() != n {
+                return Err(c.broken(
+                    f("angles"),
+                    format!("must hold the skeleton's {n} DOFs, got {}", k.angles.len()),
+                ));
+            }
+            // The field's name is made only for an angle out of bounds.
+            if let Some(d) = k.angles.iter().position(|a| !a.is_finite() || a.abs() > MAX_ANGLE_RAD) {
+                c.angle(&f(&format!("angles[{d}]")), k.angles[d])?;
+            }
+            c.point(&f("root_translation"), k.root_translation)?;
+        }
+        // A BVH file's frames are spaced by the first keyframe interval.
+        if let [a, b, ..] = self.keyframes.as_slice() {
+            let span = self.duration() - a.time;
+            if span / (b.time - a.time) > MAX_KEYFRAMES as f32 {
+                return Err(c.broken(
+                    "keyframes[1].time",
+                    format!(
+                        "the first keyframe interval ({} s, a BVH file's frame time) must be at least \
+                         the span ({span} s) over {MAX_KEYFRAMES} frames",
+                        b.time - a.time
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -226,7 +295,60 @@ impl Sequence {
         out
     }
 
-    /// The same motion over `duration` seconds: every keyframe time scaled.
+    /// Checks, before any work, that this sequence (read from `origin`) can
+    /// be stretched to `duration` seconds and then resampled at `fps`
+    /// keyframes per second (either may be left out): a duration positive
+    /// and at most [`MAX_TIME_S`], a sequence with a span to stretch, a rate
+    /// of at least [`MIN_FPS`] that makes at most [`MAX_KEYFRAMES`]
+    /// keyframes. The result is still to be checked with [`Sequence::check`]
+    /// (rounding at the edges of these bounds can break them).
+    pub fn check_retiming(&self, origin: &str, duration: Option<f32>, fps: Option<f32>) -> Result<(), GraspError> {
+        let (start, end) = (self.keyframes[0].time, self.duration());
+        let mut span = f64::from(end - start);
+        if let Some(d) = duration {
+            if !(d.is_finite() && d > 0.0 && d <= MAX_TIME_S) {
+                return Err(GraspError::invalid(
+                    "command line",
+                    "--duration",
+                    format!("must be a positive number of seconds up to {MAX_TIME_S}, got {d}"),
+                ));
+            }
+            if end <= 0.0 {
+                return Err(GraspError::invalid(
+                    origin,
+                    "keyframes",
+                    "a sequence of no duration cannot be stretched",
+                ));
+            }
+            span *= f64::from(d) / f64::from(end);
+        }
+        if let Some(f) = fps {
+            if !(f.is_finite() && f >= MIN_FPS) {
+                return Err(GraspError::invalid(
+                    "command line",
+                    "--fps",
+                    format!("must be a number of keyframes per second of at least {MIN_FPS}, got {f}"),
+                ));
+            }
+            // The grid's times before the end, and the last keyframe.
+            let count = (span * f64::from(f)).floor() + 2.0;
+            if count > MAX_KEYFRAMES as f64 {
+                return Err(GraspError::invalid(
+                    "command line",
+                    "--fps",
+                    format!(
+                        "{f} keyframes per second over {span} s would make {count} keyframes, more than \
+                         the {MAX_KEYFRAMES} a sequence may hold"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The same motion over `duration` seconds: every keyframe time scaled
+    /// ([`Sequence::check_retiming`] says whether it can be, and
+    /// [`Sequence::check`] whether the result plays).
     pub fn stretched(&self, duration: f32) -> Sequence {
         let scale = duration / self.duration();
         self.with_keyframes(
@@ -241,7 +363,8 @@ impl Sequence {
     }
 
     /// The motion sampled at `fps` keyframes per second from the first
-    /// keyframe's time, with the last keyframe kept as it is.
+    /// keyframe's time, with the last keyframe kept as it is (checked as
+    /// [`Sequence::stretched`] is).
     pub fn resampled(&self, fps: f32) -> Sequence {
         let (start, end) = (self.keyframes[0].time, self.duration());
         let step = 1.0 / fps;

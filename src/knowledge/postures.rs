@@ -150,7 +150,14 @@ impl PostureLibrary {
                     };
                     let dof = model.dof(i);
                     let (lo, hi) = (dof.min.to_degrees(), dof.max.to_degrees());
-                    if !deg.is_finite() || deg < lo - LIMIT_TOLERANCE_DEG || deg > hi + LIMIT_TOLERANCE_DEG {
+                    if !deg.is_finite() {
+                        return Err(GraspError::invalid(
+                            origin,
+                            f,
+                            format!("must be a finite number of degrees, got {deg}"),
+                        ));
+                    }
+                    if deg < lo - LIMIT_TOLERANCE_DEG || deg > hi + LIMIT_TOLERANCE_DEG {
                         return Err(GraspError::invalid(
                             origin,
                             f,
@@ -245,6 +252,22 @@ mod tests {
             err.contains("index_knuckle") && err.contains("names no digit joint"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_posture_angle_that_is_not_a_finite_number_is_rejected_with_its_field() {
+        for v in ["inf", "-inf", "NaN"] {
+            let text = format!(
+                "(version: 1, postures: {{ \"claw\": (description: \"\", source: \"\", opposition: Pad, \
+                 vf2: [index], open_degrees: {{ \"index_mcp_flex\": {v} }}) }})"
+            );
+            let err = PostureLibrary::from_ron(&text, "p.ron").unwrap_err().to_string();
+            assert!(
+                err.starts_with("p.ron: postures.claw.open_degrees.index_mcp_flex: ")
+                    && err.contains("finite number of degrees"),
+                "{v}: {err}"
+            );
+        }
     }
 
     #[test]

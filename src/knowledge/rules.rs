@@ -9,7 +9,7 @@ use crate::error::{GraspError, parse_ron};
 use crate::geometry::shapes::{ShapeKind, ShapeSpec};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::terms::*;
-use crate::model::skeleton::Digit;
+use crate::model::skeleton::{Checker, Digit, MAX_DIMENSION_M};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -18,6 +18,13 @@ pub const DEFAULT_KNOWLEDGE: &str = include_str!("../../postures/knowledge.ron")
 pub const DEFAULT_KNOWLEDGE_NAME: &str = "postures/knowledge.ron";
 /// The knowledge-base format version this build reads.
 pub const KNOWLEDGE_VERSION: u32 = 2;
+
+/// Largest mass the knowledge base may name (a threshold, a range's end, a
+/// catalogue object's mass), kilograms.
+pub const MAX_MASS_KG: f32 = 10_000.0;
+/// Largest density the knowledge base may give a material, kg/m^3 (osmium,
+/// the densest, is 22,590).
+pub const MAX_DENSITY_KG_M3: f32 = 100_000.0;
 
 /// A catalogue object: the typical object of a task goal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -276,6 +283,82 @@ pub fn vf2_fingers(mapping: VfMapping, d: f32, palm_width: f32) -> Vec<Digit> {
     Digit::FINGERS[..vf2_count(mapping, d, palm_width)].to_vec()
 }
 
+impl InferenceSettings {
+    /// Every threshold and density positive, finite and within its bound;
+    /// force High from no less than Medium.
+    fn check(&self, c: &Checker) -> Result<(), GraspError> {
+        let f = |name: &str| format!("inference.{name}");
+        for (field, v, max, unit) in [
+            (
+                "force_medium_from_kg",
+                self.force_medium_from_kg,
+                MAX_MASS_KG,
+                "kilograms",
+            ),
+            ("force_high_from_kg", self.force_high_from_kg, MAX_MASS_KG, "kilograms"),
+            (
+                "precision_high_below_thickness_m",
+                self.precision_high_below_thickness_m,
+                MAX_DIMENSION_M,
+                "metres",
+            ),
+            (
+                "precision_high_below_length_m",
+                self.precision_high_below_length_m,
+                MAX_DIMENSION_M,
+                "metres",
+            ),
+            (
+                "precision_low_from_kg",
+                self.precision_low_from_kg,
+                MAX_MASS_KG,
+                "kilograms",
+            ),
+            (
+                "default_density_kg_m3",
+                self.default_density_kg_m3,
+                MAX_DENSITY_KG_M3,
+                "kg/m^3",
+            ),
+        ] {
+            c.positive(&f(field), v, max, unit)?;
+        }
+        if self.force_high_from_kg < self.force_medium_from_kg {
+            return Err(c.broken(f("force_high_from_kg"), "must be at least force_medium_from_kg"));
+        }
+        for (m, d) in &self.densities_kg_m3 {
+            c.positive(&f(&format!("densities_kg_m3.{m}")), *d, MAX_DENSITY_KG_M3, "kg/m^3")?;
+        }
+        Ok(())
+    }
+}
+
+impl Conditions {
+    /// Each range's ends finite, from 0 to their bound, and ordered.
+    fn check(&self, c: &Checker, field: &str) -> Result<(), GraspError> {
+        for (name, range, max, unit) in [
+            ("thickness_m", self.thickness_m, MAX_DIMENSION_M, "metres"),
+            ("width_m", self.width_m, MAX_DIMENSION_M, "metres"),
+            ("length_m", self.length_m, MAX_DIMENSION_M, "metres"),
+            ("mass_kg", self.mass_kg, MAX_MASS_KG, "kilograms"),
+        ] {
+            let Some(r) = range else { continue };
+            let f = |end: &str| format!("{field}.{name}.{end}");
+            for (end, v) in [("min", r.min), ("max", r.max)] {
+                if let Some(v) = v {
+                    c.number(&f(end), v, (0.0, max), unit)?;
+                }
+            }
+            if let (Some(lo), Some(hi)) = (r.min, r.max)
+                && lo > hi
+            {
+                return Err(c.broken(f("max"), format!("must be at least min ({lo}), got {hi}")));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl KnowledgeBase {
     /// Parses and validates a knowledge base; `origin` names the file in errors.
     pub fn from_ron(text: &str, origin: &str) -> Result<KnowledgeBase, GraspError> {
@@ -287,33 +370,8 @@ impl KnowledgeBase {
                 format!("must be {KNOWLEDGE_VERSION}, got {}", kb.version),
             );
         }
-        let inf = &kb.inference;
-        for (field, v) in [
-            ("force_medium_from_kg", inf.force_medium_from_kg),
-            ("force_high_from_kg", inf.force_high_from_kg),
-            ("precision_high_below_thickness_m", inf.precision_high_below_thickness_m),
-            ("precision_high_below_length_m", inf.precision_high_below_length_m),
-            ("precision_low_from_kg", inf.precision_low_from_kg),
-            ("default_density_kg_m3", inf.default_density_kg_m3),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(format!("inference.{field}"), format!("must be positive, got {v}"));
-            }
-        }
-        if inf.force_high_from_kg < inf.force_medium_from_kg {
-            return bad(
-                "inference.force_high_from_kg".into(),
-                "must be at least force_medium_from_kg".into(),
-            );
-        }
-        for (m, d) in &inf.densities_kg_m3 {
-            if !(d.is_finite() && *d > 0.0) {
-                return bad(
-                    format!("inference.densities_kg_m3.{m}"),
-                    format!("must be positive, got {d}"),
-                );
-            }
-        }
+        let c = Checker { origin };
+        kb.inference.check(&c)?;
         for (i, r) in kb.rules.iter().enumerate() {
             let f = |name: &str| format!("rules[{i}].{name}");
             if kb.rules[..i].iter().any(|o| o.name == r.name) {
@@ -345,13 +403,15 @@ impl KnowledgeBase {
                     "IndexSide goes with Side opposition, and only with it".into(),
                 );
             }
+            r.when.check(&c, &f("when"))?;
         }
         for (name, t) in &kb.tasks {
-            if !t.object.shape.dimensions().iter().all(|(_, v)| *v > 0.0) {
-                return bad(
-                    format!("tasks.{name}.object.shape"),
-                    "dimensions must be positive".into(),
-                );
+            let f = |field: &str| format!("tasks.{name}.object.{field}");
+            for (dimension, v) in t.object.shape.dimensions() {
+                c.positive(&f(&format!("shape.{dimension}")), v, MAX_DIMENSION_M, "metres")?;
+            }
+            if let Some(m) = t.object.mass_kg {
+                c.positive(&f("mass_kg"), m, MAX_MASS_KG, "kilograms")?;
             }
         }
         Ok(kb)
@@ -707,6 +767,119 @@ mod tests {
         let kb = DEFAULT_KNOWLEDGE.replacen("force: [High]", "force: [Huge]", 1);
         let err = KnowledgeBase::from_ron(&kb, "rules.ron").unwrap_err().to_string();
         assert!(err.starts_with("rules.ron:") && err.contains("Huge"), "{err}");
+    }
+
+    /// The embedded base with the first `from` replaced by `to`: the error it gives.
+    fn refused(from: &str, to: &str) -> String {
+        let text = DEFAULT_KNOWLEDGE.replacen(from, to, 1);
+        assert_ne!(text, DEFAULT_KNOWLEDGE, "{from} is in the file");
+        KnowledgeBase::from_ron(&text, "k.ron").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn task_objects_are_finite_positive_and_bounded() {
+        let cylinder = "object: (shape: Cylinder(radius_m: 0.02, height_m: 0.30), mass_kg: 2.96,";
+        for (v, got) in [
+            ("inf", "got inf"),
+            ("NaN", "got NaN"),
+            ("0", "got 0"),
+            ("1e30", "got 1000000000000000000000000000000"),
+            ("1001", "got 1001"),
+        ] {
+            let err = refused(
+                cylinder,
+                &format!("object: (shape: Cylinder(radius_m: {v}, height_m: 0.30), mass_kg: 2.96,"),
+            );
+            assert!(
+                err.starts_with("k.ron: tasks.lift_steel_cylinder.object.shape.radius_m: ")
+                    && err.contains("positive finite number of metres up to 1000")
+                    && err.contains(got),
+                "{v}: {err}"
+            );
+        }
+        for v in ["inf", "NaN", "-1", "20000"] {
+            let err = refused("mass_kg: 2.96,", &format!("mass_kg: {v},"));
+            assert!(
+                err.starts_with("k.ron: tasks.lift_steel_cylinder.object.mass_kg: ")
+                    && err.contains("kilograms up to 10000"),
+                "{v}: {err}"
+            );
+        }
+        let err = refused(
+            "Cuboid(size_m: (0.025, 0.025, 0.025))",
+            "Cuboid(size_m: (0.025, inf, 0.025))",
+        );
+        assert!(
+            err.contains("tasks.pick_up_small_cube.object.shape.size_m.y: "),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn inference_settings_are_finite_positive_and_bounded() {
+        for (from, to, field) in [
+            (
+                "force_high_from_kg: 2.0",
+                "force_high_from_kg: inf",
+                "inference.force_high_from_kg",
+            ),
+            (
+                "precision_high_below_length_m: 0.04",
+                "precision_high_below_length_m: 2000",
+                "inference.precision_high_below_length_m",
+            ),
+            (
+                "default_density_kg_m3: 1000",
+                "default_density_kg_m3: 1e6",
+                "inference.default_density_kg_m3",
+            ),
+            ("\"steel\": 7850", "\"steel\": inf", "inference.densities_kg_m3.steel"),
+            ("\"wood\": 700", "\"wood\": NaN", "inference.densities_kg_m3.wood"),
+        ] {
+            let err = refused(from, to);
+            assert!(
+                err.starts_with(&format!("k.ron: {field}: ")) && err.contains("up to"),
+                "{to}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn rule_ranges_are_finite_ordered_and_bounded() {
+        let first = "thickness_m: (max: 0.006), width_m: (min: 0.015)";
+        for (to, field, words) in [
+            (
+                "thickness_m: (max: inf), width_m: (min: 0.015)",
+                "rules[0].when.thickness_m.max",
+                "in [0, 1000]",
+            ),
+            (
+                "thickness_m: (max: NaN), width_m: (min: 0.015)",
+                "rules[0].when.thickness_m.max",
+                "got NaN",
+            ),
+            (
+                "thickness_m: (max: 0.006), width_m: (min: -0.1)",
+                "rules[0].when.width_m.min",
+                "in [0, 1000]",
+            ),
+            (
+                "thickness_m: (min: 0.01, max: 0.006), width_m: (min: 0.015)",
+                "rules[0].when.thickness_m.max",
+                "at least min (0.01)",
+            ),
+            (
+                "thickness_m: (max: 0.006), mass_kg: (max: 1e9)",
+                "rules[0].when.mass_kg.max",
+                "kilograms in [0, 10000]",
+            ),
+        ] {
+            let err = refused(first, to);
+            assert!(
+                err.starts_with(&format!("k.ron: {field}: ")) && err.contains(words),
+                "{to}: {err}"
+            );
+        }
     }
 
     #[test]

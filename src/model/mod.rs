@@ -15,4 +15,7 @@ pub use arm_ik::{
     wrist_pose,
 };
 pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
-pub use skeleton::{ArmDof, Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
+pub use skeleton::{
+    ArmDof, Digit, DigitChain, Dof, JointDef, MAX_ANGLE_RAD, MAX_COORDINATE_M, MAX_DIMENSION_M, MAX_JOINT_DOFS,
+    MAX_JOINTS, SegmentDef, SegmentKind, Side, SkeletonModel, UNIT_TOLERANCE,
+};

@@ -2,11 +2,29 @@
 //! rotations, DOF axes and limits), ellipsoid segments, and forward kinematics
 //! over a flat joint-angle state vector. Pure data and maths; no World.
 
+use crate::error::GraspError;
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
 use glam::{Quat, Vec3, Vec3A};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
+
+/// Largest magnitude of any coordinate a skeleton, a sequence or an object
+/// holds (joint offsets, segment and object positions, fingertips, the root
+/// translation, reach-path points), metres.
+pub const MAX_COORDINATE_M: f32 = 1000.0;
+/// Largest dimension of a segment's or an object's shape (a semi-axis, half
+/// extent, rounding radius, radius or half height), metres; every dimension
+/// is also positive.
+pub const MAX_DIMENSION_M: f32 = 1000.0;
+/// Largest magnitude of a joint limit or a keyframe angle, radians: a turn.
+pub const MAX_ANGLE_RAD: f32 = std::f32::consts::TAU;
+/// How far the length of a rotation quaternion or of a DOF axis may be from 1.
+pub const UNIT_TOLERANCE: f32 = 1e-3;
+/// Most joints a skeleton may have.
+pub const MAX_JOINTS: usize = 1024;
+/// Most DOFs one joint may have (the packed tables hold three axes).
+pub const MAX_JOINT_DOFS: usize = 3;
 
 /// Which hand: the left is the right mirrored through the hand's local z = 0 plane.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -447,5 +465,310 @@ impl SkeletonModel {
             .zip(q)
             .filter(|(d, a)| **a < d.min - tol || **a > d.max + tol)
             .count()
+    }
+}
+
+/// The rules every number of a skeleton, a sequence or an object is checked
+/// by, each broken rule an error naming the file, the field and the bound.
+#[derive(Clone, Copy)]
+pub(crate) struct Checker<'a> {
+    pub(crate) origin: &'a str,
+}
+
+impl Checker<'_> {
+    pub(crate) fn broken(&self, field: impl Into<String>, rule: impl Into<String>) -> GraspError {
+        GraspError::invalid(self.origin, field, rule)
+    }
+
+    /// `v` finite and within `[lo, hi]` (in `unit`).
+    pub(crate) fn number(&self, field: &str, v: f32, (lo, hi): (f32, f32), unit: &str) -> Result<(), GraspError> {
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a finite number of {unit} in [{lo}, {hi}], got {v}"),
+            ))
+        }
+    }
+
+    /// An angle: finite and within [`MAX_ANGLE_RAD`] either way.
+    pub(crate) fn angle(&self, field: &str, v: f32) -> Result<(), GraspError> {
+        if v.is_finite() && v.abs() <= MAX_ANGLE_RAD {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a finite angle within +-{MAX_ANGLE_RAD:.4} rad (a turn), got {v}"),
+            ))
+        }
+    }
+
+    /// `v` finite, positive and at most `max` (in `unit`).
+    pub(crate) fn positive(&self, field: &str, v: f32, max: f32, unit: &str) -> Result<(), GraspError> {
+        if v.is_finite() && v > 0.0 && v <= max {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a positive finite number of {unit} up to {max}, got {v}"),
+            ))
+        }
+    }
+
+    /// A position: every coordinate finite and within [`MAX_COORDINATE_M`].
+    pub(crate) fn point(&self, field: &str, p: Vec3) -> Result<(), GraspError> {
+        if p.is_finite() && p.abs().max_element() <= MAX_COORDINATE_M {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("each coordinate must be finite and within +-{MAX_COORDINATE_M} m, got {p}"),
+            ))
+        }
+    }
+
+    /// A rotation: a unit quaternion to within [`UNIT_TOLERANCE`].
+    pub(crate) fn rotation(&self, field: &str, q: Quat) -> Result<(), GraspError> {
+        let length = q.length();
+        if q.is_finite() && (1.0 - length).abs() <= UNIT_TOLERANCE {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!(
+                    "must be a unit quaternion (x, y, z, w; length 1 to within {UNIT_TOLERANCE}), got {q} of length {length}"
+                ),
+            ))
+        }
+    }
+
+    /// A direction: a unit vector to within [`UNIT_TOLERANCE`].
+    pub(crate) fn axis(&self, field: &str, v: Vec3) -> Result<(), GraspError> {
+        let length = v.length();
+        if v.is_finite() && (1.0 - length).abs() <= UNIT_TOLERANCE {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a unit vector (length 1 to within {UNIT_TOLERANCE}), got {v} of length {length}"),
+            ))
+        }
+    }
+
+    /// A pose: its translation a position, its rotation unit.
+    pub(crate) fn pose(&self, field: &str, pose: &Pose) -> Result<(), GraspError> {
+        self.point(&format!("{field}.translation"), pose.translation)?;
+        self.rotation(&format!("{field}.rotation"), pose.rotation)
+    }
+
+    /// A shape: every dimension positive, finite and at most [`MAX_DIMENSION_M`].
+    pub(crate) fn shape(&self, field: &str, shape: &ContactShape) -> Result<(), GraspError> {
+        let xyz = |name: &'static str, v: Vec3| [(name, 'x', v.x), (name, 'y', v.y), (name, 'z', v.z)];
+        let dimensions: Vec<(&str, char, f32)> = match *shape {
+            ContactShape::Ellipsoid { semi_axes } => xyz("semi_axes", semi_axes).to_vec(),
+            ContactShape::RoundBox { half_extents, radius } => {
+                let mut d = xyz("half_extents", half_extents).to_vec();
+                d.push(("radius", ' ', radius));
+                d
+            }
+            ContactShape::Cylinder { radius, half_height } => {
+                vec![("radius", ' ', radius), ("half_height", ' ', half_height)]
+            }
+            ContactShape::Cuboid { half_extents } => xyz("half_extents", half_extents).to_vec(),
+            ContactShape::Sphere { radius } => vec![("radius", ' ', radius)],
+        };
+        for (name, lane, v) in dimensions {
+            let f = match lane {
+                ' ' => format!("{field}.{name}"),
+                l => format!("{field}.{name}.{l}"),
+            };
+            self.positive(&f, v, MAX_DIMENSION_M, "metres")?;
+        }
+        Ok(())
+    }
+
+    /// `i` an index into a list of `len` `what`.
+    pub(crate) fn index(&self, field: &str, i: usize, len: usize, what: &str) -> Result<(), GraspError> {
+        if i < len {
+            Ok(())
+        } else {
+            let range = match len {
+                0 => format!("there are no {what}"),
+                n => format!("0 to {}", n - 1),
+            };
+            Err(self.broken(field, format!("must index one of the {len} {what} ({range}), got {i}")))
+        }
+    }
+
+    /// A name written into exported files (a BVH joint, a glTF node):
+    /// non-empty, without spaces or control characters.
+    pub(crate) fn name(&self, field: &str, name: &str) -> Result<(), GraspError> {
+        if !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control()) {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a non-empty name without spaces or control characters, got {name:?}"),
+            ))
+        }
+    }
+}
+
+impl SkeletonModel {
+    /// Checks everything a model read from a file holds, naming fields
+    /// below `prefix` (`skeleton.joints[3].parent`): 1 to [`MAX_JOINTS`]
+    /// joints, parents before their children (so no cycles) and only the
+    /// first joint a root; each joint's `first_dof` the running sum of the
+    /// DOFs before it and `dof_count` their total; every number finite and
+    /// within its bound (see [`Checker`]), rotations and DOF axes unit,
+    /// limits ordered; every index (a segment's joint, the digits' joints
+    /// and segments, the wrist, the arm joints, the palm) in range.
+    pub fn check(&self, origin: &str, prefix: &str) -> Result<(), GraspError> {
+        let c = Checker { origin };
+        let f = |name: &str| format!("{prefix}.{name}");
+        let n = self.joints.len();
+        if !(1..=MAX_JOINTS).contains(&n) {
+            return Err(c.broken(f("joints"), format!("must hold 1 to {MAX_JOINTS} joints, got {n}")));
+        }
+        let mut dofs = 0;
+        for (j, def) in self.joints.iter().enumerate() {
+            self.check_joint(&c, &f(&format!("joints[{j}]")), j, dofs)?;
+            dofs += def.dofs.len();
+        }
+        if self.dof_count != dofs {
+            return Err(c.broken(
+                f("dof_count"),
+                format!(
+                    "must equal the number of DOFs of the joints, {dofs}, got {}",
+                    self.dof_count
+                ),
+            ));
+        }
+        for (s, seg) in self.segments.iter().enumerate() {
+            let g = |name: &str| f(&format!("segments[{s}].{name}"));
+            c.index(&g("joint"), seg.joint, n, "joints")?;
+            c.pose(&g("local"), &seg.local)?;
+            c.shape(&g("shape"), &seg.shape)?;
+        }
+        let segments = self.segments.len();
+        for (d, chain) in self.digits.iter().enumerate() {
+            let g = |name: &str| f(&format!("digits[{d}].{name}"));
+            if chain.digit != Digit::ALL[d] {
+                return Err(c.broken(
+                    g("digit"),
+                    format!(
+                        "must be {} (the digits in the order thumb, index, middle, ring, little), got {}",
+                        Digit::ALL[d],
+                        chain.digit
+                    ),
+                ));
+            }
+            for k in 0..3 {
+                c.index(&g(&format!("joints[{k}]")), chain.joints[k], n, "joints")?;
+                c.index(&g(&format!("segments[{k}]")), chain.segments[k], segments, "segments")?;
+            }
+            c.point(&g("tip"), chain.tip)?;
+        }
+        c.index(&f("wrist"), self.wrist, n, "joints")?;
+        for (k, &j) in self.arm_joints.iter().enumerate() {
+            c.index(&f(&format!("arm_joints[{k}]")), j, n, "joints")?;
+        }
+        c.index(&f("palm"), self.palm, segments, "segments")
+    }
+
+    /// Joint `j`, named `field`, whose DOFs start at state index `first`.
+    fn check_joint(&self, c: &Checker, field: &str, j: usize, first: usize) -> Result<(), GraspError> {
+        let def = &self.joints[j];
+        let f = |name: &str| format!("{field}.{name}");
+        c.name(&f("name"), &def.name)?;
+        if self.joints[..j].iter().any(|o| o.name == def.name) {
+            return Err(c.broken(f("name"), format!("duplicate joint name {:?}", def.name)));
+        }
+        match (j, def.parent) {
+            (0, None) => {}
+            (0, Some(p)) => {
+                return Err(c.broken(
+                    f("parent"),
+                    format!(
+                        "the first joint must be the root (None): parents come before their children, got Some({p})"
+                    ),
+                ));
+            }
+            (_, None) => {
+                return Err(c.broken(
+                    f("parent"),
+                    "only the first joint may be the root (exactly one root), got None",
+                ));
+            }
+            (_, Some(p)) if p >= j => {
+                return Err(c.broken(
+                    f("parent"),
+                    format!(
+                        "must be a joint before this one (parents come before their children, 0 to {}), got Some({p})",
+                        j - 1
+                    ),
+                ));
+            }
+            (_, Some(_)) => {}
+        }
+        c.point(&f("offset"), def.offset)?;
+        c.rotation(&f("rest"), def.rest)?;
+        if def.dofs.len() > MAX_JOINT_DOFS {
+            return Err(c.broken(
+                f("dofs"),
+                format!("must hold at most {MAX_JOINT_DOFS} DOFs, got {}", def.dofs.len()),
+            ));
+        }
+        for (k, dof) in def.dofs.iter().enumerate() {
+            let g = |name: &str| f(&format!("dofs[{k}].{name}"));
+            c.name(&g("name"), &dof.name)?;
+            c.axis(&g("axis"), dof.axis)?;
+            c.angle(&g("min"), dof.min)?;
+            c.angle(&g("max"), dof.max)?;
+            if dof.min > dof.max {
+                return Err(c.broken(
+                    g("max"),
+                    format!("must be at least min ({} rad), got {} rad", dof.min, dof.max),
+                ));
+            }
+        }
+        if def.first_dof != first {
+            return Err(c.broken(
+                f("first_dof"),
+                format!(
+                    "must be {first}, the number of DOFs of the joints before it, got {}",
+                    def.first_dof
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton};
+
+    /// Every skeleton the builder makes passes the check a loaded one must,
+    /// whatever its size and side (the batch's range of hands and beyond).
+    #[test]
+    fn every_built_skeleton_passes_the_check() {
+        for side in [Side::Right, Side::Left] {
+            for (length, breadth) in [(0.15, 0.065), (0.19, 0.085), (0.23, 0.11)] {
+                let m = build_skeleton(&HandDimensions { length, breadth }, &ArmDimensions::TYPICAL_ADULT, side);
+                m.check("built", "skeleton").unwrap();
+            }
+        }
+    }
+
+    /// A check names the field below the prefix it is given.
+    #[test]
+    fn the_check_names_fields_below_its_prefix() {
+        let mut m = crate::model::hand::typical_adult(Side::Right);
+        m.joints[5].parent = Some(5);
+        let err = m.check("m.ron", "hands[2].model").unwrap_err().to_string();
+        assert!(err.starts_with("m.ron: hands[2].model.joints[5].parent: "), "{err}");
     }
 }
