@@ -235,7 +235,7 @@ fn a_bad_drawn_value_is_found_before_the_first_tick_and_named_in_the_spec() {
         assert_eq!(
             err,
             format!(
-                "bad.batch.ron: objects[1].shape.x_m (hand {first}): must be a positive finite number of metres, got {}",
+                "bad.batch.ron: objects[1].shape.x_m (hand {first}): must be a positive finite number of metres up to 1000, got {}",
                 width(first)
             )
         );

@@ -18,29 +18,19 @@
 
 mod common;
 use common::*;
+use grasp::batch::SplitMix64;
 use grasp::io::{HandReport, Scene};
 use grasp::knowledge::{Opposition, VfMember};
 
-/// SplitMix64 (Steele, Lea & Flood 2014): the test's seeded stream.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-}
+type Rng = SplitMix64;
 
 /// Uniform in [lo, hi).
 fn uniform(rng: &mut Rng, lo: f32, hi: f32) -> f32 {
-    lo + (hi - lo) * (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    lo + (hi - lo) * rng.unit()
 }
 
 fn pick<'a, T>(rng: &mut Rng, items: &'a [T]) -> &'a T {
-    &items[(rng.next_u64() % items.len() as u64) as usize]
+    &items[rng.below(items.len())]
 }
 
 const LEVELS: [&str; 3] = ["Low", "Medium", "High"];
@@ -66,7 +56,9 @@ impl Vocabulary {
 
 /// Hand `i`'s object and hand entries: one cell of the scene, at z = 3 i.
 fn cell(rng: &mut Rng, words: &Vocabulary, i: usize) -> (String, String) {
-    let z0 = 3.0 * i as f32;
+    // Cells 3 m apart in rows of 600 along z, rows 3 m apart along x, all
+    // within the 1000 m a scene's coordinates may reach.
+    let (x0, z0) = (3.0 * (i / 600) as f32, 3.0 * (i % 600) as f32 - 900.0);
     let left = rng.next_u64().is_multiple_of(2);
     let hl = uniform(rng, 0.15, 0.27);
     let hb = hl * uniform(rng, 0.42, 0.50);
@@ -104,7 +96,8 @@ fn cell(rng: &mut Rng, words: &Vocabulary, i: usize) -> (String, String) {
     };
     let material = pick(rng, &words.materials);
     let object = format!(
-        "(name: \"o{i}\", shape: {shape}, position_m: ({ahead}, {half_y}, {}), rotation_deg: ({rx}, {yaw}, 0), {mass}material: \"{material}\"),\n",
+        "(name: \"o{i}\", shape: {shape}, position_m: ({}, {half_y}, {}), rotation_deg: ({rx}, {yaw}, 0), {mass}material: \"{material}\"),\n",
+        x0 + ahead,
         z0 + across
     );
     let goal = pick(rng, &words.goals).clone();
@@ -119,8 +112,9 @@ fn cell(rng: &mut Rng, words: &Vocabulary, i: usize) -> (String, String) {
     };
     let hand = format!(
         "(name: \"h{i}\", side: {}, hand_length_m: {hl}, hand_breadth_m: {hb}, upper_arm_m: {upper}, forearm_m: {fore}, \
-         shoulder_m: (0.0, {sy}, {z0}), start_m: (0.28, {}), object: \"o{i}\", task: {task}),\n",
+         shoulder_m: ({x0}, {sy}, {z0}), start_m: ({}, {}), object: \"o{i}\", task: {task}),\n",
         if left { "Left" } else { "Right" },
+        x0 + 0.28,
         z0 + side * 0.04
     );
     (object, hand)
@@ -128,7 +122,7 @@ fn cell(rng: &mut Rng, words: &Vocabulary, i: usize) -> (String, String) {
 
 /// `n` random cells from `seed`.
 fn random_cells(seed: u64, n: usize) -> Vec<(String, String)> {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let words = Vocabulary::embedded();
     (0..n).map(|i| cell(&mut rng, &words, i)).collect()
 }

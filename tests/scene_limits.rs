@@ -8,7 +8,7 @@ use common::*;
 use grasp::io::{Libraries, MAX_HAND_TICKS, MAX_HANDS, MAX_OBJECTS, MAX_SCENE_KEYFRAMES, MAX_TICKS, Scene};
 
 /// A scene of `hands` right hands in a row along z, 1 m apart, each with a
-/// steel bar 0.42 m ahead of its shoulder, plus `extra_objects` cubes in a row
+/// steel bar 0.42 m ahead of its shoulder, plus `extra_objects` cubes in rows
 /// far behind them; `timing` replaces the default timing line.
 fn row_scene(hands: usize, extra_objects: usize, timing: &str) -> String {
     let mut objects = String::new();
@@ -27,8 +27,9 @@ fn row_scene(hands: usize, extra_objects: usize, timing: &str) -> String {
     }
     for k in 0..extra_objects {
         objects += &format!(
-            "(name: \"cube{k}\", shape: Cuboid(size_m: (0.02, 0.02, 0.02)), position_m: (-5.0, 0.01, {}), mass_kg: 0.01),\n",
-            k as f32 * 0.05
+            "(name: \"cube{k}\", shape: Cuboid(size_m: (0.02, 0.02, 0.02)), position_m: ({}, 0.01, {}), mass_kg: 0.01),\n",
+            -5.0 - (k / 1000) as f32 * 0.05,
+            (k % 1000) as f32 * 0.05
         );
     }
     format!("(name: \"row\", {timing} apex_height_m: 0.25, objects: [{objects}], hands: [{hand_list}])")

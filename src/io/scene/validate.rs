@@ -12,6 +12,7 @@ use crate::geometry::pose::Pose;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::hand::{ArmDimensions, HandDimensions};
+use crate::model::{MAX_COORDINATE_M, MAX_DIMENSION_M};
 use glam::{EulerRot, Quat, Vec3};
 use std::collections::{HashMap, HashSet};
 
@@ -39,6 +40,31 @@ impl Check<'_> {
             Ok(())
         } else {
             Err(self.broken(field, format!("must be finite, got {v:?}")))
+        }
+    }
+
+    /// A position: every coordinate finite and within [`MAX_COORDINATE_M`] of
+    /// the origin (what a sequence may hold, so what a run writes loads).
+    fn position(&self, field: &str, v: &[f32]) -> Result<(), GraspError> {
+        if v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE_M) {
+            Ok(())
+        } else {
+            Err(self.broken(
+                field,
+                format!("each coordinate must be finite and within +-{MAX_COORDINATE_M} m, got {v:?}"),
+            ))
+        }
+    }
+
+    /// An object's dimension: positive, finite, at most [`MAX_DIMENSION_M`].
+    fn dimension(&self, field: &str, v: f32) -> Result<f32, GraspError> {
+        if v.is_finite() && v > 0.0 && v <= MAX_DIMENSION_M {
+            Ok(v)
+        } else {
+            Err(self.broken(
+                field,
+                format!("must be a positive finite number of metres up to {MAX_DIMENSION_M}, got {v}"),
+            ))
         }
     }
 
@@ -136,11 +162,11 @@ impl Check<'_> {
             return Err(self.broken(f("name"), format!("duplicate object name {:?}", o.name)));
         }
         for (name, v) in o.shape.dimensions() {
-            self.positive(&f(&format!("shape.{name}")), v, "metres")?;
+            self.dimension(&f(&format!("shape.{name}")), v)?;
         }
         let shape = o.shape.contact_shape();
         let (px, py, pz) = o.position_m;
-        self.finite(&f("position_m"), &[px, py, pz])?;
+        self.position(&f("position_m"), &[px, py, pz])?;
         let (rx, ry, rz) = o.rotation_deg;
         self.finite(&f("rotation_deg"), &[rx, ry, rz])?;
         if let Some(m) = o.mass_kg {
@@ -180,7 +206,7 @@ impl Check<'_> {
         self.hand_name(&f("name"), h, hand_names)?;
         let (hand, arm) = self.body(&f, h)?;
         let (sx, sy, sz) = h.shoulder_m;
-        self.finite(&f("shoulder_m"), &[sx, sy, sz])?;
+        self.position(&f("shoulder_m"), &[sx, sy, sz])?;
         if sy <= 0.0 {
             return Err(self.broken(
                 f("shoulder_m"),
@@ -188,7 +214,7 @@ impl Check<'_> {
             ));
         }
         self.finite(&f("facing_deg"), &[h.facing_deg])?;
-        self.finite(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
+        self.position(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
         self.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
         self.path(&f, h, &arm)?;
         let object = *objects
