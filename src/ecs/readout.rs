@@ -8,7 +8,7 @@ use crate::geometry::pose::Pose;
 use crate::io::report::{
     ContactReport, DigitReport, FailureKind, GRASP_PENETRATION_LIMIT_M, HandReport, Outcome, Report,
 };
-use crate::io::sequence::{SEQUENCE_VERSION, Sequence, SequenceObject};
+use crate::io::sequence::{SEQUENCE_UNITS, SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::knowledge::VfMember;
 use crate::model::skeleton::SkeletonModel;
 use crate::plan::pinch::pinch_alignment_deg;
@@ -67,7 +67,7 @@ impl Simulation {
                     Sequence {
                         version: SEQUENCE_VERSION,
                         hand: hand.name.clone(),
-                        units: "metres, seconds, radians".into(),
+                        units: SEQUENCE_UNITS.into(),
                         base: hand.base,
                         skeleton: (*skel.model).clone(),
                         objects,
