@@ -133,3 +133,129 @@ fn run_writes_report_sequences_and_json() {
         json["hands"][0]["keyframes"].as_u64().unwrap() as usize
     );
 }
+
+/// Runs `grasp check` on the demo scene's bytes with `edit` applied, in a
+/// file named `name`: (exit code, stderr, the file's path).
+fn check_bytes(name: &str, edit: impl Fn(Vec<u8>) -> Vec<u8>) -> (i32, String, String) {
+    let scene = tmp("bytes").join(name);
+    std::fs::write(
+        &scene,
+        edit(std::fs::read(scene_path("lift_steel_cylinder.ron")).unwrap()),
+    )
+    .unwrap();
+    let res = Command::new(env!("CARGO_BIN_EXE_grasp"))
+        .args(["check", scene.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let code = res.status.code().unwrap_or(-1);
+    (
+        code,
+        String::from_utf8_lossy(&res.stderr).into_owned(),
+        scene.display().to_string(),
+    )
+}
+
+fn replaced(bytes: Vec<u8>, from: &str, to: &[u8]) -> Vec<u8> {
+    let at = bytes
+        .windows(from.len())
+        .position(|w| w == from.as_bytes())
+        .unwrap_or_else(|| panic!("fixture text {from:?} present"));
+    [&bytes[..at], to, &bytes[at + from.len()..]].concat()
+}
+
+#[test]
+fn invalid_utf8_names_the_line_and_column_of_the_first_bad_byte() {
+    // Line 18 is `            material: "steel",`; the bad byte follows `"st`, 25 characters in.
+    let (code, err, path) = check_bytes("utf8.ron", |b| replaced(b, "\"steel\"", b"\"st\xffeel\""));
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(
+        err.trim_end(),
+        format!("error: {path}:18:26: invalid UTF-8 (byte 0xff); the file must be UTF-8 text")
+    );
+}
+
+#[test]
+fn a_leading_byte_order_mark_is_skipped() {
+    let (code, err, path) = check_bytes("bom.ron", |b| [b"\xef\xbb\xbf".as_slice(), &b].concat());
+    assert_eq!(code, 0, "{err}");
+    // Columns on the first line count from after it.
+    let (code, err, _) = check_bytes("bom_bad.ron", |b| [b"\xef\xbb\xbf]".as_slice(), &b].concat());
+    assert_eq!(code, 2);
+    assert!(
+        err.starts_with(&format!("error: {}:1:1: ", path.replace("bom.ron", "bom_bad.ron"))),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_hand_name_too_long_for_a_file_name_is_refused_at_check() {
+    let long = "r".repeat(300);
+    let (code, err, _) = check_bytes("long_name.ron", |b| {
+        replaced(b, "name: \"right\"", format!("name: \"{long}\"").as_bytes())
+    });
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("hands[0].name: must be at most 64 characters (it names a file), got \"rrrr")
+            && err.contains("...\" (300 characters)"),
+        "{err}"
+    );
+    assert!(!err.contains(&"r".repeat(65)), "the name is cut: {err}");
+    // 64 characters pass; `.` and `..` never do.
+    let (code, err, _) = check_bytes("name_64.ron", |b| {
+        replaced(b, "name: \"right\"", format!("name: \"{}\"", "r".repeat(64)).as_bytes())
+    });
+    assert_eq!(code, 0, "{err}");
+    for dots in ["..", "."] {
+        let (code, err, _) = check_bytes("dots.ron", |b| {
+            replaced(b, "name: \"right\"", format!("name: \"{dots}\"").as_bytes())
+        });
+        assert_eq!(code, 2);
+        assert!(
+            err.contains("must be non-empty ASCII letters, digits, '_' or '-'"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_syntax_error_echoes_at_most_the_offending_token_cut_short() {
+    let field = "colour".repeat(2000);
+    let (code, err, path) = check_bytes("long_token.ron", |b| {
+        replaced(b, "mass_kg: 2.96,", format!("mass_kg: 2.96, {field}: 1,").as_bytes())
+    });
+    assert_eq!(code, 2, "{err}");
+    assert!(err.starts_with(&format!("error: {path}:17:")), "{err}");
+    assert!(
+        err.contains("a token of 12000 characters, cut to its first 64"),
+        "{err}"
+    );
+    assert!(err.len() < 400, "{} bytes: {err}", err.len());
+}
+
+#[test]
+fn non_printing_characters_in_messages_are_escaped() {
+    // An escape sequence and a bidi isolate in a goal and control characters
+    // in the file's own name; a bidi override in an object name.
+    let (code, err, _) = check_bytes("ctl\u{1b}[2J\u{202e}.ron", |b| {
+        replaced(
+            b,
+            "Goal(\"lift_steel_cylinder\")",
+            "Goal(\"x\u{1b}[31m\u{2066}y\")".as_bytes(),
+        )
+    });
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("ctl\\u{1b}[2J\\u{202e}.ron: hands[0].task: unknown task goal \"x\\u{1b}[31m\\u{2066}y\""),
+        "{err}"
+    );
+    assert!(!err.contains(['\u{1b}', '\u{202e}', '\u{2066}']), "{err:?}");
+    let (code, err, _) = check_bytes("dup.ron", |b| {
+        replaced(b, "objects: [", "objects: [(name: \"steel\u{202e}\", shape: Cylinder(radius_m: 0.02, height_m: 0.30), position_m: (0.42, 0.15, 0.02)), (name: \"steel\u{202e}\", shape: Cylinder(radius_m: 0.02, height_m: 0.30), position_m: (0.42, 0.15, 0.02)),".as_bytes())
+    });
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("objects[1].name: duplicate object name \"steel\\u{202e}\""),
+        "{err}"
+    );
+    assert!(!err.contains('\u{202e}'), "{err:?}");
+}

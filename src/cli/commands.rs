@@ -5,7 +5,7 @@ use super::args::LibraryArgs;
 use crate::batch::BatchSpec;
 use crate::ecs::simulation::Simulation;
 use crate::error::GraspError;
-use crate::io::files::{read, write_atomic};
+use crate::io::files::{Outputs, check_output, read, write_atomic};
 use crate::io::report::Report;
 use crate::io::scene::{DEMO_SCENE, DEMO_SCENE_NAME, Libraries, Scene};
 use crate::io::sequence::{Sample, Sequence};
@@ -54,6 +54,7 @@ pub(super) fn explain(scene: &Path, libs: &LibraryArgs) -> Result<i32, GraspErro
 
 /// `grasp export`: sequences to one glTF binary, or one sequence to BVH.
 pub(super) fn export(seqs: &[PathBuf], out: &Path) -> Result<i32, GraspError> {
+    check_output(out)?;
     let sequences = seqs.iter().map(|p| Sequence::load(p)).collect::<Result<Vec<_>, _>>()?;
     let all: Vec<&Sequence> = sequences.iter().collect();
     let bytes = match (out.extension().and_then(|e| e.to_str()), all.as_slice()) {
@@ -88,6 +89,7 @@ pub(super) fn render(
     strip: Option<usize>,
     (width, height): (Option<u32>, Option<u32>),
 ) -> Result<i32, GraspError> {
+    check_output(out)?;
     let sequence = Sequence::load(seq)?;
     let times: Vec<f32> = match (time, strip) {
         (Some(t), _) => vec![seconds(t)?],
@@ -210,6 +212,7 @@ pub(super) fn sample(seq: &Path, time: f32, json: bool) -> Result<i32, GraspErro
 /// `grasp stretch`: the sequence retimed to `duration` seconds and/or
 /// resampled at `fps`, written to `out`.
 pub(super) fn stretch(seq: &Path, duration: Option<f32>, fps: Option<f32>, out: &Path) -> Result<i32, GraspError> {
+    check_output(out)?;
     let mut sequence = Sequence::load(seq)?;
     if duration.is_none() && fps.is_none() {
         return Err(GraspError::invalid(
@@ -249,27 +252,38 @@ fn load_scene(path: &Path, libs: &LibraryArgs) -> Result<Scene, GraspError> {
 }
 
 /// Runs a scene and writes DIR/report.ron (+ .json), `DIR/<hand>.seq.ron`
-/// (+ DIR/scene.glb).
+/// (+ DIR/scene.glb), all or none: every file it may write is checked
+/// before the run ([`check_output`]), and all are written as one [`Outputs`].
 pub fn run_scene(scene: &Scene, out: &Path, json: bool, gltf: bool) -> Result<Report, GraspError> {
+    let sequence_path = |name: &str| out.join(format!("{name}.seq.ron"));
+    let mut targets: Vec<PathBuf> = scene.hands.iter().map(|h| sequence_path(&h.name)).collect();
+    targets.extend(gltf.then(|| out.join("scene.glb")));
+    targets.extend(json.then(|| out.join("report.json")));
+    targets.push(out.join("report.ron"));
+    for t in &targets {
+        check_output(t)?;
+    }
     let mut sim = Simulation::new(scene);
     sim.run();
     let report = sim.report();
     let sequences = sim.sequences();
+    let mut files = Outputs::new();
     for (name, seq) in &sequences {
-        write_atomic(&out.join(format!("{name}.seq.ron")), seq.to_ron().as_bytes())?;
+        files.add(sequence_path(name), seq.to_ron())?;
     }
     if gltf && !sequences.is_empty() {
         let all: Vec<&Sequence> = sequences.iter().map(|(_, s)| s).collect();
         let objects = sim.objects();
-        write_atomic(
-            &out.join("scene.glb"),
-            &crate::io::export::to_glb_with_objects(&all, &objects),
+        files.add(
+            out.join("scene.glb"),
+            crate::io::export::to_glb_with_objects(&all, &objects),
         )?;
     }
     if json {
-        write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
+        files.add(out.join("report.json"), report.to_json())?;
     }
-    write_atomic(&out.join("report.ron"), report.to_ron().as_bytes())?;
+    files.add(out.join("report.ron"), report.to_ron())?;
+    files.commit()?;
     Ok(report)
 }
 

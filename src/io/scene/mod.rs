@@ -7,7 +7,7 @@ use crate::error::{GraspError, parse_ron};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::ShapeSpec;
-use crate::io::files::{load_knowledge, load_postures, read};
+use crate::io::files::{read, read_named};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::hand::{ArmDimensions, HandDimensions};
@@ -16,7 +16,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 mod validate;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The demo scene embedded in the binary (`grasp run` with no argument).
 pub const DEMO_SCENE: &str = include_str!("../../../scenes/lift_steel_cylinder.ron");
@@ -46,6 +46,10 @@ pub enum TaskSpec {
     Goal(String),
     Attributes(TaskQuery),
 }
+
+/// Most characters of a hand's name, which names its sequence file
+/// (`<name>.seq.ron`).
+pub const MAX_NAME_CHARS: usize = 64;
 
 /// Most control points an edited reach path may have.
 pub const MAX_PATH_POINTS: usize = 32;
@@ -208,6 +212,32 @@ impl Libraries<'_> {
     }
 }
 
+/// A library file `name` that the scene `origin` in `dir` names in its
+/// `field`: the file to read (resolved) and the path messages name it by
+/// (`dir/name`, as written). It must resolve to a file inside `dir`.
+fn scene_library(dir: &Path, name: &str, origin: &str, field: &str) -> Result<(PathBuf, String), GraspError> {
+    let joined = dir.join(name);
+    let base = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let inside = base.canonicalize().map_err(|e| GraspError::io(base, e))?;
+    let file = joined.canonicalize().map_err(|e| GraspError::io(&joined, e))?;
+    if !file.starts_with(&inside) {
+        return Err(GraspError::invalid(
+            origin,
+            field,
+            format!(
+                "{} lies outside the scene's directory {}; a scene names library files inside it (give others with --{field})",
+                crate::error::quoted(name),
+                inside.display()
+            ),
+        ));
+    }
+    Ok((file, joined.display().to_string()))
+}
+
 /// Ticks a run of `duration_s` at `tick_hz` steps, tick 0 included; a timing
 /// over [`MAX_TICKS`] (which scene and batch validation refuse) saturates.
 pub fn tick_count(duration_s: f32, tick_hz: f32) -> u64 {
@@ -232,7 +262,9 @@ impl Scene {
         Scene::from_file_text(path, &text, knowledge, postures)
     }
 
-    /// [`Scene::load`] on the text already read from `path`.
+    /// [`Scene::load`] on the text already read from `path`. The library
+    /// files the scene names must lie inside its directory (after resolving
+    /// `..` and symbolic links); others are given on the command line.
     pub(crate) fn from_file_text(
         path: &Path,
         text: &str,
@@ -240,12 +272,19 @@ impl Scene {
         postures: Option<PostureLibrary>,
     ) -> Result<Scene, GraspError> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let origin = path.display().to_string();
         Scene::from_ron(
             text,
-            &path.display().to_string(),
+            &origin,
             Libraries {
-                load_knowledge: &|name| load_knowledge(&dir.join(name)),
-                load_postures: &|name| load_postures(&dir.join(name)),
+                load_knowledge: &|name| {
+                    let (file, shown) = scene_library(&dir, name, &origin, "knowledge")?;
+                    KnowledgeBase::from_ron(&read_named(&file, &shown)?, &shown)
+                },
+                load_postures: &|name| {
+                    let (file, shown) = scene_library(&dir, name, &origin, "postures")?;
+                    PostureLibrary::from_ron(&read_named(&file, &shown)?, &shown)
+                },
                 knowledge,
                 postures,
             },

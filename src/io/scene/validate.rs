@@ -3,10 +3,10 @@
 //! path (`hands[0].hand_length_m`) and the rule.
 
 use super::{
-    HandSpec, MAX_HAND_TICKS, MAX_HANDS, MAX_OBJECTS, MAX_PATH_POINTS, MAX_SCENE_KEYFRAMES, MAX_TICKS, ObjectSpec,
-    Scene, SceneHand, SceneObject, SceneSpec, TaskSpec, tick_count,
+    HandSpec, MAX_HAND_TICKS, MAX_HANDS, MAX_NAME_CHARS, MAX_OBJECTS, MAX_PATH_POINTS, MAX_SCENE_KEYFRAMES, MAX_TICKS,
+    ObjectSpec, Scene, SceneHand, SceneObject, SceneSpec, TaskSpec, tick_count,
 };
-use crate::error::GraspError;
+use crate::error::{GraspError, quoted};
 use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::PostureLibrary;
@@ -236,19 +236,29 @@ impl Check<'_> {
         })
     }
 
-    /// A hand's name names its files: unique (unlike `before`, to which it is
-    /// added), ASCII letters, digits, `_`, `-`.
+    /// A hand's name names its files (`<name>.seq.ron`): unique (unlike
+    /// `before`, to which it is added), at most [`MAX_NAME_CHARS`] ASCII
+    /// letters, digits, `_`, `-` (so never `.` or `..`).
     fn hand_name<'s>(&self, field: &str, h: &'s HandSpec, before: &mut HashSet<&'s str>) -> Result<(), GraspError> {
         if !before.insert(&h.name) {
-            return Err(self.broken(field, format!("duplicate hand name {:?}", h.name)));
+            return Err(self.broken(field, format!("duplicate hand name {}", quoted(&h.name))));
         }
         let file_safe = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
         if h.name.is_empty() || !h.name.chars().all(file_safe) {
             return Err(self.broken(
                 field,
                 format!(
-                    "must be non-empty ASCII letters, digits, '_' or '-' (it names a file), got {:?}",
-                    h.name
+                    "must be non-empty ASCII letters, digits, '_' or '-' (it names a file), got {}",
+                    quoted(&h.name)
+                ),
+            ));
+        }
+        if h.name.len() > MAX_NAME_CHARS {
+            return Err(self.broken(
+                field,
+                format!(
+                    "must be at most {MAX_NAME_CHARS} characters (it names a file), got {}",
+                    quoted(&h.name)
                 ),
             ));
         }
