@@ -14,8 +14,9 @@
 //! are removed, so a command leaves all its files or none new. Limits: a
 //! rename that fails after others succeeded (the target changed in between,
 //! or an I/O error) leaves the files already renamed over old ones in place
-//! (whole, new); nothing is flushed to disk (`fsync`), so a power cut can
-//! still lose a file; a process killed mid-write leaves its `.<name>.<pid>-<n>.tmp`.
+//! (whole, new); each temporary is flushed to disk (`fsync`) before it is
+//! renamed, the directory is not, so after a power cut a target may hold its
+//! old bytes; a process killed mid-write leaves its `.<name>.<pid>-<n>.tmp`.
 
 use crate::error::GraspError;
 use crate::knowledge::KnowledgeBase;
@@ -297,7 +298,9 @@ impl Outputs {
                 Err(e) if e.kind() == ErrorKind::AlreadyExists => continue,
                 Err(e) => return Err(GraspError::io(&tmp, e)),
             };
-            return match file.write_all(bytes) {
+            // Flushed to disk before it is renamed in: after a power cut the
+            // target holds the old bytes or the new, never an empty file.
+            return match file.write_all(bytes).and_then(|()| file.sync_all()) {
                 Ok(()) => Ok(tmp),
                 Err(e) => {
                     let _ = std::fs::remove_file(&tmp);
