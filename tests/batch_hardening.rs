@@ -404,3 +404,38 @@ fn a_failed_write_leaves_nothing_new() {
         10
     );
 }
+
+#[test]
+fn special_files_where_the_results_go_are_refused_before_the_run() {
+    // A FIFO as summary.json used to block the rerun check; a directory as
+    // hands.jsonl failed only after the whole run. Both are refused at once,
+    // and merge reads a shard's files the same way.
+    let dir = fresh_dir("special");
+    let spec = dir.join("small.batch.ron");
+    std::fs::write(&spec, study_of(10)).unwrap();
+    let fifo_out = dir.join("fifo");
+    std::fs::create_dir_all(&fifo_out).unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(fifo_out.join("summary.json"))
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let (code, stdout, stderr) = batch(&spec, &fifo_out, &[]);
+    assert_eq!(code, Some(2), "{stdout}{stderr}");
+    assert!(stderr.contains("summary.json: is a FIFO"), "{stderr}");
+    let merged = grasp_cli(&[
+        "merge",
+        fifo_out.to_str().unwrap(),
+        "-o",
+        dir.join("m").to_str().unwrap(),
+    ]);
+    assert_eq!(merged.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&merged.stderr).contains("is a FIFO"));
+    let dir_out = dir.join("dir");
+    std::fs::create_dir_all(dir_out.join("hands.jsonl")).unwrap();
+    let (code, stdout, stderr) = batch(&spec, &dir_out, &[]);
+    assert_eq!(code, Some(2));
+    assert!(stderr.contains("hands.jsonl: is a directory"), "{stderr}");
+    assert!(!stdout.contains("hands,"), "no run: {stdout}");
+    assert_eq!(names_in(&dir_out), ["hands.jsonl"]);
+}

@@ -1,7 +1,8 @@
 //! Mutation fuzzing of every input format: scenes, sequences, knowledge
-//! bases, posture libraries and batch specs. Each case takes a real file
-//! (the shipped ones; a sequence grasp wrote), applies a few seeded
-//! mutations (hostile numbers and tokens from the hardening issue's
+//! bases, posture libraries and batch specs. The corpus is each real file
+//! (the shipped ones; a sequence grasp wrote) and the hardening issue's
+//! reproductions made from it (each must be refused with a located error);
+//! each case takes one, applies a few seeded mutations (hostile numbers and tokens from the hardening issue's
 //! reproductions, deleted, repeated or swapped spans, flipped bytes) and
 //! loads it. Whatever the bytes, loading never panics and gives either a
 //! value or an error that names the file; what loads is used the way the
@@ -126,12 +127,37 @@ fn env_or(name: &str, default: u64) -> u64 {
 
 /// Runs `check` on `cases` mutations of `text`; the panics, with the
 /// mutated input that caused each.
-fn fuzz(format: &str, text: &str, check: impl Fn(&str) -> Result<(), String>) {
+///
+/// The corpus: each (from, to) replaces the first `from` of `text` by `to`,
+/// one of the hardening issue's reproductions. Each must be refused with a
+/// located error (`refused` says whether `check` refused it), and the
+/// mutations start from `text` or from any of them.
+fn fuzz(
+    format: &str,
+    text: &str,
+    corpus: &[(&str, &str)],
+    refused: impl Fn(&str) -> bool,
+    check: impl Fn(&str) -> Result<(), String>,
+) {
+    let mut seeds = vec![text.to_string()];
+    for &(from, to) in corpus {
+        assert!(
+            text.contains(from),
+            "{format}: the corpus entry's {from:?} is not in the file"
+        );
+        let seed = text.replacen(from, to, 1);
+        assert!(
+            matches!(catch_unwind(AssertUnwindSafe(|| check(&seed))), Ok(Ok(()))) && refused(&seed),
+            "{format}: the reproduction {from:?} -> {to:?} is not refused with a located error"
+        );
+        seeds.push(seed);
+    }
     let cases = env_or("GRASP_FUZZ_CASES", 150);
     let mut rng = Rng::new(env_or("GRASP_FUZZ_SEED", 13) ^ format.len() as u64);
     let mut problems = Vec::new();
     for case in 0..cases {
-        let bytes = mutate(text, &mut rng);
+        let seed = &seeds[rng.below(seeds.len())];
+        let bytes = mutate(seed, &mut rng);
         // The loaders read UTF-8 text; a file that is not is refused first.
         let Ok(input) = String::from_utf8(bytes) else {
             continue;
@@ -174,18 +200,33 @@ fn mutated_scenes_load_or_fail_located_and_run_without_panic() {
         "edited_reach_path.ron",
     ] {
         let text = std::fs::read_to_string(scene_path(file)).unwrap();
-        fuzz(file, &text, |input| {
-            let Some(scene) = located(Scene::from_ron(input, "fuzz.ron", Libraries::embedded()), "fuzz.ron")? else {
-                return Ok(());
-            };
-            let (_, report) = run(&scene);
-            for h in &report.hands {
-                if !(h.max_penetration_m.is_finite() && h.wrist_position_error_m.is_finite()) {
-                    return Err(format!("{}: non-finite figures", h.name));
+        let long_name = format!("name: \"{}\"", "r".repeat(300));
+        let corpus = [
+            ("duration_s: 2.0", "duration_s: 1e20"),
+            ("tick_rate_hz: 60", "tick_rate_hz: 3.4e38"),
+            ("tick_rate_hz: 60", "tick_rate_hz: 1e6"),
+            ("duration_s: 2.0", "duration_s: 1e6"),
+            ("name: \"right\"", long_name.as_str()),
+        ];
+        let load = |input: &str| Scene::from_ron(input, "fuzz.ron", Libraries::embedded());
+        fuzz(
+            file,
+            &text,
+            &corpus,
+            |input| load(input).is_err(),
+            |input| {
+                let Some(scene) = located(load(input), "fuzz.ron")? else {
+                    return Ok(());
+                };
+                let (_, report) = run(&scene);
+                for h in &report.hands {
+                    if !(h.max_penetration_m.is_finite() && h.wrist_position_error_m.is_finite()) {
+                        return Err(format!("{}: non-finite figures", h.name));
+                    }
                 }
-            }
-            Ok(())
-        });
+                Ok(())
+            },
+        );
     }
 }
 
@@ -219,7 +260,17 @@ fn sequence_outputs_finite(seq: &Sequence) -> Result<(), String> {
 fn mutated_sequences_load_or_fail_located_and_export_finite_numbers() {
     let (sim, _) = run(&load("move_glass.ron"));
     let text = sequence(&sim, "right").to_ron();
-    fuzz("sequence", &text, |input| {
+    let corpus = [
+        ("parent: Some(0)", "parent: Some(999)"),
+        ("parent: Some(0)", "parent: Some(1)"),
+        ("first_dof: 3", "first_dof: 1000"),
+        ("first_dof: 3", "first_dof: 27"),
+        ("rest: (0.0, 0.0, 0.0, 1.0)", "rest: (0, 0, 0, 0)"),
+        ("time: 0.0", "time: 1e7"),
+        ("rest: (0.0, 0.0, 0.0, 1.0)", "rest: (NaN, 0.0, 0.0, 1.0)"),
+    ];
+    let refused = |input: &str| Sequence::from_ron(input, "fuzz.seq.ron").is_err();
+    fuzz("sequence", &text, &corpus, refused, |input| {
         let Some(seq) = located(Sequence::from_ron(input, "fuzz.seq.ron"), "fuzz.seq.ron")? else {
             return Ok(());
         };
@@ -237,11 +288,14 @@ fn mutated_sequences_load_or_fail_located_and_export_finite_numbers() {
 #[test]
 fn mutated_libraries_load_or_fail_located() {
     let kb = std::fs::read_to_string(format!("{}/postures/knowledge.ron", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    fuzz("knowledge", &kb, |input| {
+    let corpus = [("radius_m: 0.02, height_m: 0.30", "radius_m: inf, height_m: 0.30")];
+    let refused = |input: &str| KnowledgeBase::from_ron(input, "fuzz.ron").is_err();
+    fuzz("knowledge", &kb, &corpus, refused, |input| {
         located(KnowledgeBase::from_ron(input, "fuzz.ron"), "fuzz.ron").map(|_| ())
     });
     let lib = std::fs::read_to_string(format!("{}/postures/postures.ron", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    fuzz("postures", &lib, |input| {
+    let refused = |input: &str| PostureLibrary::from_ron(input, "fuzz.ron").is_err();
+    fuzz("postures", &lib, &[], refused, |input| {
         located(PostureLibrary::from_ron(input, "fuzz.ron"), "fuzz.ron").map(|_| ())
     });
 }
@@ -249,7 +303,13 @@ fn mutated_libraries_load_or_fail_located() {
 #[test]
 fn mutated_batch_specs_load_or_fail_located_and_draw_without_panic() {
     let text = std::fs::read_to_string(scene_path("grasp_study.batch.ron")).unwrap();
-    fuzz("batch", &text, |input| {
+    let corpus = [
+        ("count: 200", "count: 1000000000"),
+        ("count: 200", "count: 4294967295"),
+        ("tick_rate_hz: 60", "tick_rate_hz: 4294967295"),
+    ];
+    let refused = |input: &str| BatchSpec::from_ron(input, "fuzz.batch.ron").is_err();
+    fuzz("batch", &text, &corpus, refused, |input| {
         let Some(spec) = located(BatchSpec::from_ron(input, "fuzz.batch.ron"), "fuzz.batch.ron")? else {
             return Ok(());
         };

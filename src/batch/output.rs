@@ -8,6 +8,7 @@ use super::digest::{Checked, FileCheck};
 use super::record::{BatchHand, BatchSummary, Head, Tally, spec_digest, write_line};
 use super::spec::{BatchSpec, Shard};
 use crate::error::GraspError;
+use crate::io::files::{check_output, read};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -29,7 +30,11 @@ pub(super) struct Staged {
 
 impl Staged {
     /// Starts writing into `dir` (made if missing).
+    /// Both targets must be absent or regular files (a directory, link, FIFO
+    /// or device there is refused before any work).
     pub(super) fn create(dir: &Path) -> Result<Staged, GraspError> {
+        check_output(&dir.join(HANDS_FILE))?;
+        check_output(&dir.join(SUMMARY_FILE))?;
         std::fs::create_dir_all(dir).map_err(|e| GraspError::io(dir, e))?;
         let tmp = |name: &str| dir.join(format!(".{name}.tmp{}", std::process::id()));
         let mut staged = Staged {
@@ -130,9 +135,14 @@ pub enum Finished {
 
 /// Whether `dir` holds the results of `spec`'s `shard` run by this program.
 pub fn finished(dir: &Path, spec: &BatchSpec, shard: Shard) -> Finished {
-    let text = match std::fs::read_to_string(dir.join(SUMMARY_FILE)) {
+    let summary_path = dir.join(SUMMARY_FILE);
+    if std::fs::symlink_metadata(&summary_path).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound) {
+        return Finished::Absent;
+    }
+    // Read as any input is: a regular file within the size limit (a FIFO
+    // there would block).
+    let text = match read(&summary_path) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Finished::Absent,
         Err(e) => return Finished::Stale(format!("{SUMMARY_FILE} cannot be read ({e})")),
     };
     let s: BatchSummary = match serde_json::from_str(&text) {
@@ -151,7 +161,10 @@ pub fn finished(dir: &Path, spec: &BatchSpec, shard: Shard) -> Finished {
     } else if s.hands as u64 != expected || s.hands_jsonl.lines != expected {
         format!("{SUMMARY_FILE} counts {} hands, the shard has {expected}", s.hands)
     } else {
-        match FileCheck::of_file(&dir.join(HANDS_FILE)) {
+        let hands_path = dir.join(HANDS_FILE);
+        match check_output(&hands_path)
+            .and_then(|()| FileCheck::of_file(&hands_path).map_err(|e| GraspError::io(&hands_path, e)))
+        {
             Ok(c) if c == s.hands_jsonl => return Finished::Done(s),
             Ok(c) => format!("{HANDS_FILE} holds {c}, {SUMMARY_FILE} records {}", s.hands_jsonl),
             Err(e) => format!("{HANDS_FILE} cannot be read ({e})"),
@@ -173,7 +186,7 @@ struct ShardOutput {
 /// hand of the summary's shard, in id order.
 fn read_shard(dir: &Path) -> Result<ShardOutput, GraspError> {
     let summary_path = dir.join(SUMMARY_FILE);
-    let text = std::fs::read_to_string(&summary_path).map_err(|e| GraspError::io(&summary_path, e))?;
+    let text = read(&summary_path)?;
     let origin = summary_path.display().to_string();
     let summary: BatchSummary = serde_json::from_str(&text).map_err(|e| {
         GraspError::invalid(
@@ -191,6 +204,7 @@ fn read_shard(dir: &Path) -> Result<ShardOutput, GraspError> {
         ));
     }
     let hands_path = dir.join(HANDS_FILE);
+    check_output(&hands_path)?;
     let bytes = std::fs::read(&hands_path).map_err(|e| GraspError::io(&hands_path, e))?;
     let origin = hands_path.display().to_string();
     let check = FileCheck::of(&bytes);
