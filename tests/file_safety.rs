@@ -304,3 +304,25 @@ fn write_atomic_replaces_a_regular_file_and_refuses_the_rest() {
     assert_eq!(listing(&d), ["a", "fifo", "link"]);
     assert_eq!(listing(&d.join("a")), ["b.txt"]);
 }
+
+#[test]
+fn names_a_run_prints_have_their_non_printing_characters_escaped() {
+    // An object named with a terminal escape and a bidi override: the run's
+    // table and `explain` show them as \u{..}, never raw.
+    let dir = tmp("printed-names");
+    let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron"))
+        .unwrap()
+        .replace("\"steel_cylinder\"", "\"bar\\u{1b}[31m\\u{202e}\"");
+    let scene = dir.join("named.ron");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    for args in [vec!["run", s(&scene), "-o", s(&out)], vec!["explain", s(&scene)]] {
+        let (code, stdout, stderr) = grasp(&args);
+        assert_eq!(code, 0, "{args:?}: {stderr}");
+        assert!(
+            !stdout.contains('\u{1b}') && !stdout.contains('\u{202e}'),
+            "{args:?}: {stdout}"
+        );
+        assert!(stdout.contains("bar\\u{1b}[31m\\u{202e}"), "{args:?}: {stdout}");
+    }
+}

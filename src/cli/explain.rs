@@ -2,6 +2,7 @@
 //! what they assumed, why each rule ranked before the fired one did not
 //! fire, the decision and the goal's expected grasp.
 
+use crate::error::Printable;
 use crate::geometry::shapes::opposable_pairs;
 use crate::io::scene::Scene;
 use crate::knowledge::ObjectFacts;
@@ -18,13 +19,13 @@ pub fn explain(scene: &Scene) -> String {
         out += &format!(
             "hand {} -> object {} ({:?} {:.4} x {:.4} x {:.4} m, mass {}, material {})\n",
             h.name,
-            o.name,
+            Printable(&o.name),
             facts.shape,
             facts.thickness_m,
             facts.width_m,
             facts.length_m,
             facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
-            facts.material.as_deref().unwrap_or("not given"),
+            Printable(facts.material.as_deref().unwrap_or("not given")),
         );
         // The pairs the opposition search sees: the object where it stands,
         // a cylinder's round side facing the hand's start.

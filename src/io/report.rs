@@ -157,7 +157,8 @@ impl Report {
         serde_json::to_string_pretty(self).expect("report serialises")
     }
 
-    /// A short table: hand, object, grasp, contacts, max penetration.
+    /// A short table: hand, object, grasp, contacts, max penetration; an
+    /// object's name with its non-printing characters escaped.
     pub fn table(&self) -> String {
         let mut s = format!(
             "{:<12} {:<16} {:<22} {:>8} {:>14}\n",
@@ -172,7 +173,7 @@ impl Report {
             s += &format!(
                 "{:<12} {:<16} {:<22} {:>8} {:>14.3}\n",
                 h.name,
-                h.object,
+                crate::error::Printable(&h.object).to_string(),
                 grasp,
                 h.contacts.len(),
                 h.max_penetration_m * 1000.0
