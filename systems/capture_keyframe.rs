@@ -56,7 +56,19 @@ pub fn capture_keyframe(
         let Ok((object, opose)) = objects.get(hand.object) else {
             return;
         };
-        measure(&mut rec, skel, &segments, object, &opose.0, clock.time());
+        // A hand whose every segment is provably clear of the object and no
+        // lower than the lowest it has been costs no measurement: its wrist
+        // farther from each than the hand reaches.
+        let reach = *rec
+            .hand_reach_m
+            .get_or_insert_with(|| skel.model.reach_from(skel.model.wrist));
+        let clear = poses.get(skel.joints()[skel.model.wrist]).is_ok_and(|w| {
+            w.0.translation.y - reach > rec.min_table_clearance_m
+                && w.0.translation.distance(opose.0.translation) > reach + object.shape.bounding_radius()
+        });
+        if !clear {
+            measure(&mut rec, skel, &segments, object, &opose.0, clock.time());
+        }
         if !keyframe {
             return;
         }
@@ -84,6 +96,7 @@ fn measure(
 ) {
     let mut deepest = (0f32, 0, false);
     let mut lowest = f32::INFINITY;
+    let floor = rec.min_table_clearance_m;
     let object_radius = object.shape.bounding_radius();
     rec.segment_checks
         .resize(skel.segments().len(), SegmentCheck::default());
@@ -108,10 +121,15 @@ fn measure(
             };
             check.at = Some(pose.0);
         }
-        let h = height_above_table(&seg.shape, &pose.0);
         if check.depth > deepest.0 {
             deepest = (check.depth, k, false);
         }
+        // A segment whose bounding sphere stays higher than the lowest the
+        // hand has been can lower neither figure.
+        if pose.0.translation.y - seg.shape.bounding_radius() > floor {
+            continue;
+        }
+        let h = height_above_table(&seg.shape, &pose.0);
         if -h > deepest.0 {
             deepest = (-h, k, true);
         }
