@@ -59,9 +59,7 @@ pub fn capture_keyframe(
         // A hand whose every segment is provably clear of the object and no
         // lower than the lowest it has been costs no measurement: its wrist
         // farther from each than the hand reaches.
-        let reach = *rec
-            .hand_reach_m
-            .get_or_insert_with(|| skel.model.reach_from(skel.model.wrist));
+        let reach = skel.model.hand_reach();
         let clear = poses.get(skel.joints()[skel.model.wrist]).is_ok_and(|w| {
             w.0.translation.y - reach > rec.min_table_clearance_m
                 && w.0.translation.distance(opose.0.translation) > reach + object.shape.bounding_radius()

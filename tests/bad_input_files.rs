@@ -2,20 +2,13 @@
 //! the field and its rule, a non-zero exit code, and writes nothing.
 
 mod common;
-use common::scene_path;
-use std::path::PathBuf;
+use common::{fresh_dir, scene_path};
 use std::process::Command;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grasp-bad-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// Writes a variant of the steel-cylinder scene, runs `grasp run` on it, and
 /// returns (exit code, stderr, whether the output dir appeared).
 fn run_variant(name: &str, from: &str, to: &str) -> (i32, String, bool, String) {
-    let dir = tmp(name);
+    let dir = fresh_dir(name);
     let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron")).unwrap();
     assert!(text.contains(from), "fixture text {from:?} present");
     let scene = dir.join(format!("{name}.ron"));
@@ -113,7 +106,7 @@ fn check_accepts_the_shipped_scenes() {
 
 #[test]
 fn run_writes_report_sequences_and_json() {
-    let out = tmp("ok").join("out");
+    let out = fresh_dir("ok").join("out");
     let res = Command::new(env!("CARGO_BIN_EXE_grasp"))
         .args(["run", "-o", out.to_str().unwrap(), "--json"])
         .output()
@@ -137,7 +130,7 @@ fn run_writes_report_sequences_and_json() {
 /// Runs `grasp check` on the demo scene's bytes with `edit` applied, in a
 /// file named `name`: (exit code, stderr, the file's path).
 fn check_bytes(name: &str, edit: impl Fn(Vec<u8>) -> Vec<u8>) -> (i32, String, String) {
-    let scene = tmp("bytes").join(name);
+    let scene = fresh_dir(&format!("bytes-{name}")).join(name);
     std::fs::write(
         &scene,
         edit(std::fs::read(scene_path("lift_steel_cylinder.ron")).unwrap()),

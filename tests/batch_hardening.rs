@@ -6,13 +6,13 @@
 //! are refused at parse time; and a failed write leaves nothing new.
 
 mod common;
-use common::{grasp_cli, scene_path};
+use common::{fresh_dir, grasp_cli, listing, scene_path};
 use grasp::batch::{
-    BatchSpec, MAX_BATCH_HANDS, MAX_KEYFRAMES, MAX_TICKS, Shard, hand_ticks, run, run_counting, to_jsonl, validate,
+    BatchSpec, MAX_BATCH_HANDS, MAX_HAND_KEYFRAMES, MAX_TICKS, Shard, hand_ticks, run, run_counting, to_jsonl, validate,
 };
 use grasp::geometry::ShapeSpec;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// The system allocator, keeping the largest single request it has seen.
@@ -51,14 +51,6 @@ fn study_of(count: u32) -> String {
     text.replace("count: 200,", &format!("count: {count},"))
 }
 
-/// A fresh, empty directory for one test.
-fn fresh_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grasp-hardening-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// `grasp batch SPEC -o OUT ARGS...`: its exit code, stdout and stderr.
 fn batch(spec: &Path, out: &Path, args: &[&str]) -> (Option<i32>, String, String) {
     let mut all = vec!["batch", spec.to_str().unwrap(), "-o", out.to_str().unwrap()];
@@ -80,15 +72,6 @@ fn skipped(spec: &Path, out: &Path) -> bool {
 
 fn summary_of(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-fn names_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -144,7 +127,7 @@ fn a_rerun_is_skipped_only_for_the_same_spec_shard_and_intact_files() {
     assert_eq!(code, Some(0));
     assert!(!stdout.contains("already done"));
     assert_eq!(summary_of(&out)["hands"], 6);
-    assert_eq!(names_in(&out), ["hands.jsonl", "summary.json"], "no temporaries left");
+    assert_eq!(listing(&out), ["hands.jsonl", "summary.json"], "no temporaries left");
 }
 
 #[test]
@@ -340,7 +323,7 @@ fn counts_ticks_and_keyframes_over_the_limits_are_refused_when_parsed() {
     assert_eq!(
         err,
         format!(
-            "b.ron: timing.keyframe_rate_hz: duration_s x keyframe_rate_hz must be at most {MAX_KEYFRAMES} keyframes per hand, got 999999 s x 0.05 Hz (50000 keyframes)"
+            "b.ron: timing.keyframe_rate_hz: duration_s x keyframe_rate_hz must be at most {MAX_HAND_KEYFRAMES} keyframes per hand, got 999999 s x 0.05 Hz (50000 keyframes)"
         )
     );
 }
@@ -391,7 +374,7 @@ fn a_failed_write_leaves_nothing_new() {
         stderr.contains(&format!("{}:", out.join("summary.json").display())),
         "{stderr}"
     );
-    assert_eq!(names_in(&out), ["summary.json"], "no hands.jsonl, no temporaries");
+    assert_eq!(listing(&out), ["summary.json"], "no hands.jsonl, no temporaries");
     // An old hands.jsonl with no summary is not done, and is replaced.
     std::fs::remove_dir_all(out.join("summary.json")).unwrap();
     std::fs::write(out.join("hands.jsonl"), "{}\n").unwrap();
@@ -437,5 +420,5 @@ fn special_files_where_the_results_go_are_refused_before_the_run() {
     assert_eq!(code, Some(2));
     assert!(stderr.contains("hands.jsonl: is a directory"), "{stderr}");
     assert!(!stdout.contains("hands,"), "no run: {stdout}");
-    assert_eq!(names_in(&dir_out), ["hands.jsonl"]);
+    assert_eq!(listing(&dir_out), ["hands.jsonl"]);
 }

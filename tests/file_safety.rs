@@ -6,18 +6,11 @@
 //! its directory.
 
 mod common;
-use common::scene_path;
+use common::{fresh_dir, listing, scene_path};
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grasp-safety-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// Runs `grasp args`, killed (and the test failed) after 60 s: a command
 /// that opens a FIFO would hang. Its (exit code, stdout, stderr).
@@ -45,15 +38,6 @@ fn grasp(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -72,7 +56,7 @@ fn demo_sequence(dir: &Path) -> PathBuf {
 
 #[test]
 fn a_directory_where_the_report_goes_stops_the_run_before_it_writes_anything() {
-    let out = tmp("report-dir").join("out");
+    let out = fresh_dir("report-dir").join("out");
     std::fs::create_dir_all(out.join("report.ron")).unwrap();
     let (code, stdout, err) = grasp(&["run", "-o", s(&out), "--json", "--gltf"]);
     assert_eq!(code, 2, "{err}");
@@ -86,7 +70,7 @@ fn a_directory_where_the_report_goes_stops_the_run_before_it_writes_anything() {
 
 #[test]
 fn a_directory_where_a_later_sequence_goes_leaves_the_earlier_files_untouched() {
-    let out = tmp("seq-dir").join("out");
+    let out = fresh_dir("seq-dir").join("out");
     std::fs::create_dir_all(out.join("left_small.seq.ron")).unwrap();
     std::fs::write(out.join("report.ron"), "old report").unwrap();
     let (code, _, err) = grasp(&["run", &scene_path("two_hands.ron"), "-o", s(&out)]);
@@ -95,7 +79,7 @@ fn a_directory_where_a_later_sequence_goes_leaves_the_earlier_files_untouched() 
     assert_eq!(listing(&out), ["left_small.seq.ron", "report.ron"]);
     assert_eq!(std::fs::read_to_string(out.join("report.ron")).unwrap(), "old report");
     // The same run into a clean directory writes every file and nothing else.
-    let out = tmp("seq-ok").join("out");
+    let out = fresh_dir("seq-ok").join("out");
     let (code, _, err) = grasp(&["run", &scene_path("two_hands.ron"), "-o", s(&out), "--json"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(
@@ -106,7 +90,7 @@ fn a_directory_where_a_later_sequence_goes_leaves_the_earlier_files_untouched() 
 
 #[test]
 fn an_output_directory_that_is_a_file_is_refused() {
-    let d = tmp("out-file");
+    let d = fresh_dir("out-file");
     std::fs::write(d.join("out"), "a file").unwrap();
     let (code, _, err) = grasp(&["run", "-o", s(&d.join("out"))]);
     assert_eq!(code, 2, "{err}");
@@ -116,7 +100,7 @@ fn an_output_directory_that_is_a_file_is_refused() {
 
 #[test]
 fn links_fifos_and_sockets_are_refused_as_outputs_and_left_as_they_are() {
-    let d = tmp("special-out");
+    let d = fresh_dir("special-out");
     let seq = demo_sequence(&d.join("demo"));
     // A link to standard output, a link to a regular file, a FIFO, a socket.
     std::os::unix::fs::symlink("/proc/self/fd/1", d.join("stdout.glb")).unwrap();
@@ -157,7 +141,7 @@ fn links_fifos_and_sockets_are_refused_as_outputs_and_left_as_they_are() {
 
 #[test]
 fn fifos_devices_and_directories_are_refused_as_inputs_without_reading_them() {
-    let d = tmp("special-in");
+    let d = fresh_dir("special-in");
     mkfifo(&d.join("fifo.ron"));
     std::os::unix::fs::symlink("/dev/zero", d.join("zero.ron")).unwrap();
     let fifo = d.join("fifo.ron");
@@ -200,7 +184,7 @@ fn fifos_devices_and_directories_are_refused_as_inputs_without_reading_them() {
 
 #[test]
 fn an_input_over_the_size_limit_is_refused_with_the_limit() {
-    let d = tmp("big");
+    let d = fresh_dir("big");
     let scene = d.join("big.ron");
     let text = std::fs::read(scene_path("lift_steel_cylinder.ron")).unwrap();
     std::fs::write(&scene, &text).unwrap();
@@ -231,7 +215,7 @@ fn scene_naming(dir: &Path, knowledge: &str) -> PathBuf {
 
 #[test]
 fn a_scenes_library_files_must_lie_inside_its_directory() {
-    let d = tmp("libs");
+    let d = fresh_dir("libs");
     // A secret outside the scene's directory, reached by `..` and by a link.
     std::fs::write(d.join("secret.ron"), "hunter2").unwrap();
     let scenes = d.join("scenes");
@@ -286,7 +270,7 @@ fn a_scenes_library_files_must_lie_inside_its_directory() {
 
 #[test]
 fn write_atomic_replaces_a_regular_file_and_refuses_the_rest() {
-    let d = tmp("write-atomic");
+    let d = fresh_dir("write-atomic");
     grasp::io::write_atomic(&d.join("a/b.txt"), b"one").unwrap();
     grasp::io::write_atomic(&d.join("a/b.txt"), b"two").unwrap();
     assert_eq!(std::fs::read_to_string(d.join("a/b.txt")).unwrap(), "two");
@@ -309,7 +293,7 @@ fn write_atomic_replaces_a_regular_file_and_refuses_the_rest() {
 fn names_a_run_prints_have_their_non_printing_characters_escaped() {
     // An object named with a terminal escape and a bidi override: the run's
     // table and `explain` show them as \u{..}, never raw.
-    let dir = tmp("printed-names");
+    let dir = fresh_dir("printed-names");
     let text = std::fs::read_to_string(scene_path("lift_steel_cylinder.ron"))
         .unwrap()
         .replace("\"steel_cylinder\"", "\"bar\\u{1b}[31m\\u{202e}\"");

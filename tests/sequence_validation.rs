@@ -5,7 +5,7 @@
 //! samples, stretches, exports and renders.
 
 mod common;
-use common::{grasp_cli, load, run, scene_path, sequence};
+use common::{fresh_dir, grasp_cli, load, run, scene_path, sequence};
 use glam::{Quat, Vec3};
 use grasp::geometry::ContactShape;
 use grasp::io::{MAX_KEYFRAMES, MAX_TIME_S, MIN_KEYFRAME_INTERVAL_S, Sequence};
@@ -21,14 +21,6 @@ fn demo() -> Sequence {
         sequence(&sim, "right")
     })
     .clone()
-}
-
-/// A fresh directory for one test's files.
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("grasp-seqval-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// The error loading the demo sequence changed by `mutate` gives, saved and
@@ -394,7 +386,7 @@ fn every_command_refuses_a_bad_sequence_and_writes_nothing() {
         }),
     ];
     for (name, field, mutate) in cases {
-        let dir = tmp(&format!("bad-{name}"));
+        let dir = fresh_dir(&format!("bad-{name}"));
         let mut seq = demo();
         mutate(&mut seq);
         let file = dir.join("bad.seq.ron");
@@ -415,7 +407,7 @@ fn every_command_refuses_a_bad_sequence_and_writes_nothing() {
 
 #[test]
 fn stretch_bounds_its_flags_before_any_work() {
-    let dir = tmp("flags");
+    let dir = fresh_dir("flags");
     let file = dir.join("right.seq.ron");
     std::fs::write(&file, demo().to_ron()).unwrap();
     let out = dir.join("out.seq.ron");
@@ -458,7 +450,7 @@ fn stretch_bounds_its_flags_before_any_work() {
 
 #[test]
 fn stretch_checks_its_result_and_writes_nothing_it_would_refuse() {
-    let dir = tmp("result");
+    let dir = fresh_dir("result");
     let file = dir.join("right.seq.ron");
     std::fs::write(&file, demo().to_ron()).unwrap();
     let out = dir.join("fast.seq.ron");
@@ -507,7 +499,7 @@ fn stretch_checks_its_result_and_writes_nothing_it_would_refuse() {
 #[test]
 fn what_grasp_run_writes_every_command_reads() {
     for scene in ["lift_steel_cylinder.ron", "two_hands.ron", "edited_reach_path.ron"] {
-        let dir = tmp(&format!("rt-{scene}"));
+        let dir = fresh_dir(&format!("rt-{scene}"));
         let (code, err) = cli(&["run", &scene_path(scene), "-o", dir.to_str().unwrap()]);
         assert_eq!(code, Some(0), "{scene}: {err}");
         let mut seqs: Vec<PathBuf> = std::fs::read_dir(&dir)

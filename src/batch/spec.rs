@@ -22,7 +22,7 @@ pub use crate::io::scene::MAX_TICKS;
 /// Most keyframes one batch hand records (`timing.duration_s` x
 /// `timing.keyframe_rate_hz` + 1): a sub-world of 100 hands then holds at
 /// most 2,000,000 keyframes, about 300 MB.
-pub const MAX_KEYFRAMES: u64 = 20_000;
+pub const MAX_HAND_KEYFRAMES: u64 = 20_000;
 
 /// A number drawn per hand: fixed, uniform in a range, or one of a list.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -299,7 +299,7 @@ impl BatchSpec {
 
     /// The timing, by the rules of a scene's (`timing.keyframe_rate_hz`
     /// must divide the tick rate, ...), and within [`MAX_TICKS`] and
-    /// [`MAX_KEYFRAMES`] per hand.
+    /// [`MAX_HAND_KEYFRAMES`] per hand.
     fn check_timing(&self) -> Result<(), GraspError> {
         // A scene checks its timing before its hands and objects: an error
         // about them means the timing passed (they are checked per hand later).
@@ -316,12 +316,12 @@ impl BatchSpec {
         let ticks = tick_count(t.duration_s, t.tick_rate_hz);
         let per_keyframe = (t.tick_rate_hz / t.keyframe_rate_hz).round().max(1.0) as u64;
         let keyframes = (ticks - 1) / per_keyframe + 1;
-        if keyframes > MAX_KEYFRAMES {
+        if keyframes > MAX_HAND_KEYFRAMES {
             return Err(GraspError::invalid(
                 &self.origin,
                 "timing.keyframe_rate_hz",
                 format!(
-                    "duration_s x keyframe_rate_hz must be at most {MAX_KEYFRAMES} keyframes per hand, got {} s x {} Hz ({keyframes} keyframes)",
+                    "duration_s x keyframe_rate_hz must be at most {MAX_HAND_KEYFRAMES} keyframes per hand, got {} s x {} Hz ({keyframes} keyframes)",
                     t.duration_s, t.keyframe_rate_hz
                 ),
             ));

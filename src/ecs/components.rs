@@ -271,9 +271,6 @@ pub struct Recording {
     pub deepest: Option<Penetration>,
     /// Lowest segment height above the table at any tick the hand moved, metres.
     pub min_table_clearance_m: f32,
-    /// How far any segment reaches from the wrist, metres (the model's
-    /// [`SkeletonModel::reach_from`] the wrist; found on first use).
-    pub hand_reach_m: Option<f32>,
     /// DOFs outside their limits, summed over keyframes.
     pub joint_limit_violations: usize,
     /// For an edited reach path: the closest the wrist came to each control
@@ -316,7 +313,6 @@ impl Default for Recording {
             max_penetration_m: 0.0,
             deepest: None,
             min_table_clearance_m: f32::INFINITY,
-            hand_reach_m: None,
             joint_limit_violations: 0,
             path_miss_m: Vec::new(),
             segment_checks: Vec::new(),

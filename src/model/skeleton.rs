@@ -201,11 +201,12 @@ pub struct SkeletonModel {
     pub packed: PackedTables,
 }
 
-/// A model's packed joint and segment tables, built once from its
-/// definitions when first read. Two models compare equal whatever their
-/// tables hold: the tables follow from the definitions.
+/// A model's packed joint and segment tables and its hand's reach from the
+/// wrist ([`SkeletonModel::hand_reach`]), built once from its definitions
+/// when first read. Two models compare equal whatever their tables hold: the
+/// tables follow from the definitions.
 #[derive(Clone, Debug, Default)]
-pub struct PackedTables(OnceLock<(Vec<PackedJoint>, Vec<PackedSegment>)>);
+pub struct PackedTables(OnceLock<(Vec<PackedJoint>, Vec<PackedSegment>, f32)>);
 
 impl PartialEq for PackedTables {
     fn eq(&self, _: &Self) -> bool {
@@ -243,7 +244,7 @@ pub struct PackedJoint {
 
 impl SkeletonModel {
     /// The packed tables, built from `joints` and `segments` on first use.
-    fn tables(&self) -> &(Vec<PackedJoint>, Vec<PackedSegment>) {
+    fn tables(&self) -> &(Vec<PackedJoint>, Vec<PackedSegment>, f32) {
         self.packed.0.get_or_init(|| {
             let joints = self
                 .joints
@@ -272,7 +273,7 @@ impl SkeletonModel {
                     joint: s.joint as u32,
                 })
                 .collect();
-            (joints, segments)
+            (joints, segments, self.reach_from(self.wrist))
         })
     }
 
@@ -363,6 +364,13 @@ impl SkeletonModel {
             .filter(|s| s.joint >= root)
             .map(|s| chain[s.joint] + s.local.translation.length() + s.shape.bounding_radius())
             .fold(0.0, f32::max)
+    }
+
+    /// A bound on how far any part of the hand reaches from the wrist,
+    /// whatever its angles ([`SkeletonModel::reach_from`] the wrist, found
+    /// once per model), metres.
+    pub fn hand_reach(&self) -> f32 {
+        self.tables().2
     }
 
     /// A bound on how far any segment reaches from the skeleton's base (the

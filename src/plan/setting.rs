@@ -126,12 +126,6 @@ pub(crate) struct GraspSetting<'a> {
     pub close_step: f32,
 }
 
-/// A bound on how far any part of the hand reaches from the wrist, whatever
-/// its angles, metres.
-pub(crate) fn hand_radius(m: &SkeletonModel) -> f32 {
-    m.reach_from(m.wrist)
-}
-
 /// Why a search skipped a candidate it found otherwise graspable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub(crate) enum Refusal {
@@ -185,18 +179,10 @@ impl GraspSetting<'_> {
         let mut stepped = start.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
         let object_radius = self.shape.bounding_radius();
-        let reach = hand_radius(m);
+        let reach = m.hand_reach();
         let clear_above = reach + object_radius;
         let radii: Vec<f32> = m.segments.iter().map(|s| s.shape.bounding_radius()).collect();
         let ticks = (path.duration / tick_s).ceil() as usize;
-        let mut outside = |wrist: &Pose, q: &[f32], poses: &mut Vec<Pose>| {
-            m.hand_poses_from_wrist(wrist, q, poses);
-            axes.iter_mut().zip(&radii).enumerate().all(|(s, (axis, radius))| {
-                let pose = m.segment_pose(s, poses);
-                pose.translation.distance(self.pose.translation) > radius + object_radius
-                    || farther_than(&m.segments[s].shape, &pose, self.shape, &self.pose, 0.0, axis)
-            })
-        };
         for k in 1..ticks {
             let t = k as f32 * tick_s;
             let progress = preshape_progress(path, t + tick_s, lateral);
@@ -212,18 +198,26 @@ impl GraspSetting<'_> {
             let near_object =
                 path.s_at(t) < path.approach_s && wrist.translation.distance(self.pose.translation) <= clear_above;
             let near_table = wrist.translation.y <= reach;
+            // One pass over the segments at one forward kinematics: the
+            // object first (its refusal wins), then the table.
             let mut clear = |q: &[f32]| {
-                if near_object && !outside(&wrist, q, &mut poses) {
-                    return Err(Refusal::PathThroughObject);
+                if !(near_object || near_table) {
+                    return Ok(());
                 }
-                if near_table {
-                    m.hand_poses_from_wrist(&wrist, q, &mut poses);
-                    let h = |s: usize| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses));
-                    if (0..m.segments.len()).any(|s| h(s) < -TABLE_PLAN_TOLERANCE_M) {
-                        return Err(Refusal::PathThroughTable);
+                m.hand_poses_from_wrist(&wrist, q, &mut poses);
+                let mut below = false;
+                for (s, (axis, radius)) in axes.iter_mut().zip(&radii).enumerate() {
+                    let pose = m.segment_pose(s, &poses);
+                    let shape = &m.segments[s].shape;
+                    if near_object
+                        && pose.translation.distance(self.pose.translation) <= radius + object_radius
+                        && !farther_than(shape, &pose, self.shape, &self.pose, 0.0, axis)
+                    {
+                        return Err(Refusal::PathThroughObject);
                     }
+                    below |= near_table && height_above_table(shape, &pose) < -TABLE_PLAN_TOLERANCE_M;
                 }
-                Ok(())
+                if below { Err(Refusal::PathThroughTable) } else { Ok(()) }
             };
             // What the tick shows is the hand after Preshape's step: a step
             // that keeps it clear is taken; one that would enter the object
@@ -474,13 +468,13 @@ mod tests {
         assert!(planned >= 0.0, "the reach as planned clears it: {planned}");
     }
 
-    /// `hand_radius` bounds the whole hand's reach from the wrist in any
+    /// `SkeletonModel::hand_reach` bounds the whole hand's reach from the wrist in any
     /// state within the limits: the extremes of every DOF and the neutral
     /// state, checked by each segment's farthest point in 26 directions.
     #[test]
-    fn hand_radius_bounds_every_posture() {
+    fn hand_reach_bounds_every_posture() {
         let model = typical_adult(Side::Left);
-        let bound = hand_radius(&model);
+        let bound = model.hand_reach();
         let wrist = Pose::IDENTITY;
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];
         let mut farthest = 0f32;

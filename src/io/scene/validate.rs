@@ -11,8 +11,9 @@ use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
+use crate::model::MAX_DIMENSION_M;
 use crate::model::hand::{ArmDimensions, HandDimensions};
-use crate::model::{MAX_COORDINATE_M, MAX_DIMENSION_M};
+use crate::model::skeleton::Checker;
 use glam::{EulerRot, Quat, Vec3};
 use std::collections::{HashMap, HashSet};
 
@@ -43,29 +44,23 @@ impl Check<'_> {
         }
     }
 
-    /// A position: every coordinate finite and within [`MAX_COORDINATE_M`] of
-    /// the origin (what a sequence may hold, so what a run writes loads).
+    /// A position (a table point `(x, z)` or a point): the model's rule,
+    /// every coordinate finite and within [`crate::model::MAX_COORDINATE_M`], so what a
+    /// run writes a sequence may hold.
     fn position(&self, field: &str, v: &[f32]) -> Result<(), GraspError> {
-        if v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE_M) {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("each coordinate must be finite and within +-{MAX_COORDINATE_M} m, got {v:?}"),
-            ))
-        }
+        let p = match *v {
+            [x, z] => Vec3::new(x, 0.0, z),
+            [x, y, z] => Vec3::new(x, y, z),
+            _ => unreachable!("a position has 2 or 3 coordinates"),
+        };
+        Checker { origin: self.origin }.point(field, p)
     }
 
-    /// An object's dimension: positive, finite, at most [`MAX_DIMENSION_M`].
+    /// An object's dimension: the model's rule, positive, finite, at most
+    /// [`MAX_DIMENSION_M`].
     fn dimension(&self, field: &str, v: f32) -> Result<f32, GraspError> {
-        if v.is_finite() && v > 0.0 && v <= MAX_DIMENSION_M {
-            Ok(v)
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a positive finite number of metres up to {MAX_DIMENSION_M}, got {v}"),
-            ))
-        }
+        Checker { origin: self.origin }.positive(field, v, MAX_DIMENSION_M, "metres")?;
+        Ok(v)
     }
 
     fn broken(&self, field: impl Into<String>, rule: impl Into<String>) -> GraspError {
