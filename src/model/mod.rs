@@ -7,6 +7,7 @@
 
 pub mod anthropometry;
 pub(crate) mod arm_ik;
+pub(crate) mod arm_solver;
 pub(crate) mod hand;
 pub(crate) mod skeleton;
 
@@ -14,6 +15,7 @@ pub use arm_ik::{
     AVOID_STEP_RAD, ArmIk, ArmPostureDeg, IkError, IkResidual, LIMIT_MARGIN, POLISH, RESTARTS_DEG, STALL_RATIO,
     wrist_pose,
 };
+pub use arm_solver::{ArmMiss, ArmPosture, ArmSolver, NotSrs, SwivelIntervals};
 pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
 pub use skeleton::{
     ArmDof, Digit, DigitChain, Dof, JointDef, MAX_ANGLE_RAD, MAX_COORDINATE_M, MAX_DIMENSION_M, MAX_JOINT_DOFS,
