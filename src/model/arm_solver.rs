@@ -19,6 +19,8 @@ const SWIVEL_SAMPLES: usize = 720;
 /// How far past the arm's full length a target still counts as reached
 /// (rounding of a straight arm's own forward kinematics), metres.
 const REACH_ROUNDING_M: f32 = 1e-6;
+/// Swivels tried across each feasible interval for the natural posture.
+const NATURAL_SAMPLES: usize = 32;
 /// Bisection steps refining each interval's ends (a turn / 720 / 2^16).
 const EDGE_BISECTIONS: u32 = 16;
 
@@ -70,6 +72,8 @@ pub struct ArmPosture {
     pub angles: [f32; 7],
     /// Swivel of the elbow about the shoulder-wrist axis, radians.
     pub swivel: f32,
+    /// Which Euler solutions: shoulder branch * 2 + wrist branch.
+    pub branch: usize,
 }
 
 /// What a solve found: every feasible posture family, as swivel intervals.
@@ -284,7 +288,7 @@ impl ArmSolver {
             for k in 0..7 {
                 angles[k] = within(raw[k], self.limits[k]).ok_or(k)?;
             }
-            Ok(ArmPosture { angles, swivel })
+            Ok(ArmPosture { angles, swivel, branch })
         })
     }
 
@@ -327,26 +331,55 @@ impl ArmSolver {
         Ok((setup, SwivelIntervals { intervals }))
     }
 
-    /// A posture meeting the wrist `target` (shoulder frame): the feasible
-    /// swivel nearest `near` (radians), or, without one, the middle of the
-    /// widest interval.
-    pub fn solve(&self, target: &Pose, near: Option<f32>) -> Result<ArmPosture, ArmMiss> {
+    /// The most natural posture meeting the wrist `target` (shoulder frame):
+    /// of [`NATURAL_SAMPLES`] swivels across each feasible interval, the one
+    /// whose DOFs stay farthest from their limits (the least margin, as a
+    /// fraction of each DOF's range, is largest).
+    pub fn solve_natural(&self, target: &Pose) -> Result<ArmPosture, ArmMiss> {
         let (setup, found) = self.intervals(target)?;
-        let (branch, phi) = match near {
-            Some(want) => found
-                .intervals
-                .iter()
-                .map(|&(b, s, e)| (b, want.clamp(s, e)))
-                .min_by(|x, y| (x.1 - want).abs().total_cmp(&(y.1 - want).abs()))
-                .expect("at least one interval"),
-            None => found
-                .intervals
-                .iter()
-                .max_by(|x, y| (x.2 - x.1).total_cmp(&(y.2 - y.1)))
-                .map(|&(b, s, e)| (b, 0.5 * (s + e)))
-                .expect("at least one interval"),
+        let margin = |p: &ArmPosture| {
+            (0..7)
+                .map(|k| {
+                    let (lo, hi) = self.limits[k];
+                    let range = (hi - lo).max(f32::EPSILON);
+                    ((p.angles[k] - lo).min(hi - p.angles[k]) / range).max(0.0)
+                })
+                .fold(f32::INFINITY, f32::min)
         };
-        self.postures_at(&setup, phi)[branch].map_err(|k| ArmMiss::Limits { joint: DOF_NAMES[k] })
+        let mut best: Option<(f32, ArmPosture)> = None;
+        for &(branch, lo, hi) in &found.intervals {
+            for i in 0..=NATURAL_SAMPLES {
+                let phi = lo + (hi - lo) * i as f32 / NATURAL_SAMPLES as f32;
+                if let Ok(p) = self.postures_at(&setup, phi)[branch] {
+                    let m = margin(&p);
+                    if best.is_none_or(|(b, _)| m > b) {
+                        best = Some((m, p));
+                    }
+                }
+            }
+        }
+        best.map(|(_, p)| p).ok_or(ArmMiss::Limits { joint: DOF_NAMES[0] })
+    }
+
+    /// Tracking: the posture meeting `target` on `last`'s branch at the
+    /// feasible swivel nearest `last`'s, so the elbow neither jumps branch
+    /// nor swings; an error when that branch has no feasible swivel (the
+    /// caller holds its last pose and reports the miss).
+    pub fn solve_near(&self, target: &Pose, last: &ArmPosture) -> Result<ArmPosture, ArmMiss> {
+        let (setup, found) = self.intervals(target)?;
+        // Nearest on the circle: the swivel wraps at +-pi.
+        let phi = found
+            .intervals
+            .iter()
+            .filter(|&&(b, _, _)| b == last.branch)
+            .flat_map(|&(_, lo, hi)| {
+                [last.swivel, last.swivel - TAU, last.swivel + TAU]
+                    .map(|x| (x.clamp(lo, hi), (x.clamp(lo, hi) - x).abs()))
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .map(|(phi, _)| phi)
+            .ok_or(ArmMiss::Limits { joint: DOF_NAMES[0] })?;
+        self.postures_at(&setup, phi)[last.branch].map_err(|k| ArmMiss::Limits { joint: DOF_NAMES[k] })
     }
 }
 
@@ -403,7 +436,7 @@ mod tests {
                 let q = solver.limits.map(|(lo, hi)| lo + (hi - lo) * next(&mut seed));
                 let target = solver.forward(&q);
                 let found = solver
-                    .solve(&target, None)
+                    .solve_natural(&target)
                     .unwrap_or_else(|e| panic!("{side:?} case {case}: {q:?}: {e}"));
                 for (k, &(lo, hi)) in solver.limits.iter().enumerate() {
                     assert!(
@@ -420,7 +453,46 @@ mod tests {
                 worst.1 = worst.1.max(2.0 * rel.xyz().length().min(1.0).asin());
             }
             assert!(worst.0 < 1e-5, "{side:?}: {} m", worst.0);
+            // Tracking the same target from the natural posture keeps it.
+            let q = solver.limits.map(|(lo, hi)| 0.5 * (lo + hi));
+            let target = solver.forward(&q);
+            let natural = solver.solve_natural(&target).unwrap();
+            let again = solver.solve_near(&target, &natural).unwrap();
+            assert_eq!(again.branch, natural.branch);
+            assert!((again.swivel - natural.swivel).abs() < 1e-6);
             assert!(worst.1.to_degrees() < 0.01, "{side:?}: {} deg", worst.1.to_degrees());
+        }
+    }
+
+    /// Tracking along a smooth path of targets (the forward kinematics of a
+    /// posture moving 0.2% of each range a step): the posture stays on its
+    /// branch and no DOF moves more than 5 degrees a step (measured: 4.2, where
+    /// the shoulder passes near its Euler pole; the keyframe bound of issue 14 is 10).
+    #[test]
+    fn tracking_a_smooth_path_moves_every_dof_smoothly() {
+        for side in [Side::Right, Side::Left] {
+            let solver = ArmSolver::new(&typical_adult(side)).unwrap();
+            let mid = solver.limits.map(|(lo, hi)| 0.5 * (lo + hi));
+            let mut last = solver.solve_natural(&solver.forward(&mid)).unwrap();
+            let mut worst = 0f32;
+            for step in 1..=400 {
+                let t = step as f32 / 400.0;
+                let q: [f32; 7] = std::array::from_fn(|k| {
+                    let (lo, hi) = solver.limits[k];
+                    mid[k] + 0.4 * (hi - lo) * (t * std::f32::consts::PI).sin() * if k % 2 == 0 { 1.0 } else { -0.5 }
+                });
+                let next = solver.solve_near(&solver.forward(&q), &last).unwrap();
+                assert_eq!(next.branch, last.branch, "{side:?} step {step}");
+                for k in 0..7 {
+                    worst = worst.max((next.angles[k] - last.angles[k]).abs());
+                }
+                last = next;
+            }
+            assert!(
+                worst.to_degrees() < 5.0,
+                "{side:?}: a DOF moved {} deg in a step",
+                worst.to_degrees()
+            );
         }
     }
 }
