@@ -5,7 +5,7 @@
 //! and no arm flips between keyframes.
 
 mod common;
-use common::{hand, load, run};
+use common::{arm_steps, hand, load, run};
 use grasp::io::{FailureKind, Outcome};
 use grasp::knowledge::{KnowledgeBase, Level, Opposition, VfMember};
 
@@ -107,11 +107,15 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
 /// checked on every tick, not only at keyframes: no segment of a hand is
 /// ever more than 0.5 mm inside its object (the planner refuses grasp poses
 /// whose reach path would pass the hand through the object), and no arm
-/// DOF turns more than 50 degrees between keyframes (the shoulder's Euler
-/// pole, the arm straight out sideways, is outside its yaw limits, so a
-/// hanging arm does not spin its yaw and roll, and the tracking IK keeps
-/// the arm off its limits; measured: at most 48 degrees, the edited path's
-/// forearm, 29 degrees elsewhere; 160 before either).
+/// DOF but the elbow turns more than 10 degrees between keyframes (30 a
+/// second): the arm solver tracks the nearest posture on its branch
+/// (measured: at most 9.6 degrees, the glass's wrist deviation as the wrist
+/// moves 40 mm a keyframe on its approach; 48 with the iterative solver).
+/// The edited path's wrist sweeps out at up to 1.3 m/s (its timing is
+/// minimum-jerk in the spline's parameter, not in distance), so there the
+/// bound is 20 degrees (measured: 17, the wrist's deviation as the elbow
+/// straightens 18 degrees in a keyframe). The elbow's angle is the one the
+/// wrist's distance from the shoulder forces, to 0.01 degree.
 #[test]
 fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
     use grasp::Simulation;
@@ -140,18 +144,20 @@ fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
         }
         assert!(deepest <= 0.0005, "{file}: a segment {} mm inside", deepest * 1e3);
         for (name, seq) in sim.sequences() {
-            let arm = seq.skeleton.arm_dofs();
             let yaw = seq.skeleton.dof_index("shoulder_yaw").unwrap();
             assert!(seq.skeleton.dof(yaw).max < 90f32.to_radians() && seq.skeleton.dof(yaw).min > -90f32.to_radians());
-            let flip = seq
-                .keyframes
-                .windows(2)
-                .flat_map(|k| arm.clone().map(move |i| (k[1].angles[i] - k[0].angles[i]).abs()))
-                .fold(0f32, f32::max);
+            let ((step, which), elbow) = arm_steps(&seq);
+            println!("{file} {name}: {which} turns {} deg", step.to_degrees());
+            let bound = if file == "edited_reach_path.ron" { 20.0 } else { 10.0 };
             assert!(
-                flip.to_degrees() <= 50.0,
-                "{file} {name}: an arm DOF turns {} deg between keyframes",
-                flip.to_degrees()
+                step.to_degrees() <= bound,
+                "{file} {name}: {which} turns {} deg between keyframes",
+                step.to_degrees()
+            );
+            assert!(
+                elbow.to_degrees() < 0.01,
+                "{file} {name}: elbow {} deg off",
+                elbow.to_degrees()
             );
         }
     }

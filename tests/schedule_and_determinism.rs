@@ -11,7 +11,6 @@ use grasp::ecs::components::{
 };
 use grasp::ecs::{HandTiles, TILE_HANDS};
 use grasp::geometry::Pose;
-use grasp::model::{ArmIk, RESTARTS_DEG};
 use grasp::plan::GraspPlan;
 use grasp::systems::build_schedule;
 
@@ -246,10 +245,11 @@ fn a_schedule_run_visits_the_current_tile_only() {
 }
 
 /// SolveIk skips a hand whose arm already meets its target (IkStatus.met):
-/// the skip is exact, because a solve from those arm angles toward that
-/// target starts converged (0 iterations), leaves every angle as it is and
-/// gives the residual the status holds. Checked before every tick the skip
-/// is about to happen on (the digits closing, then holding).
+/// the skip changes nothing, because a solve from those arm angles toward
+/// that target keeps the swivel and the branch and gives the same angles
+/// (to 1e-5 rad: the target is their own forward kinematics, rounded) and a
+/// residual under 1e-5 m, as the status holds. Checked before every tick the
+/// skip is about to happen on (the digits closing, then holding).
 #[test]
 fn a_holding_arm_is_not_solved_again_and_need_not_be() {
     let scene = load("lift_steel_cylinder.ron");
@@ -276,15 +276,17 @@ fn a_holding_arm_is_not_solved_again_and_need_not_be() {
             continue;
         }
         skipped += 1;
-        let mut q = state.clone();
-        let r = ArmIk::default()
-            .solve_with_restarts(&skel.model, &base, &mut q, &next, &RESTARTS_DEG)
-            .expect("converged");
-        assert_eq!(r.iterations, 0);
-        assert_eq!(&q, state, "no angle moves");
-        assert_eq!(r.position_error_m, status.position_error_m);
-        assert_eq!(r.angle_error_rad, status.angle_error_rad);
-        assert!(r.position_error_m < 1e-3, "residual {} m", r.position_error_m);
+        let solver = skel.model.arm_solver().unwrap();
+        let frame = solver.shoulder_frame(&base);
+        let last = solver.posture(&solver.read(state));
+        let again = solver.solve_near(&frame.inverse().mul(&next), &last).expect("met");
+        assert_eq!(again.branch, last.branch);
+        for (a, b) in again.angles.iter().zip(&last.angles) {
+            assert!((a - b).abs() < 1e-5, "an angle moved {} rad", a - b);
+        }
+        let reached = frame.mul(&solver.forward(&again.angles));
+        assert!(reached.translation.distance(next.translation) < 1e-5);
+        assert!(status.position_error_m < 1e-5, "residual {} m", status.position_error_m);
     }
     assert_eq!(*sim.world.get::<Phase>(e).unwrap(), Phase::Holding);
     assert!(skipped >= 30, "the arm was skipped on {skipped} ticks");

@@ -72,7 +72,10 @@ fn sampling_returns_keyframes_at_their_times_and_stays_between_them() {
     let t = 0.5 * (w[0].time + w[1].time);
     let s = seq.sample(t);
     let direct = m.joints[elbow].local_pose(m.joint_angles(elbow, &s.angles)).rotation;
-    assert!(s.rotations[elbow].angle_between(direct) < 1e-4);
+    // (As quaternions: glam's angle_between is an acos, 7e-4 rad of noise
+    // for equal f32 rotations.)
+    let near = |a: glam::Quat, b: glam::Quat| (a - b).length().min((a + b).length()) < 1e-5;
+    assert!(near(s.rotations[elbow], direct), "{} vs {direct}", s.rotations[elbow]);
     // Clamped at the ends.
     assert_eq!(seq.sample(-1.0).angles, seq.keyframes[0].angles);
     assert_eq!(seq.sample(1e3).angles, seq.keyframes.last().unwrap().angles);

@@ -231,6 +231,8 @@ pub struct IkStatus {
     pub arrival: Option<(f32, f32)>,
     /// Consecutive ticks whose solve has not met the target.
     pub missed_ticks: u32,
+    /// The first miss: the reach's time (seconds) and why.
+    pub first_miss: Option<(f32, crate::model::ArmMiss)>,
     /// What the last solve that met its target left: solving again from the
     /// same arm angles toward the same target starts converged and changes
     /// nothing, so SolveIk skips it (a hand closing or holding still).

@@ -1,35 +1,54 @@
-//! Closed-form inverse kinematics of the S-R-S arm (issue 14; Tolani,
-//! Goswami & Badler 2000; Shimizu et al. 2008 for the limits): the elbow
-//! angle follows from the shoulder-to-wrist distance, the one redundant
-//! freedom is the swivel of the elbow about the shoulder-wrist axis, and for
-//! each swivel angle the shoulder's and the wrist's three angles are Euler
-//! angles of known rotations. A plain struct; it never sees the World.
+//! Closed-form inverse kinematics of the S-R-S arm (Tolani, Goswami &
+//! Badler 2000; Shimizu et al. 2008 for the limits): the elbow angle follows
+//! from the shoulder-to-wrist distance, the one redundant freedom is the
+//! swivel of the elbow about the shoulder-wrist axis, and for each swivel
+//! the shoulder's and the wrist's three angles are Euler angles of
+//! rotations that are linear in the swivel's sine and cosine. A joint limit
+//! is crossed where `a sin(phi) + b cos(phi) + c = 0`, so each DOF's feasible
+//! swivels are arcs found in closed form; their intersection, per solution
+//! branch, is every posture that meets the target. A plain struct; it never
+//! sees the World.
 //!
-//! Work in progress on its branch: the solver and its round-trip test; not
-//! yet used by planning or SolveIk; about 0.2 ms a solve (720 swivel samples
-//! over four branches): the closed-form limit crossings are still to build.
+//! The swivel `phi` is the direction of the elbow's flexion axis about the
+//! shoulder-wrist axis, measured from straight down (the shoulder frame's
+//! -y, with its part along the axis taken off); the elbow itself points a
+//! quarter turn from it.
 
 use crate::geometry::pose::Pose;
-use crate::model::skeleton::SkeletonModel;
-use glam::{EulerRot, Quat, Vec3};
-use std::f32::consts::{PI, TAU};
+use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-/// Swivel samples over a turn when the feasible intervals are searched.
-const SWIVEL_SAMPLES: usize = 720;
 /// How far past the arm's full length a target still counts as reached
 /// (rounding of a straight arm's own forward kinematics), metres.
 const REACH_ROUNDING_M: f32 = 1e-6;
-/// Swivels tried across each feasible interval for the natural posture.
-const NATURAL_SAMPLES: usize = 32;
-/// Bisection steps refining each interval's ends (a turn / 720 / 2^16).
-const EDGE_BISECTIONS: u32 = 16;
+/// Swivels sampled over a turn of the feasible set for the natural posture
+/// (plus each interval's middle and the preferred swivel), radians apart.
+const NATURAL_STEP_RAD: f64 = TAU / 16.0;
+/// Golden-section steps refining the natural swivel around the best sample.
+const NATURAL_REFINE: usize = 8;
+/// The natural elbow: this far out of straight down (away from the body).
+pub const NATURAL_ELBOW_OUT_DEG: f32 = 30.0;
+/// Weight of the elbow's departure from [`NATURAL_ELBOW_OUT_DEG`] (0 there,
+/// 1 opposite) against the least limit margin in the natural score.
+pub const NATURAL_ELBOW_WEIGHT: f64 = 0.25;
+/// Most the tracking swivel moves in one solve; farther, the arm would
+/// swing to another part of its feasible set, so the solve is a miss.
+pub const MAX_TRACKING_SWING_DEG: f32 = 10.0;
+/// Tracking's Newton step on the swivel: the probe either side, and the
+/// most it moves in one solve, radians.
+const NEAR_PROBE_RAD: f64 = 1e-3;
+const NEAR_STEP_RAD: f64 = 0.05;
+/// Newton steps per tracking solve.
+const NEAR_ITERATIONS: usize = 2;
+/// Slack of a DOF at its limit: an angle this far past is the limit.
+const LIMIT_SLACK_RAD: f64 = 1e-6;
 
 /// One of the arm's rotational joints about a signed basis axis of its
 /// parent frame: `axis` 0 = x, 1 = y, 2 = z; `sign` +-1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct SignedAxis {
     axis: usize,
-    sign: f32,
+    sign: f64,
 }
 
 impl SignedAxis {
@@ -40,8 +59,12 @@ impl SignedAxis {
         }
         Some(SignedAxis {
             axis: k,
-            sign: a[k].signum(),
+            sign: f64::from(a[k].signum()),
         })
+    }
+
+    fn vector(self) -> DVec3 {
+        DVec3::AXES[self.axis] * self.sign
     }
 }
 
@@ -50,64 +73,91 @@ impl SignedAxis {
 #[error("the arm is not a shoulder(3)-elbow(1)-wrist(3) chain of basis axes: {0}")]
 pub struct NotSrs(pub String);
 
+/// An arm as a skeleton model has it: the shoulder joint (three DOFs, rest
+/// identity) at `shoulder_offset` in the base frame, the elbow (one DOF) at
+/// `upper_arm` in the shoulder's frame, the wrist (three DOFs) at `forearm`
+/// in the elbow's; each DOF's axis and limits (chain order) and state index.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmChain {
+    pub shoulder_offset: Vec3,
+    pub shoulder: [Vec3; 3],
+    pub upper_arm: Vec3,
+    pub elbow: Vec3,
+    pub forearm: Vec3,
+    pub wrist: [Vec3; 3],
+    /// Limits of the seven DOFs, radians.
+    pub limits: [(f32, f32); 7],
+    pub dofs: [usize; 7],
+    /// +1 when the base frame's +z points away from the body (a right
+    /// arm), -1 when toward it.
+    pub lateral_z: f32,
+}
+
 /// The arm's geometry as the closed form needs it, read from a skeleton
 /// model: the shoulder's three axes (an Euler order), the elbow's, the
 /// wrist's three, the two bone lengths, each DOF's limits.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ArmSolver {
     shoulder: [SignedAxis; 3],
     elbow: SignedAxis,
     wrist: [SignedAxis; 3],
-    upper_arm_m: f32,
-    forearm_m: f32,
+    /// The shoulder joint's place in the base frame.
+    shoulder_offset: Vec3,
+    upper_arm_m: f64,
+    forearm_m: f64,
     /// Limits of the seven DOFs in chain order, radians.
     limits: [(f32, f32); 7],
     /// State indices of the seven DOFs.
     dofs: [usize; 7],
+    /// The natural elbow swivel (elbow direction from straight down).
+    natural_elbow: f64,
+    /// Cosine and sine of each Euler DOF's two limits about its unsigned
+    /// axis (0-2 shoulder, 3-5 wrist).
+    limit_trig: [[(f64, f64); 2]; 6],
+    /// One over each DOF's range: tracking weighs a DOF's change by it.
+    range_inverse: [f64; 7],
+    /// A bit per branch (shoulder branch * 2 + wrist branch) whose middle
+    /// angles the limits allow.
+    branches: u8,
 }
 
-/// One arm posture: the seven angles in chain order and the swivel angle.
+/// Every branch's bit.
+const ALL_BRANCHES: u8 = 0b1111;
+
+/// One arm posture: the seven angles in chain order, its swivel and branch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmPosture {
     pub angles: [f32; 7],
-    /// Swivel of the elbow about the shoulder-wrist axis, radians.
+    /// Direction of the elbow's flexion axis about the shoulder-wrist axis,
+    /// from straight down, radians in [-pi, pi).
     pub swivel: f32,
-    /// Which Euler solutions: shoulder branch * 2 + wrist branch.
+    /// Which Euler solutions: shoulder branch * 2 + wrist branch (branch 0
+    /// has the middle angle within +-90 degrees).
     pub branch: usize,
 }
 
-/// What a solve found: every feasible posture family, as swivel intervals.
+/// Every posture family meeting one target: feasible swivel intervals.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwivelIntervals {
     /// (branch, start, end) radians, start <= end, within [-pi, pi].
     pub intervals: Vec<(usize, f32, f32)>,
 }
 
-/// What every swivel of one wrist target shares: the shoulder-wrist axis,
-/// the elbow's rotation, a shoulder rotation at swivel `phi0`, the target's
-/// orientation.
-#[derive(Clone, Copy, Debug)]
-pub struct Setup {
-    n: Vec3,
-    re: Quat,
-    r0: Quat,
-    phi0: f32,
-    elbow: f32,
-    rotation: Quat,
-}
-
 /// Why a target has no posture.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum ArmMiss {
-    #[error("the wrist target is {beyond_m:.3} m beyond the arm's reach")]
+    #[error("the wrist target is {beyond_m:.4} m beyond the arm's reach")]
     BeyondReach { beyond_m: f32 },
-    #[error("the wrist target is {inside_m:.3} m too close to the shoulder for the elbow's flexion")]
+    #[error("the wrist target is {inside_m:.4} m too close to the shoulder for the elbow's flexion")]
     TooClose { inside_m: f32 },
-    #[error("within reach, but no swivel keeps {joint} within its limits")]
+    #[error("within reach, but no elbow swivel keeps {joint} within its limits")]
     Limits { joint: &'static str },
+    #[error("keeping {joint} within its limits would swing the elbow {swing_deg:.1} deg at once")]
+    Swing { joint: &'static str, swing_deg: f32 },
 }
 
-const DOF_NAMES: [&str; 7] = [
+/// The seven DOFs' names in chain order, as the skeleton names them.
+pub const ARM_DOF_NAMES: [&str; 7] = [
     "shoulder_pitch",
     "shoulder_yaw",
     "shoulder_roll",
@@ -117,78 +167,289 @@ const DOF_NAMES: [&str; 7] = [
     "wrist_deviation",
 ];
 
-/// The glam Euler order of three distinct basis axes.
-fn euler_order(axes: [usize; 3]) -> Option<EulerRot> {
-    Some(match axes {
-        [2, 1, 0] => EulerRot::ZYX,
-        [2, 0, 1] => EulerRot::ZXY,
-        [1, 0, 2] => EulerRot::YXZ,
-        [1, 2, 0] => EulerRot::YZX,
-        [0, 1, 2] => EulerRot::XYZ,
-        [0, 2, 1] => EulerRot::XZY,
-        _ => return None,
-    })
+/// `s sin(phi) + c cos(phi) + k`: a matrix element of the shoulder's or the
+/// wrist's rotation as a function of the swivel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Wave {
+    s: f64,
+    c: f64,
+    k: f64,
 }
 
-/// The angle equal to `a` modulo a turn that lies within `lo..=hi`, if any.
-fn within(a: f32, (lo, hi): (f32, f32)) -> Option<f32> {
+impl Wave {
+    fn at(self, (sin, cos): (f64, f64)) -> f64 {
+        self.s * sin + self.c * cos + self.k
+    }
+
+    /// `a self + b other`.
+    fn mix(self, a: f64, other: Wave, b: f64) -> Wave {
+        Wave {
+            s: a * self.s + b * other.s,
+            c: a * self.c + b * other.c,
+            k: a * self.k + b * other.k,
+        }
+    }
+
+    fn scale(self, a: f64) -> Wave {
+        self.mix(a, self, 0.0)
+    }
+
+    /// The swivels in [-pi, pi) where the wave is zero (none when it never
+    /// is or always is).
+    fn zeros(self) -> [Option<f64>; 2] {
+        // s sin + c cos = r cos(phi - delta).
+        let r = self.s.hypot(self.c);
+        if r < 1e-12 {
+            return [None, None];
+        }
+        let x = -self.k / r;
+        if !(-1.0..=1.0).contains(&x) {
+            return [None, None];
+        }
+        let (delta, w) = (self.s.atan2(self.c), x.acos());
+        [Some(wrap(delta + w)), Some(wrap(delta - w))]
+    }
+}
+
+/// `x` modulo a turn, in [-pi, pi).
+fn wrap(x: f64) -> f64 {
+    x - TAU * ((x + PI) / TAU).floor()
+}
+
+/// A rotation whose matrix elements are waves: `S sin(phi) + C cos(phi) + K`.
+#[derive(Clone, Copy, Debug)]
+struct WaveMat {
+    s: DMat3,
+    c: DMat3,
+    k: DMat3,
+}
+
+impl WaveMat {
+    /// Element (row, column).
+    fn at(&self, r: usize, c: usize) -> Wave {
+        Wave {
+            s: self.s.col(c)[r],
+            c: self.c.col(c)[r],
+            k: self.k.col(c)[r],
+        }
+    }
+
+    /// `p self q`.
+    fn between(&self, p: DMat3, q: DMat3) -> WaveMat {
+        WaveMat {
+            s: p * self.s * q,
+            c: p * self.c * q,
+            k: p * self.k * q,
+        }
+    }
+
+    fn transpose(&self) -> WaveMat {
+        WaveMat {
+            s: self.s.transpose(),
+            c: self.c.transpose(),
+            k: self.k.transpose(),
+        }
+    }
+}
+
+/// One Euler angle as a function of the swivel: an outer angle
+/// `atan2(u, v)` (other branch: + pi) or the middle `asin(s)` (other
+/// branch: pi - it), about its unsigned axis.
+#[derive(Clone, Copy, Debug)]
+enum Angle {
+    Outer { u: Wave, v: Wave },
+    Middle { s: Wave },
+}
+
+impl Angle {
+    fn at(self, sc: (f64, f64), branch: usize) -> f64 {
+        match self {
+            Angle::Outer { u, v } => {
+                let (u, v) = (u.at(sc), v.at(sc));
+                if branch == 0 { u.atan2(v) } else { (-u).atan2(-v) }
+            }
+            Angle::Middle { s } => {
+                let a = s.at(sc).clamp(-1.0, 1.0).asin();
+                if branch == 0 { a } else { PI - a }
+            }
+        }
+    }
+}
+
+/// The three Euler angles of a rotation `R = R_i(a) R_j(b) R_k(c)` about
+/// the distinct basis axes `(i, j, k)`, from its matrix elements.
+fn euler_angles(axes: [usize; 3], m: &WaveMat) -> [Angle; 3] {
+    let [i, j, k] = axes;
+    // +1 for the cyclic orders (xyz, yzx, zxy), -1 for the others.
+    let e = if (j + 3 - i) % 3 == 1 { 1.0 } else { -1.0 };
+    [
+        Angle::Outer {
+            u: m.at(j, k).scale(-e),
+            v: m.at(k, k),
+        },
+        Angle::Middle { s: m.at(i, k).scale(e) },
+        Angle::Outer {
+            u: m.at(i, j).scale(-e),
+            v: m.at(i, i),
+        },
+    ]
+}
+
+/// Up to sixteen disjoint arcs of the swivel within [-pi, pi], ascending.
+#[derive(Clone, Copy, Debug)]
+struct Arcs {
+    n: usize,
+    a: [(f64, f64); 16],
+}
+
+impl Arcs {
+    const EMPTY: Arcs = Arcs {
+        n: 0,
+        a: [(0.0, 0.0); 16],
+    };
+
+    fn items(&self) -> &[(f64, f64)] {
+        &self.a[..self.n]
+    }
+
+    /// Appends `[lo, hi]` (ascending order), merging it with the last arc
+    /// when they touch.
+    fn push(&mut self, lo: f64, hi: f64) {
+        if hi < lo {
+            return;
+        }
+        if self.n > 0 && self.a[self.n - 1].1 >= lo {
+            self.a[self.n - 1].1 = self.a[self.n - 1].1.max(hi);
+            return;
+        }
+        // A DOF has at most 3 arcs, the intersection of m and n arcs at most
+        // m + n - 1: six DOFs give at most 13.
+        self.a[self.n] = (lo, hi);
+        self.n += 1;
+    }
+
+    fn intersect(&self, other: &Arcs) -> Arcs {
+        let mut out = Arcs::EMPTY;
+        let (mut i, mut j) = (0, 0);
+        while i < self.n && j < other.n {
+            let (a, b) = (self.a[i], other.a[j]);
+            let (lo, hi) = (a.0.max(b.0), a.1.min(b.1));
+            if lo <= hi {
+                out.push(lo, hi);
+            }
+            if a.1 < b.1 { i += 1 } else { j += 1 }
+        }
+        out
+    }
+
+    fn measure(&self) -> f64 {
+        self.items().iter().map(|(lo, hi)| hi - lo).sum()
+    }
+}
+
+/// What every swivel of one wrist target shares: the six Euler angles as
+/// functions of the swivel, the elbow's angle, where the elbow points at
+/// swivel 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Setup {
+    angles: [Angle; 6],
+    elbow: f64,
+    /// The elbow's direction from straight down, less the swivel.
+    elbow_offset: f64,
+}
+
+/// The angle equal to `a` modulo a turn that lies within `lo..=hi` (with
+/// [`LIMIT_SLACK_RAD`]), clamped into it, if any.
+fn within(a: f64, (lo, hi): (f64, f64)) -> Option<f64> {
     [a, a - TAU, a + TAU]
         .into_iter()
-        .find(|x| (lo - 1e-6..=hi + 1e-6).contains(x))
+        .find(|x| (lo - LIMIT_SLACK_RAD..=hi + LIMIT_SLACK_RAD).contains(x))
         .map(|x| x.clamp(lo, hi))
 }
 
+/// Two unit vectors orthogonal to `n` and to each other: the first is the
+/// shoulder frame's -y (down) with its part along `n` taken off, or -x when
+/// `n` is vertical.
+fn swivel_frame(n: DVec3) -> (DVec3, DVec3) {
+    let a = (DVec3::NEG_Y - n * n.dot(DVec3::NEG_Y))
+        .try_normalize()
+        .unwrap_or_else(|| (DVec3::NEG_X - n * n.dot(DVec3::NEG_X)).normalize());
+    (a, n.cross(a))
+}
+
+/// The skew matrix of `n` (`[n]x v = n x v`).
+fn skew(n: DVec3) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(0.0, n.z, -n.y),
+        DVec3::new(-n.z, 0.0, n.x),
+        DVec3::new(n.y, -n.x, 0.0),
+    )
+}
+
+fn dquat(q: Quat) -> DQuat {
+    DQuat::from_xyzw(q.x.into(), q.y.into(), q.z.into(), q.w.into()).normalize()
+}
+
 impl ArmSolver {
-    /// Reads the arm of `model`.
-    pub fn new(model: &SkeletonModel) -> Result<ArmSolver, NotSrs> {
-        let [s, e, w] = model.arm_joints.map(|j| &model.joints[j]);
-        let axes = |j: &crate::model::skeleton::JointDef, n: usize| -> Result<Vec<SignedAxis>, NotSrs> {
-            if j.dofs.len() != n || j.rest != Quat::IDENTITY {
-                return Err(NotSrs(format!(
-                    "joint {} has {} DOFs and rest {:?}",
-                    j.name,
-                    j.dofs.len(),
-                    j.rest
-                )));
-            }
-            j.dofs
-                .iter()
-                .map(|d| SignedAxis::of(d.axis).ok_or_else(|| NotSrs(format!("{} turns about {}", d.name, d.axis))))
-                .collect()
+    /// The solver of the arm `chain` (a skeleton model's arm:
+    /// [`crate::model::SkeletonModel::arm_solver`]).
+    pub fn new(chain: &ArmChain) -> Result<ArmSolver, NotSrs> {
+        let axis = |k: usize, a: Vec3| {
+            SignedAxis::of(a).ok_or_else(|| NotSrs(format!("{} turns about {a}, not a basis axis", ARM_DOF_NAMES[k])))
         };
-        let sa = axes(s, 3)?;
-        let ea = axes(e, 1)?;
-        let wa = axes(w, 3)?;
+        let sa = [
+            axis(0, chain.shoulder[0])?,
+            axis(1, chain.shoulder[1])?,
+            axis(2, chain.shoulder[2])?,
+        ];
+        let ea = axis(3, chain.elbow)?;
+        let wa = [
+            axis(4, chain.wrist[0])?,
+            axis(5, chain.wrist[1])?,
+            axis(6, chain.wrist[2])?,
+        ];
         let along_x = |v: Vec3| v.x > 0.0 && v.y.abs() < 1e-6 && v.z.abs() < 1e-6;
-        if !(along_x(e.offset) && along_x(w.offset) && ea[0].axis != 0) {
+        if !(along_x(chain.upper_arm) && along_x(chain.forearm) && ea.axis != 0) {
             return Err(NotSrs(
                 "the bones must lie along +x and the elbow turn across them".into(),
             ));
         }
-        let order = |a: &[SignedAxis]| euler_order([a[0].axis, a[1].axis, a[2].axis]);
-        if order(&sa).is_none() || order(&wa).is_none() {
+        let distinct = |a: &[SignedAxis; 3]| a[0].axis != a[1].axis && a[1].axis != a[2].axis && a[0].axis != a[2].axis;
+        if !(distinct(&sa) && distinct(&wa)) {
             return Err(NotSrs(
                 "the shoulder's and the wrist's axes must be three distinct axes".into(),
             ));
         }
-        let mut limits = [(0.0, 0.0); 7];
-        let mut dofs = [0; 7];
-        for (k, (j, i)) in [(s, 0), (s, 1), (s, 2), (e, 0), (w, 0), (w, 1), (w, 2)]
-            .into_iter()
-            .enumerate()
-        {
-            limits[k] = (j.dofs[i].min, j.dofs[i].max);
-            dofs[k] = j.first_dof + i;
+        let out = f64::from(NATURAL_ELBOW_OUT_DEG).to_radians();
+        let mut solver = ArmSolver {
+            shoulder: sa,
+            elbow: ea,
+            wrist: wa,
+            shoulder_offset: chain.shoulder_offset,
+            upper_arm_m: chain.upper_arm.x.into(),
+            forearm_m: chain.forearm.x.into(),
+            limits: chain.limits,
+            dofs: chain.dofs,
+            // The swivel frame's second axis (n x down) points medially
+            // when +z is lateral.
+            natural_elbow: if chain.lateral_z > 0.0 { -out } else { out },
+            limit_trig: [[(1.0, 0.0); 2]; 6],
+            range_inverse: chain.limits.map(|(lo, hi)| 1.0 / f64::from(hi - lo).max(1e-3)),
+            branches: ALL_BRANCHES,
+        };
+        for e in 0..6 {
+            let (_, (lo, hi)) = solver.euler_dof(e);
+            solver.limit_trig[e] = [(lo.cos(), lo.sin()), (hi.cos(), hi.sin())];
         }
-        Ok(ArmSolver {
-            shoulder: [sa[0], sa[1], sa[2]],
-            elbow: ea[0],
-            wrist: [wa[0], wa[1], wa[2]],
-            upper_arm_m: e.offset.x,
-            forearm_m: w.offset.x,
-            limits,
-            dofs,
-        })
+        // A group's second branch has its middle angle past +-90 degrees.
+        let second = |e: usize| {
+            let (_, (lo, hi)) = solver.euler_dof(e);
+            hi - lo >= TAU || [lo, hi].iter().any(|&x| wrap(x).abs() > FRAC_PI_2) || wrap(lo) > wrap(hi)
+        };
+        solver.branches = (0..4)
+            .filter(|&b| (b / 2 == 0 || second(1)) && (b % 2 == 0 || second(4)))
+            .fold(0, |m, b| m | (1 << b));
+        Ok(solver)
     }
 
     /// State indices of the seven DOFs, chain order.
@@ -196,303 +457,460 @@ impl ArmSolver {
         self.dofs
     }
 
-    /// Rotation of three joints about `axes` by `angles`.
-    fn rotation(axes: &[SignedAxis; 3], angles: [f32; 3]) -> Quat {
-        axes.iter().zip(angles).fold(Quat::IDENTITY, |r, (a, t)| {
-            r * Quat::from_axis_angle(Vec3::AXES[a.axis] * a.sign, t)
-        })
+    /// Limits of the seven DOFs, chain order, radians.
+    pub fn limits(&self) -> [(f32, f32); 7] {
+        self.limits
     }
 
-    /// The two Euler decompositions of `r` about `axes`, as joint angles.
-    fn decompose(axes: &[SignedAxis; 3], r: Quat) -> [[f32; 3]; 2] {
-        let order = euler_order([axes[0].axis, axes[1].axis, axes[2].axis]).expect("checked in new");
-        // In f64: near the middle angle's pole (the shoulder's yaw reaches
-        // 85 degrees) f32's asin loses a tenth of a degree.
-        let (a, b, c) = glam::DQuat::from_xyzw(r.x.into(), r.y.into(), r.z.into(), r.w.into())
-            .normalize()
-            .to_euler(order);
-        let (a, b, c) = (a as f32, b as f32, c as f32);
-        // Any Tait-Bryan order's other solution: (a + pi, pi - b, c + pi).
-        let other = (a + PI, PI - b, c + PI);
-        [[a, b, c], [other.0, other.1, other.2]]
-            .map(|v| [v[0] * axes[0].sign, v[1] * axes[1].sign, v[2] * axes[2].sign])
+    /// Shoulder to wrist with the elbow straight, metres.
+    pub fn reach(&self) -> f32 {
+        (self.upper_arm_m + self.forearm_m) as f32
+    }
+
+    /// The shoulder's frame (where the solver works) in the world, for the
+    /// skeleton's base pose `base`.
+    pub fn shoulder_frame(&self, base: &Pose) -> Pose {
+        base.mul(&Pose::from_translation(self.shoulder_offset))
+    }
+
+    /// The arm's seven angles in the state vector `q`.
+    pub fn read(&self, q: &[f32]) -> [f32; 7] {
+        self.dofs.map(|i| q[i])
+    }
+
+    /// Writes the seven angles into the state vector `q`.
+    pub fn write(&self, q: &mut [f32], angles: &[f32; 7]) {
+        for (&i, &a) in self.dofs.iter().zip(angles) {
+            q[i] = a;
+        }
+    }
+
+    /// Rotation of three joints about `axes` by `angles`.
+    fn rotation(axes: &[SignedAxis; 3], angles: [f64; 3]) -> DQuat {
+        axes.iter()
+            .zip(angles)
+            .fold(DQuat::IDENTITY, |r, (a, t)| r * DQuat::from_axis_angle(a.vector(), t))
+    }
+
+    fn elbow_rotation(&self, angle: f64) -> DQuat {
+        DQuat::from_axis_angle(self.elbow.vector(), angle)
+    }
+
+    /// The elbow's centre in the shoulder frame at `angles`.
+    pub fn elbow_position(&self, angles: &[f32; 7]) -> Vec3 {
+        let a = angles.map(f64::from);
+        (Self::rotation(&self.shoulder, [a[0], a[1], a[2]]) * (DVec3::X * self.upper_arm_m)).as_vec3()
     }
 
     /// Wrist pose in the shoulder frame at `angles` (forward kinematics).
     pub fn forward(&self, angles: &[f32; 7]) -> Pose {
-        let rs = Self::rotation(&self.shoulder, [angles[0], angles[1], angles[2]]);
-        let re = Quat::from_axis_angle(Vec3::AXES[self.elbow.axis] * self.elbow.sign, angles[3]);
-        let rw = Self::rotation(&self.wrist, [angles[4], angles[5], angles[6]]);
-        let elbow = rs * Vec3::new(self.upper_arm_m, 0.0, 0.0);
-        Pose::new(elbow + rs * re * Vec3::new(self.forearm_m, 0.0, 0.0), rs * re * rw)
+        let a = angles.map(f64::from);
+        let rs = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]);
+        let re = self.elbow_rotation(a[3]);
+        let rw = Self::rotation(&self.wrist, [a[4], a[5], a[6]]);
+        let wrist = rs * (DVec3::X * self.upper_arm_m + re * (DVec3::X * self.forearm_m));
+        Pose::new(wrist.as_vec3(), (rs * re * rw).normalize().as_quat())
+    }
+
+    /// The posture `angles` as the solver describes it: its swivel and branch.
+    pub fn posture(&self, angles: &[f32; 7]) -> ArmPosture {
+        let a = angles.map(f64::from);
+        let rs = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]);
+        let re = self.elbow_rotation(a[3]);
+        let wrist = rs * (DVec3::X * self.upper_arm_m + re * (DVec3::X * self.forearm_m));
+        let n = wrist.normalize_or_zero();
+        let (u, v) = swivel_frame(n);
+        let z = rs * self.elbow.vector();
+        let middle = |angle: f64, axis: SignedAxis| usize::from(wrap(angle * axis.sign).abs() > FRAC_PI_2);
+        ArmPosture {
+            angles: *angles,
+            swivel: z.dot(v).atan2(z.dot(u)) as f32,
+            branch: middle(a[1], self.shoulder[1]) * 2 + middle(a[5], self.wrist[1]),
+        }
     }
 
     /// The elbow angle that puts the wrist `d` metres from the shoulder.
-    fn elbow_angle(&self, d: f32) -> Result<f32, ArmMiss> {
+    fn elbow_angle(&self, d: f64) -> Result<f64, ArmMiss> {
         let (l1, l2) = (self.upper_arm_m, self.forearm_m);
         // Rounding: a straight arm's own target may measure a hair longer.
-        if d > l1 + l2 + REACH_ROUNDING_M {
-            return Err(ArmMiss::BeyondReach { beyond_m: d - l1 - l2 });
+        if d > l1 + l2 + f64::from(REACH_ROUNDING_M) {
+            return Err(ArmMiss::BeyondReach {
+                beyond_m: (d - l1 - l2) as f32,
+            });
         }
         let c = ((d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
         let alpha = c.acos();
-        let lim = self.limits[3];
+        let lim = self.limit(3);
         [alpha, -alpha]
             .into_iter()
             .map(|a| a * self.elbow.sign)
             .find_map(|t| within(t, lim))
             .ok_or_else(|| {
                 // The most the elbow bends sets the nearest reach.
-                let most = lim.1.abs().max(lim.0.abs());
+                let most = lim.1.abs().max(lim.0.abs()).min(PI);
                 let nearest = (l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * most.cos()).sqrt();
                 if d < nearest {
-                    ArmMiss::TooClose { inside_m: nearest - d }
+                    ArmMiss::TooClose {
+                        inside_m: (nearest - d) as f32,
+                    }
                 } else {
-                    ArmMiss::Limits { joint: DOF_NAMES[3] }
+                    ArmMiss::Limits {
+                        joint: ARM_DOF_NAMES[3],
+                    }
                 }
             })
     }
 
-    /// What every swivel of the wrist `target` (shoulder frame) shares, for
-    /// the elbow angle `elbow`.
-    fn setup(&self, target: &Pose, elbow: f32) -> Setup {
-        let n = target.translation.normalize_or_zero();
-        let re = Quat::from_axis_angle(Vec3::AXES[self.elbow.axis] * self.elbow.sign, elbow);
-        let p = Vec3::new(self.upper_arm_m, 0.0, 0.0) + re * Vec3::new(self.forearm_m, 0.0, 0.0);
-        // Any shoulder rotation taking p to the wrist; turned about n, the
-        // elbow's flexion axis sweeps the swivel from the reference.
-        let r0 = Quat::from_rotation_arc(p.normalize(), n);
-        let (a, b) = swivel_frame(n);
-        let z0 = r0 * Vec3::AXES[self.elbow.axis];
-        Setup {
-            n,
-            re,
-            r0,
-            phi0: z0.dot(b).atan2(z0.dot(a)),
-            elbow,
-            rotation: target.rotation,
-        }
+    /// DOF `k`'s limits, radians (f64).
+    fn limit(&self, k: usize) -> (f64, f64) {
+        (self.limits[k].0.into(), self.limits[k].1.into())
     }
 
-    /// The postures of the four branches (shoulder branch * 2 + wrist
-    /// branch) at `swivel`; a branch with a DOF outside its limits gives
-    /// that DOF's index.
-    fn postures_at(&self, s: &Setup, swivel: f32) -> [Result<ArmPosture, usize>; 4] {
-        let rs = Quat::from_axis_angle(s.n, swivel - s.phi0) * s.r0;
-        let sh = Self::decompose(&self.shoulder, rs);
-        let wr = Self::decompose(&self.wrist, (rs * s.re).inverse() * s.rotation);
-        std::array::from_fn(|branch| {
-            let (x, y) = (sh[branch / 2], wr[branch % 2]);
-            let raw = [x[0], x[1], x[2], s.elbow, y[0], y[1], y[2]];
-            let mut angles = [0.0; 7];
-            for k in 0..7 {
-                angles[k] = within(raw[k], self.limits[k]).ok_or(k)?;
-            }
-            Ok(ArmPosture { angles, swivel, branch })
+    /// DOF `k`'s sign and limits about its unsigned axis (the six Euler
+    /// DOFs: 0-2 shoulder, 3-5 wrist).
+    fn euler_dof(&self, k: usize) -> (f64, (f64, f64)) {
+        let (sign, chain) = if k < 3 {
+            (self.shoulder[k].sign, k)
+        } else {
+            (self.wrist[k - 3].sign, k + 1)
+        };
+        let (lo, hi) = self.limit(chain);
+        (sign, if sign > 0.0 { (lo, hi) } else { (-hi, -lo) })
+    }
+
+    /// What every swivel of the wrist `target` (shoulder frame) shares.
+    pub fn setup(&self, target: &Pose) -> Result<Setup, ArmMiss> {
+        let w = target.translation.as_dvec3();
+        let elbow = self.elbow_angle(w.length())?;
+        let n = w.normalize_or_zero();
+        let re = DMat3::from_quat(self.elbow_rotation(elbow));
+        let upper = DVec3::X * self.upper_arm_m;
+        let p = upper + re * (DVec3::X * self.forearm_m);
+        // A shoulder rotation taking p to the wrist; turned about n by
+        // t, it is R(t) = N r0 + cos t (I - N) r0 + sin t [n]x r0.
+        let r0 = DMat3::from_quat(DQuat::from_rotation_arc(p.normalize(), n));
+        let nn = DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+        let (k, b, a) = (nn * r0, (DMat3::IDENTITY - nn) * r0, skew(n) * r0);
+        let (u, v) = swivel_frame(n);
+        let z0 = r0 * self.elbow.vector();
+        let phi0 = z0.dot(v).atan2(z0.dot(u));
+        // In the swivel phi = t + phi0.
+        let (s0, c0) = phi0.sin_cos();
+        let shoulder = WaveMat {
+            s: b * s0 + a * c0,
+            c: b * c0 - a * s0,
+            k,
+        };
+        // The wrist's rotation (R_s R_e)^T R_t, linear in the same waves.
+        let wrist = shoulder
+            .transpose()
+            .between(re.transpose(), DMat3::from_quat(dquat(target.rotation)));
+        let [s1, s2, s3] = euler_angles(self.shoulder.map(|a| a.axis), &shoulder);
+        let [w1, w2, w3] = euler_angles(self.wrist.map(|a| a.axis), &wrist);
+        // Where the elbow points at phi0, a quarter turn from the flexion
+        // axis (the side the elbow bends from).
+        let e0 = r0 * upper;
+        let e0 = e0 - n * n.dot(e0);
+        let elbow_offset = if e0.length() > 1e-9 {
+            e0.dot(v).atan2(e0.dot(u)) - phi0
+        } else {
+            // A straight arm: the side the elbow would bend to.
+            let bent = DMat3::from_quat(self.elbow_rotation(self.limit(3).1.max(-self.limit(3).0) * self.elbow.sign));
+            let q = (upper + bent * (DVec3::X * self.forearm_m)).normalize();
+            let side = (upper - q * q.dot(upper)).dot(q.cross(self.elbow.vector()));
+            -FRAC_PI_2 * side.signum()
+        };
+        Ok(Setup {
+            angles: [s1, s2, s3, w1, w2, w3],
+            elbow,
+            elbow_offset: wrap(elbow_offset),
         })
     }
 
-    /// Every feasible swivel interval of each branch for the wrist `target`
-    /// (shoulder frame), or why there is none: one sweep of
-    /// [`SWIVEL_SAMPLES`] swivels, each interval's ends bisected.
-    pub fn intervals(&self, target: &Pose) -> Result<(Setup, SwivelIntervals), ArmMiss> {
-        let setup = self.setup(target, self.elbow_angle(target.translation.length())?);
-        let step = TAU / SWIVEL_SAMPLES as f32;
-        let mut intervals = Vec::new();
-        let mut binding = [0usize; 7];
-        let mut start: [Option<f32>; 4] = [None; 4];
-        let mut prev = -PI;
-        for i in 0..=SWIVEL_SAMPLES {
-            let phi = -PI + i as f32 * step;
-            for (branch, posture) in self.postures_at(&setup, phi).into_iter().enumerate() {
-                let ok = |phi: f32| self.postures_at(&setup, phi)[branch];
-                match (posture, start[branch]) {
-                    (Ok(_), None) => start[branch] = Some(if i == 0 { phi } else { edge(&ok, prev, phi) }),
-                    (Err(k), Some(s)) => {
-                        binding[k] += 1;
-                        intervals.push((branch, s, edge(&ok, phi, prev)));
-                        start[branch] = None;
-                    }
-                    (Err(k), None) => binding[k] += 1,
-                    (Ok(_), Some(_)) => {}
+    /// The seven angles of `branch` at `swivel`; a DOF outside its limits
+    /// gives its chain index.
+    fn angles_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<[f64; 7], usize> {
+        let sc = swivel.sin_cos();
+        let mut angles = [0.0; 7];
+        angles[3] = s.elbow;
+        for (e, angle) in s.angles.iter().enumerate() {
+            let (sign, lim) = self.euler_dof(e);
+            let chain = if e < 3 { e } else { e + 1 };
+            let b = if e < 3 { branch / 2 } else { branch % 2 };
+            angles[chain] = sign * within(angle.at(sc, b), lim).ok_or(chain)?;
+        }
+        Ok(angles)
+    }
+
+    /// The posture of `branch` at `swivel`; a DOF outside its limits gives
+    /// its chain index.
+    fn posture_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<ArmPosture, usize> {
+        Ok(ArmPosture {
+            angles: self.angles_at(s, swivel, branch)?.map(|a| a as f32),
+            swivel: swivel as f32,
+            branch,
+        })
+    }
+
+    /// The swivels where Euler DOF `e` may cross a limit (either branch),
+    /// ascending, and how many.
+    fn dof_cuts(&self, s: &Setup, e: usize) -> ([f64; 4], usize) {
+        let angle = s.angles[e];
+        let mut cuts = [0.0; 4];
+        let mut n = 0;
+        for &(cos, sin) in &self.limit_trig[e] {
+            let wave = match angle {
+                Angle::Outer { u, v } => u.mix(cos, v, -sin),
+                Angle::Middle { s } => Wave { k: s.k - sin, ..s },
+            };
+            for z in wave.zeros().into_iter().flatten() {
+                cuts[n] = z;
+                n += 1;
+            }
+        }
+        cuts[..n].sort_by(f64::total_cmp);
+        (cuts, n)
+    }
+
+    /// The swivels where Euler DOF `e` of group branch `b` is within its
+    /// limits, from its cuts: the DOF is on one side of its limits between
+    /// consecutive cuts, tested at the middle.
+    fn dof_arcs(&self, s: &Setup, e: usize, b: usize, (cuts, n): ([f64; 4], usize)) -> Arcs {
+        let angle = s.angles[e];
+        let (_, lim) = self.euler_dof(e);
+        let mut out = Arcs::EMPTY;
+        let mut lo = -PI;
+        for &hi in cuts[..n].iter().chain([PI].iter()) {
+            if hi > lo {
+                let mid = 0.5 * (lo + hi);
+                if within(angle.at(mid.sin_cos(), b), lim).is_some() {
+                    out.push(lo, hi);
                 }
             }
-            prev = phi;
+            lo = lo.max(hi);
         }
-        for (branch, s) in start.iter().enumerate() {
-            if let Some(s) = s {
-                intervals.push((branch, *s, PI));
+        out
+    }
+
+    /// Every feasible swivel of the branches `wanted` (a bit per branch):
+    /// the intersection of each DOF's arcs. A group branch whose middle
+    /// angle's limits exclude it (a human arm's second Euler branch) is
+    /// never searched.
+    fn feasible(&self, s: &Setup, wanted: u8) -> Result<[Arcs; 4], ArmMiss> {
+        let wanted = wanted & self.branches;
+        let mut dof = [[Arcs::EMPTY; 2]; 6];
+        for (e, arcs) in dof.iter_mut().enumerate() {
+            // The group branches any wanted branch needs.
+            let group = |b: usize| if e < 3 { b / 2 } else { b % 2 };
+            let need = (0..4)
+                .filter(|b| wanted & (1 << b) != 0)
+                .fold(0u8, |m, b| m | (1 << group(b)));
+            if need == 0 {
+                continue;
+            }
+            let cuts = self.dof_cuts(s, e);
+            for (b, a) in arcs.iter_mut().enumerate() {
+                if need & (1 << b) != 0 {
+                    *a = self.dof_arcs(s, e, b, cuts);
+                }
             }
         }
-        if intervals.is_empty() {
-            let k = (0..7).max_by_key(|&k| binding[k]).unwrap_or(0);
-            return Err(ArmMiss::Limits { joint: DOF_NAMES[k] });
+        let group = |g: usize, b: usize| {
+            dof[3 * g][b]
+                .intersect(&dof[3 * g + 1][b])
+                .intersect(&dof[3 * g + 2][b])
+        };
+        let (sh, wr) = ([group(0, 0), group(0, 1)], [group(1, 0), group(1, 1)]);
+        let out: [Arcs; 4] = std::array::from_fn(|branch| sh[branch / 2].intersect(&wr[branch % 2]));
+        if out.iter().any(|a| a.n > 0) {
+            return Ok(out);
         }
-        Ok((setup, SwivelIntervals { intervals }))
+        // None: the DOF with the fewest feasible swivels on its better
+        // branch binds.
+        let binding = (0..6)
+            .min_by(|&x, &y| {
+                let m = |e: usize| dof[e][0].measure().max(dof[e][1].measure());
+                m(x).total_cmp(&m(y))
+            })
+            .unwrap_or(0);
+        Err(ArmMiss::Limits {
+            joint: ARM_DOF_NAMES[if binding < 3 { binding } else { binding + 1 }],
+        })
+    }
+
+    /// Whether some posture within the limits meets the wrist `target`
+    /// (shoulder frame), else why not.
+    pub fn reaches(&self, target: &Pose) -> Result<(), ArmMiss> {
+        self.feasible(&self.setup(target)?, ALL_BRANCHES).map(|_| ())
+    }
+
+    /// Every feasible swivel interval of each branch for the wrist `target`
+    /// (shoulder frame), or why there is none.
+    pub fn intervals(&self, target: &Pose) -> Result<SwivelIntervals, ArmMiss> {
+        let setup = self.setup(target)?;
+        let found = self.feasible(&setup, ALL_BRANCHES)?;
+        Ok(SwivelIntervals {
+            intervals: found
+                .iter()
+                .enumerate()
+                .flat_map(|(b, arcs)| arcs.items().iter().map(move |&(lo, hi)| (b, lo as f32, hi as f32)))
+                .collect(),
+        })
+    }
+
+    /// How natural the posture is, higher better: the least limit margin of
+    /// the six DOFs the swivel moves (each as a fraction of half its range:
+    /// 1 in the middle, 0 at a limit), less [`NATURAL_ELBOW_WEIGHT`] times
+    /// the elbow's departure from its natural swivel (0 there, 1 opposite).
+    fn comfort(&self, s: &Setup, p: &ArmPosture) -> f64 {
+        let margin = (0..7)
+            .filter(|&k| k != 3)
+            .map(|k| {
+                let (lo, hi) = self.limit(k);
+                let half = (0.5 * (hi - lo)).max(1e-9);
+                ((f64::from(p.angles[k]) - lo).min(hi - f64::from(p.angles[k])) / half).max(0.0)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let elbow = f64::from(p.swivel) + s.elbow_offset;
+        margin - NATURAL_ELBOW_WEIGHT * 0.5 * (1.0 - (elbow - self.natural_elbow).cos())
     }
 
     /// The most natural posture meeting the wrist `target` (shoulder frame):
-    /// of [`NATURAL_SAMPLES`] swivels across each feasible interval, the one
-    /// whose DOFs stay farthest from their limits (the least margin, as a
-    /// fraction of each DOF's range, is largest).
+    /// the swivel of highest comfort (least limit margin, elbow low and out)
+    /// over every feasible interval, sampled every [`NATURAL_STEP_RAD`] and
+    /// refined by golden section around the best.
     pub fn solve_natural(&self, target: &Pose) -> Result<ArmPosture, ArmMiss> {
-        let (setup, found) = self.intervals(target)?;
-        let margin = |p: &ArmPosture| {
-            (0..7)
-                .map(|k| {
-                    let (lo, hi) = self.limits[k];
-                    let range = (hi - lo).max(f32::EPSILON);
-                    ((p.angles[k] - lo).min(hi - p.angles[k]) / range).max(0.0)
-                })
-                .fold(f32::INFINITY, f32::min)
+        let setup = self.setup(target)?;
+        let found = self.feasible(&setup, ALL_BRANCHES)?;
+        let mut best: Option<(f64, ArmPosture, (f64, f64))> = None;
+        let mut consider = |phi: f64, branch: usize, arc: (f64, f64)| {
+            if let Ok(p) = self.posture_at(&setup, phi.clamp(arc.0, arc.1), branch) {
+                let c = self.comfort(&setup, &p);
+                if best.is_none_or(|(b, _, _)| c > b) {
+                    best = Some((c, p, arc));
+                }
+            }
         };
-        let mut best: Option<(f32, ArmPosture)> = None;
-        for &(branch, lo, hi) in &found.intervals {
-            for i in 0..=NATURAL_SAMPLES {
-                let phi = lo + (hi - lo) * i as f32 / NATURAL_SAMPLES as f32;
-                if let Ok(p) = self.postures_at(&setup, phi)[branch] {
-                    let m = margin(&p);
-                    if best.is_none_or(|(b, _)| m > b) {
-                        best = Some((m, p));
+        let preferred = wrap(self.natural_elbow - setup.elbow_offset);
+        for (branch, arcs) in found.iter().enumerate() {
+            for &arc in arcs.items() {
+                let (lo, hi) = arc;
+                let n = ((hi - lo) / NATURAL_STEP_RAD).ceil().max(1.0) as usize;
+                for i in 0..n {
+                    consider(lo + (hi - lo) * (i as f64 + 0.5) / n as f64, branch, arc);
+                }
+                if (lo..=hi).contains(&preferred) {
+                    consider(preferred, branch, arc);
+                }
+            }
+        }
+        let (_, start, arc) = best.ok_or(ArmMiss::Limits {
+            joint: ARM_DOF_NAMES[0],
+        })?;
+        // Golden section over a sample step either side, within the arc.
+        let x = f64::from(start.swivel);
+        let (mut a, mut b) = ((x - NATURAL_STEP_RAD).max(arc.0), (x + NATURAL_STEP_RAD).min(arc.1));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let score = |phi: f64| {
+            self.posture_at(&setup, phi, start.branch)
+                .map_or(f64::NEG_INFINITY, |p| self.comfort(&setup, &p))
+        };
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (score(c), score(d));
+        for _ in 0..NATURAL_REFINE {
+            if fc > fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = score(c);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = score(d);
+            }
+        }
+        let (phi, f) = if fc > fd { (c, fc) } else { (d, fd) };
+        if f > self.comfort(&setup, &start)
+            && let Ok(p) = self.posture_at(&setup, phi, start.branch)
+        {
+            return Ok(p);
+        }
+        Ok(start)
+    }
+
+    /// Tracking: the posture meeting `target` on `last`'s branch nearest
+    /// `last` in joint space, so the elbow neither changes branch nor swings.
+    /// From `last`'s swivel (or, where that is no longer within the limits,
+    /// the feasible swivel nearest it), one Newton step on the swivel, at
+    /// most [`NEAR_STEP_RAD`], toward the least sum of squared DOF changes.
+    /// A miss when the branch has no feasible swivel, or only farther than
+    /// [`MAX_TRACKING_SWING_DEG`] (the caller holds its last pose and
+    /// reports the miss).
+    pub fn solve_near(&self, target: &Pose, last: &ArmPosture) -> Result<ArmPosture, ArmMiss> {
+        let setup = self.setup(target)?;
+        let x = f64::from(last.swivel);
+        let branch = last.branch;
+        let start = if self.angles_at(&setup, x, branch).is_ok() {
+            x
+        } else {
+            let found = self.feasible(&setup, 1 << branch)?;
+            // Nearest on the circle: the swivel wraps at +-pi.
+            let (phi, swing) = found[branch]
+                .items()
+                .iter()
+                .flat_map(|&(lo, hi)| [x, x - TAU, x + TAU].map(|y| (y.clamp(lo, hi), (y.clamp(lo, hi) - y).abs())))
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .ok_or(ArmMiss::Limits {
+                    joint: ARM_DOF_NAMES[0],
+                })?;
+            if swing > f64::from(MAX_TRACKING_SWING_DEG).to_radians() {
+                let binding = self.angles_at(&setup, x, branch).err().unwrap_or(0);
+                return Err(ArmMiss::Swing {
+                    joint: ARM_DOF_NAMES[binding],
+                    swing_deg: swing.to_degrees() as f32,
+                });
+            }
+            phi
+        };
+        let last_angles = last.angles.map(f64::from);
+        let change = |phi: f64| {
+            self.angles_at(&setup, phi, branch)
+                .ok()
+                .map(|a| (0..7).map(|k| (a[k] - last_angles[k]).powi(4)).sum::<f64>())
+        };
+        let mut f0 = change(start).ok_or(ArmMiss::Limits {
+            joint: ARM_DOF_NAMES[0],
+        })?;
+        let h = NEAR_PROBE_RAD;
+        // With the push off a limit, no more than the largest swing.
+        let most = f64::from(MAX_TRACKING_SWING_DEG).to_radians();
+        let mut phi = start;
+        for _ in 0..NEAR_ITERATIONS {
+            let step = match (change(phi - h), change(phi + h)) {
+                (Some(lo), Some(hi)) => {
+                    let curve = hi - 2.0 * f0 + lo;
+                    if curve > 0.0 {
+                        -h * (hi - lo) / (2.0 * curve)
+                    } else {
+                        -NEAR_STEP_RAD * (hi - lo).signum()
                     }
                 }
+                (Some(lo), None) if lo < f0 => -h,
+                (None, Some(hi)) if hi < f0 => h,
+                _ => 0.0,
             }
+            .clamp(-NEAR_STEP_RAD, NEAR_STEP_RAD);
+            let rel = wrap(phi - x);
+            let step = (rel + step).clamp(-most, most) - rel;
+            let Some((next, f)) = [step, 0.5 * step]
+                .into_iter()
+                .find_map(|s| change(phi + s).filter(|&f| f < f0).map(|f| (phi + s, f)))
+            else {
+                break;
+            };
+            (phi, f0) = (next, f);
         }
-        best.map(|(_, p)| p).ok_or(ArmMiss::Limits { joint: DOF_NAMES[0] })
-    }
-
-    /// Tracking: the posture meeting `target` on `last`'s branch at the
-    /// feasible swivel nearest `last`'s, so the elbow neither jumps branch
-    /// nor swings; an error when that branch has no feasible swivel (the
-    /// caller holds its last pose and reports the miss).
-    pub fn solve_near(&self, target: &Pose, last: &ArmPosture) -> Result<ArmPosture, ArmMiss> {
-        let (setup, found) = self.intervals(target)?;
-        // Nearest on the circle: the swivel wraps at +-pi.
-        let phi = found
-            .intervals
-            .iter()
-            .filter(|&&(b, _, _)| b == last.branch)
-            .flat_map(|&(_, lo, hi)| {
-                [last.swivel, last.swivel - TAU, last.swivel + TAU]
-                    .map(|x| (x.clamp(lo, hi), (x.clamp(lo, hi) - x).abs()))
-            })
-            .min_by(|x, y| x.1.total_cmp(&y.1))
-            .map(|(phi, _)| phi)
-            .ok_or(ArmMiss::Limits { joint: DOF_NAMES[0] })?;
-        self.postures_at(&setup, phi)[last.branch].map_err(|k| ArmMiss::Limits { joint: DOF_NAMES[k] })
-    }
-}
-
-/// Two unit vectors orthogonal to `n` and to each other: the first is the
-/// shoulder frame's -y (down) with its part along `n` taken off, or -x when
-/// `n` is vertical.
-fn swivel_frame(n: Vec3) -> (Vec3, Vec3) {
-    let down = -Vec3::Y;
-    let a = (down - n * n.dot(down))
-        .try_normalize()
-        .unwrap_or_else(|| (-Vec3::X - n * n.dot(-Vec3::X)).normalize());
-    (a, n.cross(a))
-}
-
-/// The boundary between a feasible and an infeasible swivel: bisection
-/// between `inside` and `outside` ([`EDGE_BISECTIONS`] steps).
-fn edge<T, E>(ok: &impl Fn(f32) -> Result<T, E>, mut outside: f32, mut inside: f32) -> f32 {
-    for _ in 0..EDGE_BISECTIONS {
-        let mid = 0.5 * (outside + inside);
-        if ok(mid).is_ok() {
-            inside = mid;
-        } else {
-            outside = mid;
-        }
-    }
-    inside
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::hand::typical_adult;
-    use crate::model::skeleton::Side;
-
-    /// SplitMix64 for the test's postures.
-    fn next(s: &mut u64) -> f32 {
-        *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
-
-    /// Random postures within the limits through forward kinematics: each
-    /// target solved, within the limits, back on the target to 1e-5 m and
-    /// 0.01 degree.
-    #[test]
-    fn every_posture_within_the_limits_is_found_again() {
-        for side in [Side::Right, Side::Left] {
-            let solver = ArmSolver::new(&typical_adult(side)).unwrap();
-            let mut seed = 7u64;
-            let mut worst = (0f32, 0f32);
-            for case in 0..2_000 {
-                let q = solver.limits.map(|(lo, hi)| lo + (hi - lo) * next(&mut seed));
-                let target = solver.forward(&q);
-                let found = solver
-                    .solve_natural(&target)
-                    .unwrap_or_else(|e| panic!("{side:?} case {case}: {q:?}: {e}"));
-                for (k, &(lo, hi)) in solver.limits.iter().enumerate() {
-                    assert!(
-                        (lo - 1e-5..=hi + 1e-5).contains(&found.angles[k]),
-                        "{k}: {}",
-                        found.angles[k]
-                    );
-                }
-                let back = solver.forward(&found.angles);
-                worst.0 = worst.0.max((back.translation - target.translation).length());
-                // The angle of the rotation between them, from its vector
-                // part (acos of the dot loses precision near 0).
-                let rel = back.rotation.inverse() * target.rotation;
-                worst.1 = worst.1.max(2.0 * rel.xyz().length().min(1.0).asin());
-            }
-            assert!(worst.0 < 1e-5, "{side:?}: {} m", worst.0);
-            // Tracking the same target from the natural posture keeps it.
-            let q = solver.limits.map(|(lo, hi)| 0.5 * (lo + hi));
-            let target = solver.forward(&q);
-            let natural = solver.solve_natural(&target).unwrap();
-            let again = solver.solve_near(&target, &natural).unwrap();
-            assert_eq!(again.branch, natural.branch);
-            assert!((again.swivel - natural.swivel).abs() < 1e-6);
-            assert!(worst.1.to_degrees() < 0.01, "{side:?}: {} deg", worst.1.to_degrees());
-        }
-    }
-
-    /// Tracking along a smooth path of targets (the forward kinematics of a
-    /// posture moving 0.2% of each range a step): the posture stays on its
-    /// branch and no DOF moves more than 5 degrees a step (measured: 4.2, where
-    /// the shoulder passes near its Euler pole; the keyframe bound of issue 14 is 10).
-    #[test]
-    fn tracking_a_smooth_path_moves_every_dof_smoothly() {
-        for side in [Side::Right, Side::Left] {
-            let solver = ArmSolver::new(&typical_adult(side)).unwrap();
-            let mid = solver.limits.map(|(lo, hi)| 0.5 * (lo + hi));
-            let mut last = solver.solve_natural(&solver.forward(&mid)).unwrap();
-            let mut worst = 0f32;
-            for step in 1..=400 {
-                let t = step as f32 / 400.0;
-                let q: [f32; 7] = std::array::from_fn(|k| {
-                    let (lo, hi) = solver.limits[k];
-                    mid[k] + 0.4 * (hi - lo) * (t * std::f32::consts::PI).sin() * if k % 2 == 0 { 1.0 } else { -0.5 }
-                });
-                let next = solver.solve_near(&solver.forward(&q), &last).unwrap();
-                assert_eq!(next.branch, last.branch, "{side:?} step {step}");
-                for k in 0..7 {
-                    worst = worst.max((next.angles[k] - last.angles[k]).abs());
-                }
-                last = next;
-            }
-            assert!(
-                worst.to_degrees() < 5.0,
-                "{side:?}: a DOF moved {} deg in a step",
-                worst.to_degrees()
-            );
-        }
+        self.posture_at(&setup, wrap(phi), branch).map_err(|k| ArmMiss::Limits {
+            joint: ARM_DOF_NAMES[k],
+        })
     }
 }

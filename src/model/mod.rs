@@ -15,7 +15,10 @@ pub use arm_ik::{
     AVOID_STEP_RAD, ArmIk, ArmPostureDeg, IkError, IkResidual, LIMIT_MARGIN, POLISH, RESTARTS_DEG, STALL_RATIO,
     wrist_pose,
 };
-pub use arm_solver::{ArmMiss, ArmPosture, ArmSolver, NotSrs, Setup, SwivelIntervals};
+pub use arm_solver::{
+    ARM_DOF_NAMES, ArmChain, ArmMiss, ArmPosture, ArmSolver, MAX_TRACKING_SWING_DEG, NATURAL_ELBOW_OUT_DEG,
+    NATURAL_ELBOW_WEIGHT, NotSrs, Setup, SwivelIntervals,
+};
 pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
 pub use skeleton::{
     ArmDof, Digit, DigitChain, Dof, JointDef, MAX_ANGLE_RAD, MAX_COORDINATE_M, MAX_DIMENSION_M, MAX_JOINT_DOFS,

@@ -5,6 +5,7 @@
 use crate::error::GraspError;
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
+use crate::model::arm_solver::{ArmChain, ArmSolver, NotSrs};
 use glam::{Quat, Vec3, Vec3A};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
@@ -201,12 +202,21 @@ pub struct SkeletonModel {
     pub packed: PackedTables,
 }
 
-/// A model's packed joint and segment tables and its hand's reach from the
-/// wrist ([`SkeletonModel::hand_reach`]), built once from its definitions
-/// when first read. Two models compare equal whatever their tables hold: the
+/// A model's packed joint and segment tables, its hand's reach from the
+/// wrist ([`SkeletonModel::hand_reach`]) and its arm's closed-form solver
+/// ([`SkeletonModel::arm_solver`]), built once from its definitions when
+/// first read. Two models compare equal whatever their tables hold: the
 /// tables follow from the definitions.
 #[derive(Clone, Debug, Default)]
-pub struct PackedTables(OnceLock<(Vec<PackedJoint>, Vec<PackedSegment>, f32)>);
+pub struct PackedTables(OnceLock<Tables>);
+
+#[derive(Clone, Debug)]
+struct Tables {
+    joints: Vec<PackedJoint>,
+    segments: Vec<PackedSegment>,
+    hand_reach: f32,
+    arm: Result<ArmSolver, NotSrs>,
+}
 
 impl PartialEq for PackedTables {
     fn eq(&self, _: &Self) -> bool {
@@ -244,7 +254,7 @@ pub struct PackedJoint {
 
 impl SkeletonModel {
     /// The packed tables, built from `joints` and `segments` on first use.
-    fn tables(&self) -> &(Vec<PackedJoint>, Vec<PackedSegment>, f32) {
+    fn tables(&self) -> &Tables {
         self.packed.0.get_or_init(|| {
             let joints = self
                 .joints
@@ -273,13 +283,18 @@ impl SkeletonModel {
                     joint: s.joint as u32,
                 })
                 .collect();
-            (joints, segments, self.reach_from(self.wrist))
+            Tables {
+                joints,
+                segments,
+                hand_reach: self.reach_from(self.wrist),
+                arm: self.arm_chain().and_then(|c| ArmSolver::new(&c)),
+            }
         })
     }
 
     /// Segment `s` of the packed table.
     pub fn packed_segment(&self, s: usize) -> &PackedSegment {
-        &self.tables().1[s]
+        &self.tables().segments[s]
     }
 
     /// Local pose of joint `j` at the angles of state `q` (as
@@ -296,7 +311,7 @@ impl SkeletonModel {
 
     /// Joint `j` of the packed table.
     pub fn packed_joint(&self, j: usize) -> &PackedJoint {
-        &self.tables().0[j]
+        &self.tables().joints[j]
     }
 
     pub fn joint_index(&self, name: &str) -> Option<usize> {
@@ -370,7 +385,41 @@ impl SkeletonModel {
     /// whatever its angles ([`SkeletonModel::reach_from`] the wrist, found
     /// once per model), metres.
     pub fn hand_reach(&self) -> f32 {
-        self.tables().2
+        self.tables().hand_reach
+    }
+
+    /// The arm as the closed-form solver reads it, or why it is not an
+    /// S-R-S chain (three DOFs at the shoulder, one at the elbow, three at
+    /// the wrist, rests identity).
+    pub fn arm_chain(&self) -> Result<ArmChain, NotSrs> {
+        let [s, e, w] = self.arm_joints.map(|j| &self.joints[j]);
+        for (j, n) in [(s, 3), (e, 1), (w, 3)] {
+            if j.dofs.len() != n || j.rest != Quat::IDENTITY {
+                return Err(NotSrs(format!(
+                    "joint {} has {} DOFs (needs {n}) and rest {:?}",
+                    j.name,
+                    j.dofs.len(),
+                    j.rest
+                )));
+            }
+        }
+        let dofs = [(s, 0), (s, 1), (s, 2), (e, 0), (w, 0), (w, 1), (w, 2)];
+        Ok(ArmChain {
+            shoulder_offset: s.offset,
+            shoulder: [0, 1, 2].map(|i| s.dofs[i].axis),
+            upper_arm: e.offset,
+            elbow: e.dofs[0].axis,
+            forearm: w.offset,
+            wrist: [0, 1, 2].map(|i| w.dofs[i].axis),
+            limits: dofs.map(|(j, i)| (j.dofs[i].min, j.dofs[i].max)),
+            dofs: dofs.map(|(j, i)| j.first_dof + i),
+            lateral_z: if self.side == Side::Right { 1.0 } else { -1.0 },
+        })
+    }
+
+    /// The arm's closed-form inverse kinematics, or why this arm has none.
+    pub fn arm_solver(&self) -> Result<&ArmSolver, &NotSrs> {
+        self.tables().arm.as_ref()
     }
 
     /// A bound on how far any segment reaches from the skeleton's base (the

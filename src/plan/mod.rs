@@ -23,8 +23,9 @@ use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture};
-use crate::model::arm_ik::{ArmIk, IkError, IkResidual};
-use crate::model::skeleton::{ArmDof, Digit, SkeletonModel};
+use crate::model::arm_ik::IkResidual;
+use crate::model::arm_solver::{ArmMiss, ArmSolver, NotSrs};
+use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::trajectory::{Trajectory, TrajectoryError};
 use crate::motion::wrap::{DigitWrap, WrapMode};
 use glam::Vec3;
@@ -79,7 +80,10 @@ pub struct Planned {
 pub enum PlanError {
     /// The arm cannot take the start pose.
     #[error("start pose: {0}")]
-    StartPose(IkError),
+    StartPose(ArmMiss),
+    /// The arm is not one the closed-form solver knows.
+    #[error("{0}")]
+    Arm(NotSrs),
     #[error("posture {0:?} is not in the library")]
     NoPosture(String),
     #[error("pad and side opposition need one digit in VF1, got {0:?}")]
@@ -99,13 +103,6 @@ pub struct PlanFailure {
     pub start_residual: Option<IkResidual>,
 }
 
-/// Arm posture the start pose is solved from, radians.
-const ARM_GUESS: [(ArmDof, f32); 3] = [
-    (ArmDof::ShoulderPitch, -0.6),
-    (ArmDof::ElbowFlex, 1.2),
-    (ArmDof::ShoulderYaw, 0.2),
-];
-
 /// Plans one hand's grasp: the start posture, the search for the rules'
 /// opposition, the reach path and the closing digits.
 pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
@@ -121,6 +118,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         .postures
         .get(req.posture)
         .ok_or_else(|| fail(PlanError::NoPosture(req.posture.to_string())))?;
+    let solver = arm_solver(req.model).map_err(fail)?;
     let setting = GraspSetting {
         model: req.model,
         base: req.base,
@@ -133,6 +131,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     let site = ContactSite::of(req.opposition, posture.contact);
     let reach = ReachCheck {
         setting,
+        solver,
         start_state: &start_state,
         path: req.path,
         timing: req.timing,
@@ -176,21 +175,30 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     })
 }
 
-/// The arm posed for the start wrist pose from [`ARM_GUESS`], solved to the
-/// end (no stall detection): a hand that cannot take it is unreachable.
+/// The arm posed for the start wrist pose: its most natural posture there
+/// ([`crate::model::ArmSolver::solve_natural`]); a hand that cannot take it
+/// is unreachable.
 fn start_posture(req: &PlanRequest) -> Result<(Vec<f32>, IkResidual), PlanError> {
-    let mut q = req.state.to_vec();
-    for (dof, v) in ARM_GUESS {
-        q[req.model.arm_dof(dof)] = v;
-    }
-    let patient = ArmIk {
-        stall_iterations: 0,
-        ..ArmIk::default()
-    };
-    let residual = patient
-        .solve(req.model, &req.base, &mut q, &req.start)
+    let solver = arm_solver(req.model)?;
+    let frame = solver.shoulder_frame(&req.base);
+    let posture = solver
+        .solve_natural(&frame.inverse().mul(&req.start))
         .map_err(PlanError::StartPose)?;
-    Ok((q, residual))
+    let mut q = req.state.to_vec();
+    solver.write(&mut q, &posture.angles);
+    let reached = frame.mul(&solver.forward(&posture.angles));
+    Ok((
+        q,
+        IkResidual {
+            position_error_m: reached.translation.distance(req.start.translation),
+            angle_error_rad: crate::geometry::pose::rotation_angle_between(reached.rotation, req.start.rotation),
+            iterations: 0,
+        },
+    ))
+}
+
+fn arm_solver(model: &SkeletonModel) -> Result<&ArmSolver, PlanError> {
+    model.arm_solver().map_err(|e| PlanError::Arm(e.clone()))
 }
 
 /// Every digit of the virtual fingers closes, each once, VF1 first.

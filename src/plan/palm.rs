@@ -411,7 +411,6 @@ mod tests {
     use super::*;
     use crate::geometry::contact::ContactShape;
     use crate::knowledge::FacePreference;
-    use crate::model::arm_ik::ArmIk;
     use crate::model::hand::typical_adult;
     use crate::model::skeleton::Side;
 
@@ -429,11 +428,11 @@ mod tests {
             half_extents: Vec3::new(0.025, 0.08, 0.025),
         };
         let pose = Pose::new(Vec3::new(0.42, 0.08, 0.02), Quat::from_rotation_y(0.2));
-        let ik = ArmIk::default();
+        let solver = model.arm_solver().unwrap();
+        let to_shoulder = solver.shoulder_frame(&base).inverse();
         let mut q = model.neutral_state();
-        q[model.dof_index("elbow_flex").unwrap()] = 1.2;
-        q[model.dof_index("shoulder_pitch").unwrap()] = -0.6;
-        ik.solve(&model, &base, &mut q, &start).expect("start reachable");
+        let natural = solver.solve_natural(&to_shoulder.mul(&start)).expect("start reachable");
+        solver.write(&mut q, &natural.angles);
         let input = SearchInput {
             setting: GraspSetting {
                 model: &model,
@@ -449,10 +448,7 @@ mod tests {
         };
         let g = search_palm_grasp(&input, |t, _| match refuse {
             Some(why) => Err(why),
-            None => ik
-                .solve(&model, &base, &mut q.clone(), t)
-                .map(|_| ())
-                .map_err(|_| Refusal::NoArmPosture),
+            None => solver.reaches(&to_shoulder.mul(t)).map_err(Refusal::NoArmPosture),
         })?;
         Ok((g, start.translation - pose.translation))
     }
@@ -466,7 +462,7 @@ mod tests {
             Err(SearchFailure::Blocked(why)) => assert!(why.contains(&path.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }
-        let arm = Refusal::NoArmPosture;
+        let arm = Refusal::NoArmPosture(crate::model::ArmMiss::Limits { joint: "wrist_flex" });
         match search_refusing(FacePreference::Any, Some(arm)) {
             Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(&arm.to_string()), "{why}"),
             other => panic!("{other:?}"),

@@ -8,7 +8,7 @@ use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than, heigh
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::{OpposablePair, opposable_pairs};
 use crate::knowledge::FacePreference;
-use crate::model::arm_ik::{ArmIk, RESTARTS_DEG};
+use crate::model::arm_solver::{ArmMiss, ArmSolver};
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
 use crate::motion::trajectory::{ReachSpec, Trajectory};
@@ -127,11 +127,15 @@ pub(crate) struct GraspSetting<'a> {
 }
 
 /// Why a search skipped a candidate it found otherwise graspable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub(crate) enum Refusal {
-    /// The arm's IK meets the wrist pose from no posture within the limits.
-    #[error("no arm posture within joint limits")]
-    NoArmPosture,
+    /// No arm posture within the limits meets the wrist pose.
+    #[error("no arm posture: {0}")]
+    NoArmPosture(ArmMiss),
+    /// The arm, tracking the reach path from the start posture, cannot
+    /// follow it within its limits without a swing.
+    #[error("the arm cannot follow the reach path: {0}")]
+    ArmPath(ArmMiss),
     /// The reach path to it carries the hand through the object.
     #[error("the reach path takes the hand through the object")]
     PathThroughObject,
@@ -266,6 +270,8 @@ impl GraspSetting<'_> {
 /// state toward the candidate's preshape, out of the object.
 pub(crate) struct ReachCheck<'a> {
     pub setting: GraspSetting<'a>,
+    /// The arm's closed-form solver.
+    pub solver: &'a ArmSolver,
     /// The hand's state at the start pose.
     pub start_state: &'a [f32],
     /// The scene's control points (empty: the default parabola).
@@ -301,20 +307,40 @@ impl ReachCheck<'_> {
         approach_distance: f32,
     ) -> Result<(), Refusal> {
         let s = &self.setting;
-        let mut trial = self.start_state.to_vec();
-        if ArmIk::default()
-            .solve_with_restarts(s.model, &s.base, &mut trial, target, &RESTARTS_DEG)
-            .is_err()
-        {
-            return Err(Refusal::NoArmPosture);
-        }
+        let to_shoulder = self.solver.shoulder_frame(&s.base).inverse();
+        self.solver
+            .reaches(&to_shoulder.mul(target))
+            .map_err(Refusal::NoArmPosture)?;
         if !self.path.is_empty() {
             return Ok(());
         }
         match Trajectory::reach(&self.spec(target, approach_dir, approach_distance)) {
-            Ok(path) => s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape),
+            Ok(path) => {
+                self.arm_follows(&path, target, &to_shoulder)?;
+                s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape)
+            }
             Err(_) => Ok(()),
         }
+    }
+
+    /// Whether the arm, from the start posture, tracks the reach `path`
+    /// (ending at `end`) tick by tick as SolveIk will (each tick's wrist
+    /// target as FollowTrajectory sets it, [`ArmSolver::solve_near`] from
+    /// the last tick's posture), every tick within its limits without a
+    /// swing.
+    fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
+        let solver = self.solver;
+        let mut last = solver.posture(&solver.read(self.start_state));
+        let tick = self.timing.tick_s;
+        let ticks = (path.duration / tick).ceil() as usize;
+        for k in 1..=ticks {
+            let t = k as f32 * tick;
+            let wrist = if t >= path.duration { *end } else { path.pose_at(t) };
+            last = solver
+                .solve_near(&to_shoulder.mul(&wrist), &last)
+                .map_err(Refusal::ArmPath)?;
+        }
+        Ok(())
     }
 }
 

@@ -99,3 +99,37 @@ pub(crate) fn assert_clean(h: &HandReport, what: &str) {
         h.wrist_position_error_m
     );
 }
+
+/// The most an arm DOF other than the elbow turns between consecutive
+/// keyframes of `seq`, radians, with the DOF's name; and the largest gap
+/// between the elbow's angle and the one its shoulder-to-wrist distance
+/// forces (the elbow has no choice: its change is the path's, so it is
+/// checked against the path, not against a bound).
+pub(crate) fn arm_steps(seq: &Sequence) -> ((f32, String), f32) {
+    let m = &seq.skeleton;
+    let solver = m.arm_solver().expect("an S-R-S arm");
+    let names = grasp::model::ARM_DOF_NAMES;
+    let mut worst = (0f32, String::new());
+    for w in seq.keyframes.windows(2) {
+        let (a, b) = (solver.read(&w[0].angles), solver.read(&w[1].angles));
+        for k in (0..7).filter(|&k| k != 3) {
+            let d = (b[k] - a[k]).abs();
+            if d > worst.0 {
+                worst = (d, format!("{} at {:.3} s", names[k], w[1].time));
+            }
+        }
+    }
+    let chain = m.arm_chain().unwrap();
+    let (l1, l2) = (chain.upper_arm.length(), chain.forearm.length());
+    let elbow_gap = seq
+        .keyframes
+        .iter()
+        .map(|k| {
+            let q = solver.read(&k.angles);
+            let d = solver.forward(&q).translation.length();
+            let forced = ((d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0).acos();
+            (q[3] - forced).abs()
+        })
+        .fold(0f32, f32::max);
+    (worst, elbow_gap)
+}
