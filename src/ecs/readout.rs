@@ -143,6 +143,7 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
         joint_limit_violations: rec.joint_limit_violations,
         wrist_position_error_m: pos_err,
         wrist_angle_error_deg: ang_err.to_degrees(),
+        arm_miss: ik.first_miss.map(|(t, miss)| format!("at {t:.3} s: {miss}")),
         keyframes: rec.keyframes.len(),
         duration_s: rec.keyframes.last().map_or(0.0, |k| k.time),
     }

@@ -136,6 +136,10 @@ pub struct HandReport {
     pub wrist_position_error_m: f32,
     /// IK residual when the wrist arrived, degrees.
     pub wrist_angle_error_deg: f32,
+    /// The first tick the arm could not meet its wrist target: the reach's
+    /// time and why (the arm held its last posture); None when it met
+    /// every target.
+    pub arm_miss: Option<String>,
     pub keyframes: usize,
     /// Time of the last keyframe, seconds.
     pub duration_s: f32,
