@@ -21,11 +21,11 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 /// How far past the arm's full length a target still counts as reached
 /// (rounding of a straight arm's own forward kinematics), metres.
 const REACH_ROUNDING_M: f32 = 1e-6;
-/// Swivels sampled over a turn of the feasible set for the natural posture
-/// (plus each interval's middle and the preferred swivel), radians apart.
-const NATURAL_STEP_RAD: f64 = TAU / 16.0;
+/// Swivels sampled over a turn for the natural posture (with the preferred
+/// swivel).
+const NATURAL_SAMPLES: usize = 8;
 /// Golden-section steps refining the natural swivel around the best sample.
-const NATURAL_REFINE: usize = 8;
+const NATURAL_REFINE: usize = 6;
 /// The natural elbow: this far out of straight down (away from the body).
 pub const NATURAL_ELBOW_OUT_DEG: f32 = 30.0;
 /// Weight of the elbow's departure from [`NATURAL_ELBOW_OUT_DEG`] (0 there,
@@ -34,12 +34,11 @@ pub const NATURAL_ELBOW_WEIGHT: f64 = 0.25;
 /// Most the tracking swivel moves in one solve; farther, the arm would
 /// swing to another part of its feasible set, so the solve is a miss.
 pub const MAX_TRACKING_SWING_DEG: f32 = 10.0;
-/// Tracking's Newton step on the swivel: the probe either side, and the
-/// most it moves in one solve, radians.
-const NEAR_PROBE_RAD: f64 = 1e-3;
+/// The most tracking's Newton step moves the swivel, radians.
 const NEAR_STEP_RAD: f64 = 0.05;
-/// Newton steps per tracking solve.
-const NEAR_ITERATIONS: usize = 2;
+/// Newton steps per tracking solve (on the angles' second-order model: one
+/// evaluation of the angles and their rates, one of the result).
+const NEAR_ITERATIONS: usize = 3;
 /// Slack of a DOF at its limit: an angle this far past is the limit.
 const LIMIT_SLACK_RAD: f64 = 1e-6;
 
@@ -181,6 +180,12 @@ impl Wave {
         self.s * sin + self.c * cos + self.k
     }
 
+    /// The wave and its first and second derivatives.
+    fn with_rates(self, (sin, cos): (f64, f64)) -> (f64, f64, f64) {
+        let (a, b) = (self.s * sin, self.c * cos);
+        (a + b + self.k, self.s * cos - self.c * sin, -(a + b))
+    }
+
     /// `a self + b other`.
     fn mix(self, a: f64, other: Wave, b: f64) -> Wave {
         Wave {
@@ -262,14 +267,42 @@ enum Angle {
 }
 
 impl Angle {
+    /// The angle of `branch` and its first and second derivatives with
+    /// respect to the swivel, at the swivel whose sine and cosine are `sc`.
+    fn with_rates(self, sc: (f64, f64), branch: usize) -> (f64, f64, f64) {
+        match self {
+            Angle::Outer { u, v } => {
+                let (u0, u1, u2) = u.with_rates(sc);
+                let (v0, v1, v2) = v.with_rates(sc);
+                let (uf, vf) = (u0 as f32, v0 as f32);
+                let a = f64::from(if branch == 0 { uf.atan2(vf) } else { (-uf).atan2(-vf) });
+                let d = (u0 * u0 + v0 * v0).max(1e-24);
+                let n = u1 * v0 - u0 * v1;
+                let (n1, d1) = (u2 * v0 - u0 * v2, 2.0 * (u0 * u1 + v0 * v1));
+                (a, n / d, (n1 * d - n * d1) / (d * d))
+            }
+            Angle::Middle { s } => {
+                let (w0, w1, w2) = s.with_rates(sc);
+                let w0 = w0.clamp(-1.0, 1.0);
+                let a = f64::from((w0 as f32).asin());
+                let c2 = (1.0 - w0 * w0).max(1e-12);
+                let c = c2.sqrt();
+                let (r1, r2) = (w1 / c, w2 / c + w0 * w1 * w1 / (c2 * c));
+                if branch == 0 { (a, r1, r2) } else { (PI - a, -r1, -r2) }
+            }
+        }
+    }
+
     fn at(self, sc: (f64, f64), branch: usize) -> f64 {
         match self {
             Angle::Outer { u, v } => {
-                let (u, v) = (u.at(sc), v.at(sc));
-                if branch == 0 { u.atan2(v) } else { (-u).atan2(-v) }
+                // f32 trigonometry (1e-7 rad; f64's atan2 is twice the
+                // cost): the waves themselves are f64.
+                let (u, v) = (u.at(sc) as f32, v.at(sc) as f32);
+                f64::from(if branch == 0 { u.atan2(v) } else { (-u).atan2(-v) })
             }
             Angle::Middle { s } => {
-                let a = s.at(sc).clamp(-1.0, 1.0).asin();
+                let a = f64::from((s.at(sc).clamp(-1.0, 1.0) as f32).asin());
                 if branch == 0 { a } else { PI - a }
             }
         }
@@ -642,14 +675,20 @@ impl ArmSolver {
         Ok(angles)
     }
 
-    /// The posture of `branch` at `swivel`; a DOF outside its limits gives
-    /// its chain index.
-    fn posture_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<ArmPosture, usize> {
-        Ok(ArmPosture {
-            angles: self.angles_at(s, swivel, branch)?.map(|a| a as f32),
-            swivel: swivel as f32,
-            branch,
-        })
+    /// As [`ArmSolver::angles_at`], with each angle's first and second
+    /// derivatives with respect to the swivel (the elbow's are 0).
+    fn rates_at(&self, s: &Setup, swivel: f64, branch: usize) -> Option<[[f64; 3]; 7]> {
+        let sc = swivel.sin_cos();
+        let mut out = [[0.0; 3]; 7];
+        out[3][0] = s.elbow;
+        for (e, angle) in s.angles.iter().enumerate() {
+            let (sign, lim) = self.euler_dof(e);
+            let chain = if e < 3 { e } else { e + 1 };
+            let b = if e < 3 { branch / 2 } else { branch % 2 };
+            let (a, r1, r2) = angle.with_rates(sc, b);
+            out[chain] = [sign * within(a, lim)?, sign * r1, sign * r2];
+        }
+        Some(out)
     }
 
     /// The swivels where Euler DOF `e` may cross a limit (either branch),
@@ -758,62 +797,75 @@ impl ArmSolver {
         })
     }
 
-    /// How natural the posture is, higher better: the least limit margin of
-    /// the six DOFs the swivel moves (each as a fraction of half its range:
-    /// 1 in the middle, 0 at a limit), less [`NATURAL_ELBOW_WEIGHT`] times
-    /// the elbow's departure from its natural swivel (0 there, 1 opposite).
-    fn comfort(&self, s: &Setup, p: &ArmPosture) -> f64 {
+    /// How natural the posture `angles` at `swivel` is, higher better: the
+    /// least limit margin of the six DOFs the swivel moves (each as a
+    /// fraction of half its range: 1 in the middle, 0 at a limit), less
+    /// [`NATURAL_ELBOW_WEIGHT`] times the elbow's departure from its natural
+    /// swivel (0 there, 1 opposite).
+    fn comfort(&self, s: &Setup, swivel: f64, angles: &[f64; 7]) -> f64 {
         let margin = (0..7)
             .filter(|&k| k != 3)
             .map(|k| {
                 let (lo, hi) = self.limit(k);
-                let half = (0.5 * (hi - lo)).max(1e-9);
-                ((f64::from(p.angles[k]) - lo).min(hi - f64::from(p.angles[k])) / half).max(0.0)
+                ((angles[k] - lo).min(hi - angles[k]) * 2.0 * self.range_inverse[k]).max(0.0)
             })
             .fold(f64::INFINITY, f64::min);
-        let elbow = f64::from(p.swivel) + s.elbow_offset;
+        let elbow = swivel + s.elbow_offset;
         margin - NATURAL_ELBOW_WEIGHT * 0.5 * (1.0 - (elbow - self.natural_elbow).cos())
     }
 
     /// The most natural posture meeting the wrist `target` (shoulder frame):
-    /// the swivel of highest comfort (least limit margin, elbow low and out)
-    /// over every feasible interval, sampled every [`NATURAL_STEP_RAD`] and
-    /// refined by golden section around the best.
+    /// the swivel of highest comfort (least limit margin, elbow low and out):
+    /// [`NATURAL_SAMPLES`] swivels over the turn and the preferred one on
+    /// each branch the limits allow (the feasible arcs' middles when none of
+    /// those is within the limits), the best refined by golden section over
+    /// a sample step either side.
     pub fn solve_natural(&self, target: &Pose) -> Result<ArmPosture, ArmMiss> {
         let setup = self.setup(target)?;
-        let found = self.feasible(&setup, ALL_BRANCHES)?;
-        let mut best: Option<(f64, ArmPosture, (f64, f64))> = None;
-        let mut consider = |phi: f64, branch: usize, arc: (f64, f64)| {
-            if let Ok(p) = self.posture_at(&setup, phi.clamp(arc.0, arc.1), branch) {
-                let c = self.comfort(&setup, &p);
-                if best.is_none_or(|(b, _, _)| c > b) {
-                    best = Some((c, p, arc));
+        let mut best: Option<(f64, f64, usize, [f64; 7])> = None;
+        let consider = |best: &mut Option<(f64, f64, usize, [f64; 7])>, phi: f64, branch: usize| {
+            if let Ok(a) = self.angles_at(&setup, phi, branch) {
+                let c = self.comfort(&setup, phi, &a);
+                if best.is_none_or(|b| c > b.0) {
+                    *best = Some((c, phi, branch, a));
                 }
             }
         };
         let preferred = wrap(self.natural_elbow - setup.elbow_offset);
-        for (branch, arcs) in found.iter().enumerate() {
-            for &arc in arcs.items() {
-                let (lo, hi) = arc;
-                let n = ((hi - lo) / NATURAL_STEP_RAD).ceil().max(1.0) as usize;
-                for i in 0..n {
-                    consider(lo + (hi - lo) * (i as f64 + 0.5) / n as f64, branch, arc);
-                }
-                if (lo..=hi).contains(&preferred) {
-                    consider(preferred, branch, arc);
+        let branches = (0..4).filter(|b| self.branches & (1 << b) != 0);
+        for branch in branches {
+            for i in 0..NATURAL_SAMPLES {
+                consider(&mut best, -PI + TAU * (i as f64 + 0.5) / NATURAL_SAMPLES as f64, branch);
+            }
+            consider(&mut best, preferred, branch);
+        }
+        if best.is_none() {
+            // Only narrow arcs (or none: the miss says which DOF binds).
+            for (branch, arcs) in self.feasible(&setup, ALL_BRANCHES)?.iter().enumerate() {
+                for &(lo, hi) in arcs.items() {
+                    consider(&mut best, 0.5 * (lo + hi), branch);
+                    consider(&mut best, preferred.clamp(lo, hi), branch);
                 }
             }
         }
-        let (_, start, arc) = best.ok_or(ArmMiss::Limits {
+        let (mut top, x, branch, mut angles) = best.ok_or(ArmMiss::Limits {
             joint: ARM_DOF_NAMES[0],
         })?;
-        // Golden section over a sample step either side, within the arc.
-        let x = f64::from(start.swivel);
-        let (mut a, mut b) = ((x - NATURAL_STEP_RAD).max(arc.0), (x + NATURAL_STEP_RAD).min(arc.1));
+        let mut phi = x;
+        // Golden section over a sample step either side; a swivel outside
+        // the limits scores lowest.
+        let step = TAU / NATURAL_SAMPLES as f64;
+        let (mut a, mut b) = (x - step, x + step);
         let g = 0.5 * (5f64.sqrt() - 1.0);
-        let score = |phi: f64| {
-            self.posture_at(&setup, phi, start.branch)
-                .map_or(f64::NEG_INFINITY, |p| self.comfort(&setup, &p))
+        let mut score = |at: f64| match self.angles_at(&setup, at, branch) {
+            Ok(q) => {
+                let c = self.comfort(&setup, at, &q);
+                if c > top {
+                    (top, angles, phi) = (c, q, at);
+                }
+                c
+            }
+            Err(_) => f64::NEG_INFINITY,
         };
         let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
         let (mut fc, mut fd) = (score(c), score(d));
@@ -828,13 +880,11 @@ impl ArmSolver {
                 fd = score(d);
             }
         }
-        let (phi, f) = if fc > fd { (c, fc) } else { (d, fd) };
-        if f > self.comfort(&setup, &start)
-            && let Ok(p) = self.posture_at(&setup, phi, start.branch)
-        {
-            return Ok(p);
-        }
-        Ok(start)
+        Ok(ArmPosture {
+            angles: angles.map(|v| v as f32),
+            swivel: wrap(phi) as f32,
+            branch,
+        })
     }
 
     /// Tracking: the posture meeting `target` on `last`'s branch nearest
@@ -872,45 +922,49 @@ impl ArmSolver {
             phi
         };
         let last_angles = last.angles.map(f64::from);
-        let change = |phi: f64| {
-            self.angles_at(&setup, phi, branch)
-                .ok()
-                .map(|a| (0..7).map(|k| (a[k] - last_angles[k]).powi(4)).sum::<f64>())
-        };
-        let mut f0 = change(start).ok_or(ArmMiss::Limits {
+        let fourth = |a: &[f64; 7]| (0..7).map(|k| (a[k] - last_angles[k]).powi(4)).sum::<f64>();
+        let rates = self.rates_at(&setup, start, branch).ok_or(ArmMiss::Limits {
             joint: ARM_DOF_NAMES[0],
         })?;
-        let h = NEAR_PROBE_RAD;
+        let here = rates.map(|r| r[0]);
+        // Newton steps on the sum of the fourth powers of the DOF changes,
+        // each angle taken to second order in the swivel's change.
+        let mut delta = 0.0f64;
+        for _ in 0..NEAR_ITERATIONS {
+            let (mut f1, mut f2) = (0.0, 0.0);
+            for k in 0..7 {
+                let [a, r1, r2] = rates[k];
+                let e = a - last_angles[k] + delta * (r1 + 0.5 * r2 * delta);
+                let t = r1 + r2 * delta;
+                f1 += 4.0 * e * e * e * t;
+                f2 += 12.0 * e * e * t * t + 4.0 * e * e * e * r2;
+            }
+            let step = if f2 > 0.0 {
+                -f1 / f2
+            } else {
+                -NEAR_STEP_RAD * f1.signum()
+            };
+            delta = (delta + step).clamp(-NEAR_STEP_RAD, NEAR_STEP_RAD);
+        }
         // With the push off a limit, no more than the largest swing.
         let most = f64::from(MAX_TRACKING_SWING_DEG).to_radians();
-        let mut phi = start;
-        for _ in 0..NEAR_ITERATIONS {
-            let step = match (change(phi - h), change(phi + h)) {
-                (Some(lo), Some(hi)) => {
-                    let curve = hi - 2.0 * f0 + lo;
-                    if curve > 0.0 {
-                        -h * (hi - lo) / (2.0 * curve)
-                    } else {
-                        -NEAR_STEP_RAD * (hi - lo).signum()
-                    }
-                }
-                (Some(lo), None) if lo < f0 => -h,
-                (None, Some(hi)) if hi < f0 => h,
-                _ => 0.0,
-            }
-            .clamp(-NEAR_STEP_RAD, NEAR_STEP_RAD);
-            let rel = wrap(phi - x);
-            let step = (rel + step).clamp(-most, most) - rel;
-            let Some((next, f)) = [step, 0.5 * step]
-                .into_iter()
-                .find_map(|s| change(phi + s).filter(|&f| f < f0).map(|f| (phi + s, f)))
-            else {
-                break;
-            };
-            (phi, f0) = (next, f);
-        }
-        self.posture_at(&setup, wrap(phi), branch).map_err(|k| ArmMiss::Limits {
-            joint: ARM_DOF_NAMES[k],
+        let rel = wrap(start - x);
+        let delta = (rel + delta).clamp(-most, most) - rel;
+        let f0 = fourth(&here);
+        let (phi, angles) = [delta, 0.5 * delta]
+            .into_iter()
+            .filter(|&d| d != 0.0)
+            .find_map(|d| {
+                self.angles_at(&setup, start + d, branch)
+                    .ok()
+                    .filter(|a| fourth(a) < f0)
+                    .map(|a| (start + d, a))
+            })
+            .unwrap_or((start, here));
+        Ok(ArmPosture {
+            angles: angles.map(|v| v as f32),
+            swivel: wrap(phi) as f32,
+            branch,
         })
     }
 }

@@ -2,8 +2,10 @@
 //! one per published source), the kinematic skeleton of one arm and hand
 //! (`skeleton.rs`: joints, DOFs, limits, ellipsoid segments, forward
 //! kinematics over a state vector), the builder that sizes it from hand
-//! length and breadth (`hand.rs`), and the arm's inverse kinematics
-//! (`arm_ik.rs`).
+//! length and breadth (`hand.rs`), and the arm's inverse kinematics: closed
+//! form (`arm_solver.rs`, what planning and SolveIk use) and damped least
+//! squares (`arm_ik.rs`, the oracle of the tests and the benchmark's
+//! baseline).
 
 pub mod anthropometry;
 pub(crate) mod arm_ik;
