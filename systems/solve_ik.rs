@@ -11,7 +11,8 @@
 //!
 //! A hand whose arm already meets its target (the last solve met this
 //! target from these arm angles: a hand closing its fingers or holding) is
-//! not solved again; the solve would change nothing.
+//! not solved again; the solve would give the same angles (to 1e-5 rad:
+//! the target is their own forward kinematics, rounded).
 
 use crate::ecs::components::{GraspPlan, Hand, HandState, IkMet, IkStatus, Phase, Skeleton, WristTarget};
 use crate::ecs::tiles::{HandTiles, load_state, store_state};

@@ -171,38 +171,91 @@ fn tracking_a_smooth_path_moves_every_dof_smoothly() {
     }
 }
 
-/// A target the arm's branch cannot reach without a swing is a miss that
-/// names the joint, not a jump: from a posture, a target whose own postures
-/// all have the elbow far from it.
+/// A small move of the target is a small move of the arm, or a miss that
+/// names the joint, never a jump: from 300,000 random postures within the
+/// limits (both sides), each DOF moved by up to 1% of its range, tracking
+/// the new target either moves no DOF more than 0.5 rad or is a `Swing`
+/// miss. Measured: all met, at most 0.21 rad, a posture with its wrist
+/// flexion at the limit, where the feasible swivel nearest the last is not
+/// the nearest posture (before tracking measured the last flexion axis
+/// about the new shoulder-wrist axis, 147 moved more than 0.5 rad, the
+/// wrist nearly under the shoulder).
 #[test]
-fn tracking_misses_rather_than_swings() {
-    let (_, solver) = solver(Side::Right);
-    let mut rng = SplitMix64::new(5);
-    let (mut misses, mut met) = (0, 0);
-    for _ in 0..2_000 {
-        let (a, b) = (draw(&solver, &mut rng), draw(&solver, &mut rng));
-        let from = solver.posture(&a);
-        match solver.solve_near(&solver.forward(&b), &from) {
-            Ok(p) => {
-                met += 1;
-                let mut swing = (p.swivel - from.swivel).abs();
-                swing = swing.min(std::f32::consts::TAU - swing);
-                assert!(
-                    swing.to_degrees() <= grasp::model::MAX_TRACKING_SWING_DEG + 1e-3,
-                    "{swing}"
-                );
-                assert_eq!(p.branch, from.branch);
+fn a_small_move_of_the_target_is_a_small_move_of_the_arm() {
+    let (mut misses, mut met, mut worst) = (0, 0, 0f32);
+    for side in [Side::Right, Side::Left] {
+        let (_, solver) = solver(side);
+        let limits = solver.limits();
+        let mut rng = SplitMix64::new(5);
+        for _ in 0..150_000 {
+            let a = draw(&solver, &mut rng);
+            // Kept a hundredth of a degree inside the limits: a posture
+            // exactly at one is refused a fifth of the time, its target's
+            // rounding to f32 putting it a hair outside.
+            let b: [f32; 7] = std::array::from_fn(|k| {
+                let (lo, hi) = limits[k];
+                let inside = 0.01f32.to_radians();
+                (a[k] + 0.01 * (hi - lo) * (2.0 * rng.unit() - 1.0)).clamp(lo + inside, hi - inside)
+            });
+            match solver.solve_near(&solver.forward(&b), &solver.posture(&a)) {
+                Ok(p) => {
+                    met += 1;
+                    let moved = (0..7).map(|k| (p.angles[k] - a[k]).abs()).fold(0f32, f32::max);
+                    worst = worst.max(moved);
+                    assert!(
+                        moved < 0.5,
+                        "{side:?}: {a:?} -> {b:?}: moved {moved} rad to {:?}",
+                        p.angles
+                    );
+                }
+                Err(ArmMiss::Swing { joint, swing_deg }) => {
+                    misses += 1;
+                    assert!(ARM_DOF_NAMES.contains(&joint));
+                    assert!(swing_deg > grasp::model::MAX_TRACKING_SWING_DEG);
+                }
+                Err(e) => panic!("{side:?}: {a:?} -> {b:?}: {e}"),
             }
-            Err(ArmMiss::Swing { joint, swing_deg }) => {
-                misses += 1;
-                assert!(ARM_DOF_NAMES.contains(&joint));
-                assert!(swing_deg > grasp::model::MAX_TRACKING_SWING_DEG);
-            }
-            Err(e) => panic!("{e}"),
         }
     }
-    // Random pairs: most need a swing, some keep the swivel.
-    assert!(misses > 100 && met > 100, "{misses} misses, {met} met");
+    println!("{met} met (a DOF moved at most {worst} rad), {misses} swings refused");
+    assert!(met > 290_000, "{met} met, {misses} misses");
+}
+
+/// Through the vertical (the wrist passing straight below the shoulder,
+/// where the swivel's reference turns fastest) tracking stays smooth: the
+/// wrist moved in 1 mm steps across the line under the shoulder, palm
+/// orientation fixed, never moves a DOF more than 2 degrees a step and
+/// never misses.
+#[test]
+fn tracking_through_the_vertical_below_the_shoulder_is_smooth() {
+    let (_, solver) = solver(Side::Right);
+    let q = [-1.6704, -0.0986, -0.7742, 0.3105, 0.2813, -1.0036, -0.3213];
+    let start = solver.forward(&q);
+    for z in [0.0, 0.002, 0.01] {
+        let mut last = solver.posture(&q);
+        let mut worst = 0f32;
+        for step in -60..=60 {
+            let mut target = start;
+            target.translation.x = step as f32 * 0.001;
+            target.translation.z = z;
+            let p = solver
+                .solve_near(&target, &last)
+                .unwrap_or_else(|e| panic!("z {z} step {step}: {e}"));
+            if step > -60 {
+                worst = worst.max(
+                    (0..7)
+                        .map(|k| (p.angles[k] - last.angles[k]).abs())
+                        .fold(0f32, f32::max),
+                );
+            }
+            last = p;
+        }
+        assert!(
+            worst.to_degrees() < 2.0,
+            "z {z}: a DOF turned {} deg in a step",
+            worst.to_degrees()
+        );
+    }
 }
 
 /// The natural posture of targets in front of and below the shoulder, palm

@@ -143,6 +143,14 @@ fn no_hand_passes_through_its_object_and_no_arm_flips_on_the_way() {
             }
         }
         assert!(deepest <= 0.0005, "{file}: a segment {} mm inside", deepest * 1e3);
+        // Planning tracks every default path as SolveIk will, so no arm
+        // misses on one; an edited path is the scene's own, taken as given.
+        for h in &sim.report().hands {
+            println!("{file} {}: arm miss {:?}", h.name, h.arm_miss);
+            if file != "edited_reach_path.ron" {
+                assert!(h.arm_miss.is_none(), "{file} {}: {:?}", h.name, h.arm_miss);
+            }
+        }
         for (name, seq) in sim.sequences() {
             let yaw = seq.skeleton.dof_index("shoulder_yaw").unwrap();
             assert!(seq.skeleton.dof(yaw).max < 90f32.to_radians() && seq.skeleton.dof(yaw).min > -90f32.to_radians());

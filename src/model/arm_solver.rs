@@ -113,7 +113,10 @@ pub struct ArmSolver {
     /// Cosine and sine of each Euler DOF's two limits about its unsigned
     /// axis (0-2 shoulder, 3-5 wrist).
     limit_trig: [[(f64, f64); 2]; 6],
-    /// One over each DOF's range: tracking weighs a DOF's change by it.
+    /// The sign of the elbow's bend from straight, and where the elbow then
+    /// points from its flexion axis about the shoulder-wrist axis.
+    bend: (f64, f64),
+    /// One over each DOF's range (the natural posture's margins).
     range_inverse: [f64; 7],
     /// A bit per branch (shoulder branch * 2 + wrist branch) whose middle
     /// angles the limits allow.
@@ -389,6 +392,8 @@ pub struct Setup {
     elbow: f64,
     /// The elbow's direction from straight down, less the swivel.
     elbow_offset: f64,
+    /// The shoulder-wrist axis and the swivel's frame about it (0: down).
+    frame: (DVec3, DVec3, DVec3),
 }
 
 /// The angle equal to `a` modulo a turn that lies within `lo..=hi` (with
@@ -408,6 +413,12 @@ fn swivel_frame(n: DVec3) -> (DVec3, DVec3) {
         .try_normalize()
         .unwrap_or_else(|| (DVec3::NEG_X - n * n.dot(DVec3::NEG_X)).normalize());
     (a, n.cross(a))
+}
+
+/// The angle that turns `from` to `to` about `n` (both taken in the plane
+/// normal to `n`).
+fn turn_about(n: DVec3, from: DVec3, to: DVec3) -> f64 {
+    n.dot(from.cross(to)).atan2(from.dot(to) - from.dot(n) * to.dot(n))
 }
 
 /// The skew matrix of `n` (`[n]x v = n x v`).
@@ -468,12 +479,23 @@ impl ArmSolver {
             natural_elbow: if chain.lateral_z > 0.0 { -out } else { out },
             limit_trig: [[(1.0, 0.0); 2]; 6],
             range_inverse: chain.limits.map(|(lo, hi)| 1.0 / f64::from(hi - lo).max(1e-3)),
+            bend: (1.0, 0.0),
             branches: ALL_BRANCHES,
         };
         for e in 0..6 {
             let (_, (lo, hi)) = solver.euler_dof(e);
             solver.limit_trig[e] = [(lo.cos(), lo.sin()), (hi.cos(), hi.sin())];
         }
+        let bent = [0.5, -0.5]
+            .into_iter()
+            .find_map(|a| within(a * solver.elbow.sign, solver.limit(3)))
+            .unwrap_or(solver.limit(3).1);
+        let upper = DVec3::X * solver.upper_arm_m;
+        let q = (upper + solver.elbow_rotation(bent) * (DVec3::X * solver.forearm_m)).normalize();
+        solver.bend = (
+            bent.signum(),
+            turn_about(q, solver.elbow.vector(), upper - q * q.dot(upper)),
+        );
         // A group's second branch has its middle angle past +-90 degrees.
         let second = |e: usize| {
             let (_, (lo, hi)) = solver.euler_dof(e);
@@ -640,23 +662,20 @@ impl ArmSolver {
             .between(re.transpose(), DMat3::from_quat(dquat(target.rotation)));
         let [s1, s2, s3] = euler_angles(self.shoulder.map(|a| a.axis), &shoulder);
         let [w1, w2, w3] = euler_angles(self.wrist.map(|a| a.axis), &wrist);
-        // Where the elbow points at phi0, a quarter turn from the flexion
-        // axis (the side the elbow bends from).
-        let e0 = r0 * upper;
-        let e0 = e0 - n * n.dot(e0);
-        let elbow_offset = if e0.length() > 1e-9 {
-            e0.dot(v).atan2(e0.dot(u)) - phi0
+        // Where the elbow points, from the flexion axis about n: a quarter
+        // turn to the side the elbow bends from, fixed by the bend's sign
+        // (not measured: for an arm nearly straight the elbow's offset from
+        // the shoulder-wrist line is rounding).
+        let elbow_offset = if elbow * self.bend.0 < 0.0 {
+            self.bend.1 + PI
         } else {
-            // A straight arm: the side the elbow would bend to.
-            let bent = DMat3::from_quat(self.elbow_rotation(self.limit(3).1.max(-self.limit(3).0) * self.elbow.sign));
-            let q = (upper + bent * (DVec3::X * self.forearm_m)).normalize();
-            let side = (upper - q * q.dot(upper)).dot(q.cross(self.elbow.vector()));
-            -FRAC_PI_2 * side.signum()
+            self.bend.1
         };
         Ok(Setup {
             angles: [s1, s2, s3, w1, w2, w3],
             elbow,
             elbow_offset: wrap(elbow_offset),
+            frame: (n, u, v),
         })
     }
 
@@ -887,40 +906,61 @@ impl ArmSolver {
         })
     }
 
+    /// Where tracking starts from `last` toward the target of `setup`: the
+    /// swivel of `last`'s flexion axis about the new shoulder-wrist axis
+    /// (its own swivel number is measured about its own axis, and near a
+    /// vertical axis the reference, down less its part along the axis,
+    /// turns fast with it), and that swivel or, where it is no longer
+    /// within the limits, the feasible swivel nearest it; a miss when there
+    /// is none within [`MAX_TRACKING_SWING_DEG`].
+    fn tracking_start(&self, setup: &Setup, last: &ArmPosture) -> Result<(f64, f64), ArmMiss> {
+        let a = last.angles.map(f64::from);
+        let z = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]) * self.elbow.vector();
+        let (n, u, v) = setup.frame;
+        let z = z - n * n.dot(z);
+        let x = if z.length() > 1e-9 {
+            z.dot(v).atan2(z.dot(u))
+        } else {
+            f64::from(last.swivel)
+        };
+        let branch = last.branch;
+        if self.angles_at(setup, x, branch).is_ok() {
+            return Ok((x, x));
+        }
+        let found = self.feasible(setup, 1 << branch)?;
+        // Nearest on the circle: the swivel wraps at +-pi.
+        let (phi, swing) = found[branch]
+            .items()
+            .iter()
+            .flat_map(|&(lo, hi)| [x, x - TAU, x + TAU].map(|y| (y.clamp(lo, hi), (y.clamp(lo, hi) - y).abs())))
+            .min_by(|p, q| p.1.total_cmp(&q.1))
+            .ok_or(ArmMiss::Limits {
+                joint: ARM_DOF_NAMES[0],
+            })?;
+        if swing > f64::from(MAX_TRACKING_SWING_DEG).to_radians() {
+            let binding = self.angles_at(setup, x, branch).err().unwrap_or(0);
+            return Err(ArmMiss::Swing {
+                joint: ARM_DOF_NAMES[binding],
+                swing_deg: swing.to_degrees() as f32,
+            });
+        }
+        Ok((x, phi))
+    }
+
     /// Tracking: the posture meeting `target` on `last`'s branch nearest
     /// `last` in joint space, so the elbow neither changes branch nor swings.
-    /// From `last`'s swivel (or, where that is no longer within the limits,
-    /// the feasible swivel nearest it), one Newton step on the swivel, at
-    /// most [`NEAR_STEP_RAD`], toward the least sum of squared DOF changes.
+    /// From the swivel where `last`'s flexion axis lies about the new
+    /// shoulder-wrist axis (or, where that is no longer within the limits,
+    /// the feasible swivel nearest it), [`NEAR_ITERATIONS`] Newton steps on
+    /// the swivel, at most [`NEAR_STEP_RAD`] in all, toward the least sum of
+    /// the fourth powers of the DOF changes (which weighs the largest most).
     /// A miss when the branch has no feasible swivel, or only farther than
     /// [`MAX_TRACKING_SWING_DEG`] (the caller holds its last pose and
-    /// reports the miss).
+    /// reports the miss). Reads only `last`'s angles and branch.
     pub fn solve_near(&self, target: &Pose, last: &ArmPosture) -> Result<ArmPosture, ArmMiss> {
         let setup = self.setup(target)?;
-        let x = f64::from(last.swivel);
         let branch = last.branch;
-        let start = if self.angles_at(&setup, x, branch).is_ok() {
-            x
-        } else {
-            let found = self.feasible(&setup, 1 << branch)?;
-            // Nearest on the circle: the swivel wraps at +-pi.
-            let (phi, swing) = found[branch]
-                .items()
-                .iter()
-                .flat_map(|&(lo, hi)| [x, x - TAU, x + TAU].map(|y| (y.clamp(lo, hi), (y.clamp(lo, hi) - y).abs())))
-                .min_by(|p, q| p.1.total_cmp(&q.1))
-                .ok_or(ArmMiss::Limits {
-                    joint: ARM_DOF_NAMES[0],
-                })?;
-            if swing > f64::from(MAX_TRACKING_SWING_DEG).to_radians() {
-                let binding = self.angles_at(&setup, x, branch).err().unwrap_or(0);
-                return Err(ArmMiss::Swing {
-                    joint: ARM_DOF_NAMES[binding],
-                    swing_deg: swing.to_degrees() as f32,
-                });
-            }
-            phi
-        };
+        let (x, start) = self.tracking_start(&setup, last)?;
         let last_angles = last.angles.map(f64::from);
         let fourth = |a: &[f64; 7]| (0..7).map(|k| (a[k] - last_angles[k]).powi(4)).sum::<f64>();
         let rates = self.rates_at(&setup, start, branch).ok_or(ArmMiss::Limits {
@@ -966,5 +1006,73 @@ impl ArmSolver {
             swivel: wrap(phi) as f32,
             branch,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A right arm as the skeleton builds it (model::hand), limits in
+    /// degrees as in model::anthropometry.
+    fn right_arm() -> ArmSolver {
+        let deg = |a: f32, b: f32| (a.to_radians(), b.to_radians());
+        ArmSolver::new(&ArmChain {
+            shoulder_offset: Vec3::ZERO,
+            shoulder: [Vec3::Z, Vec3::Y, Vec3::X],
+            upper_arm: Vec3::new(0.30, 0.0, 0.0),
+            elbow: Vec3::Z,
+            forearm: Vec3::new(0.25, 0.0, 0.0),
+            wrist: [Vec3::X, -Vec3::Z, Vec3::Y],
+            limits: [
+                deg(-140.0, 160.0),
+                deg(-60.0, 85.0),
+                deg(-90.0, 90.0),
+                deg(0.0, 150.0),
+                deg(-20.0, 160.0),
+                deg(-70.0, 75.0),
+                deg(-35.0, 20.0),
+            ],
+            dofs: [0, 1, 2, 3, 4, 5, 6],
+            lateral_z: 1.0,
+        })
+        .unwrap()
+    }
+
+    /// The elbow points where the swivel and the offset say: for 2,000
+    /// bent postures, the elbow's direction about the shoulder-wrist axis
+    /// (from forward kinematics) is the posture's swivel plus the target's
+    /// offset; and a straight arm's offset is a bent one's.
+    #[test]
+    fn the_elbow_points_a_quarter_turn_from_the_swivel() {
+        let solver = right_arm();
+        let mut worst = 0f64;
+        let mut seed = 1u32;
+        let mut unit = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            f64::from(seed >> 8) / f64::from(1u32 << 24)
+        };
+        for _ in 0..2_000 {
+            let q: [f32; 7] = std::array::from_fn(|k| {
+                let (lo, hi) = solver.limits[k];
+                lo + (hi - lo) * unit() as f32
+            });
+            if q[3] < 0.05 {
+                continue;
+            }
+            let target = solver.forward(&q);
+            let n = target.translation.as_dvec3().normalize();
+            let (u, v) = swivel_frame(n);
+            let e = solver.elbow_position(&q).as_dvec3();
+            let e = e - n * n.dot(e);
+            let psi = e.dot(v).atan2(e.dot(u));
+            let offset = solver.setup(&target).unwrap().elbow_offset;
+            worst = worst.max(wrap(psi - f64::from(solver.posture(&q).swivel) - offset).abs());
+        }
+        assert!(worst < 1e-3, "the elbow {worst} rad off");
+        let straight = Pose::from_translation(Vec3::new(solver.reach(), 0.0, 0.0));
+        let bent = Pose::from_translation(Vec3::new(solver.reach() - 0.01, 0.0, 0.0));
+        let (a, b) = (solver.setup(&straight).unwrap(), solver.setup(&bent).unwrap());
+        assert!(wrap(a.elbow_offset - b.elbow_offset).abs() < 1e-9);
     }
 }

@@ -263,11 +263,12 @@ impl GraspSetting<'_> {
     }
 }
 
-/// The test every candidate of a search must pass, as it will run: the
-/// arm's IK meets its wrist pose (from the start posture, or failing that
-/// from one of the restart postures), and the default reach path to it (an
-/// edited path is the scene's own) keeps the hand, shaping from the start
-/// state toward the candidate's preshape, out of the object.
+/// The test every candidate of a search must pass, as it will run: some arm
+/// posture within the limits meets its wrist pose (the closed-form solver),
+/// and on the default reach path to it (an edited path is the scene's own,
+/// taken as given) the arm tracks every tick from the start posture and
+/// the hand, shaping from the start state toward the candidate's preshape,
+/// stays out of the object and the table.
 pub(crate) struct ReachCheck<'a> {
     pub setting: GraspSetting<'a>,
     /// The arm's closed-form solver.
@@ -324,21 +325,23 @@ impl ReachCheck<'_> {
     }
 
     /// Whether the arm, from the start posture, tracks the reach `path`
-    /// (ending at `end`) tick by tick as SolveIk will (each tick's wrist
-    /// target as FollowTrajectory sets it, [`ArmSolver::solve_near`] from
-    /// the last tick's posture), every tick within its limits without a
+    /// (ending at `end`) tick by tick exactly as SolveIk will: from the
+    /// planning tick on (time 0), each tick's wrist target as
+    /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the posture
+    /// of the last tick's angles; every tick within the limits without a
     /// swing.
     fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
         let solver = self.solver;
-        let mut last = solver.posture(&solver.read(self.start_state));
+        let mut angles = solver.read(self.start_state);
         let tick = self.timing.tick_s;
         let ticks = (path.duration / tick).ceil() as usize;
-        for k in 1..=ticks {
+        for k in 0..=ticks {
             let t = k as f32 * tick;
             let wrist = if t >= path.duration { *end } else { path.pose_at(t) };
-            last = solver
-                .solve_near(&to_shoulder.mul(&wrist), &last)
-                .map_err(Refusal::ArmPath)?;
+            angles = solver
+                .solve_near(&to_shoulder.mul(&wrist), &solver.posture(&angles))
+                .map_err(Refusal::ArmPath)?
+                .angles;
         }
         Ok(())
     }
