@@ -7,7 +7,7 @@
 //! are printed after.
 
 use grasp::geometry::Pose;
-use grasp::model::{ArmIk, ArmPosture, ArmSolver, RESTARTS_DEG, Side, SkeletonModel, typical_adult};
+use grasp::model::{ArmIk, ArmSolver, RESTARTS_DEG, Side, SkeletonModel, typical_adult};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -61,12 +61,11 @@ fn setting() -> (SkeletonModel, ArmSolver, Vec<Case>) {
 #[divan::bench(sample_count = 30)]
 fn closed_form_tracking(bencher: divan::Bencher) {
     let (_, solver, cases) = setting();
-    let last: Vec<ArmPosture> = cases.iter().map(|c| solver.posture(&c.last)).collect();
     bencher
         .counter(divan::counter::ItemsCount::new(TARGETS))
         .bench_local(|| {
-            for (c, l) in cases.iter().zip(&last) {
-                let _ = black_box(solver.solve_near(black_box(&c.target), l));
+            for c in &cases {
+                let _ = black_box(solver.solve_near(black_box(&c.target), &c.last));
             }
         });
 }
@@ -130,7 +129,7 @@ fn percentiles() {
         (t[t.len() / 2], t[t.len() * 99 / 100])
     };
     let tracking = time(&mut |c| {
-        let _ = black_box(solver.solve_near(&c.target, &solver.posture(&c.last)));
+        let _ = black_box(solver.solve_near(&c.target, &c.last));
     });
     let natural = time(&mut |c| {
         let _ = black_box(solver.solve_natural(&c.target));

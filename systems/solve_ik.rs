@@ -51,8 +51,7 @@ pub fn solve_ik(
             if status.met != Some(unchanged) {
                 load_state(&state, q);
                 let frame = solver.shoulder_frame(&hand.base);
-                let last = solver.posture(&solver.read(q));
-                match solver.solve_near(&frame.inverse().mul(&target.pose), &last) {
+                match solver.solve_near(&frame.inverse().mul(&target.pose), &solver.read(q)) {
                     Ok(p) => {
                         solver.write(q, &p.angles);
                         status.missed_ticks = 0;

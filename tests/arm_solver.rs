@@ -20,6 +20,11 @@ fn draw(solver: &ArmSolver, rng: &mut SplitMix64) -> [f32; 7] {
     solver.limits().map(|(lo, hi)| lo + (hi - lo) * rng.unit())
 }
 
+/// The most any of the seven DOFs differs between `a` and `b`, radians.
+fn largest_change(a: &[f32; 7], b: &[f32; 7]) -> f32 {
+    (0..7).map(|k| (a[k] - b[k]).abs()).fold(0f32, f32::max)
+}
+
 /// The angle between two rotations, from the vector part of their
 /// difference (acos of the dot loses precision near 0).
 fn angle_between(a: Quat, b: Quat) -> f32 {
@@ -76,11 +81,11 @@ fn every_posture_within_the_limits_is_found_again() {
             let natural = solver
                 .solve_natural(&target)
                 .unwrap_or_else(|e| panic!("{side:?} case {case}: {q:?}: {e}"));
-            let tracked = solver.solve_near(&target, &own).unwrap();
+            let tracked = solver.solve_near(&target, &q).unwrap();
             assert_eq!(tracked.branch, own.branch);
             // The same posture (to 0.2 degree: near a straight elbow the
             // target's rounding moves the elbow angle and the swivel).
-            let moved = (0..7).map(|k| (tracked.angles[k] - q[k]).abs()).fold(0f32, f32::max);
+            let moved = largest_change(&tracked.angles, &q);
             worst.2 = worst.2.max(moved);
             assert!(
                 moved < 0.2f32.to_radians(),
@@ -156,11 +161,9 @@ fn tracking_a_smooth_path_moves_every_dof_smoothly() {
                 let (lo, hi) = limits[k];
                 mid[k] + 0.4 * (hi - lo) * (t * std::f32::consts::PI).sin() * if k % 2 == 0 { 1.0 } else { -0.5 }
             });
-            let next = solver.solve_near(&solver.forward(&q), &last).unwrap();
+            let next = solver.solve_near(&solver.forward(&q), &last.angles).unwrap();
             assert_eq!(next.branch, last.branch, "{side:?} step {step}");
-            for k in 0..7 {
-                worst = worst.max((next.angles[k] - last.angles[k]).abs());
-            }
+            worst = worst.max(largest_change(&next.angles, &last.angles));
             last = next;
         }
         assert!(
@@ -197,10 +200,10 @@ fn a_small_move_of_the_target_is_a_small_move_of_the_arm() {
                 let inside = 0.01f32.to_radians();
                 (a[k] + 0.01 * (hi - lo) * (2.0 * rng.unit() - 1.0)).clamp(lo + inside, hi - inside)
             });
-            match solver.solve_near(&solver.forward(&b), &solver.posture(&a)) {
+            match solver.solve_near(&solver.forward(&b), &a) {
                 Ok(p) => {
                     met += 1;
-                    let moved = (0..7).map(|k| (p.angles[k] - a[k]).abs()).fold(0f32, f32::max);
+                    let moved = largest_change(&p.angles, &a);
                     worst = worst.max(moved);
                     assert!(
                         moved < 0.5,
@@ -239,14 +242,10 @@ fn tracking_through_the_vertical_below_the_shoulder_is_smooth() {
             target.translation.x = step as f32 * 0.001;
             target.translation.z = z;
             let p = solver
-                .solve_near(&target, &last)
+                .solve_near(&target, &last.angles)
                 .unwrap_or_else(|e| panic!("z {z} step {step}: {e}"));
             if step > -60 {
-                worst = worst.max(
-                    (0..7)
-                        .map(|k| (p.angles[k] - last.angles[k]).abs())
-                        .fold(0f32, f32::max),
-                );
+                worst = worst.max(largest_change(&p.angles, &last.angles));
             }
             last = p;
         }

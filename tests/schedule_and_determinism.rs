@@ -278,10 +278,10 @@ fn a_holding_arm_is_not_solved_again_and_need_not_be() {
         skipped += 1;
         let solver = skel.model.arm_solver().unwrap();
         let frame = solver.shoulder_frame(&base);
-        let last = solver.posture(&solver.read(state));
+        let last = solver.read(state);
         let again = solver.solve_near(&frame.inverse().mul(&next), &last).expect("met");
-        assert_eq!(again.branch, last.branch);
-        for (a, b) in again.angles.iter().zip(&last.angles) {
+        assert_eq!(again.branch, solver.posture(&last).branch);
+        for (a, b) in again.angles.iter().zip(&last) {
             assert!((a - b).abs() < 1e-5, "an angle moved {} rad", a - b);
         }
         let reached = frame.mul(&solver.forward(&again.angles));

@@ -219,6 +219,12 @@ impl Wave {
     }
 }
 
+/// The chain index (0-6, the elbow 3) of Euler DOF `e` (0-2 shoulder, 3-5
+/// wrist).
+fn chain_index(e: usize) -> usize {
+    if e < 3 { e } else { e + 1 }
+}
+
 /// `x` modulo a turn, in [-pi, pi).
 fn wrap(x: f64) -> f64 {
     x - TAU * ((x + PI) / TAU).floor()
@@ -387,7 +393,7 @@ impl Arcs {
 /// functions of the swivel, the elbow's angle, where the elbow points at
 /// swivel 0.
 #[derive(Clone, Copy, Debug)]
-pub struct Setup {
+struct Setup {
     angles: [Angle; 6],
     elbow: f64,
     /// The elbow's direction from straight down, less the swivel.
@@ -576,12 +582,19 @@ impl ArmSolver {
         let n = wrist.normalize_or_zero();
         let (u, v) = swivel_frame(n);
         let z = rs * self.elbow.vector();
-        let middle = |angle: f64, axis: SignedAxis| usize::from(wrap(angle * axis.sign).abs() > FRAC_PI_2);
         ArmPosture {
             angles: *angles,
             swivel: z.dot(v).atan2(z.dot(u)) as f32,
-            branch: middle(a[1], self.shoulder[1]) * 2 + middle(a[5], self.wrist[1]),
+            branch: self.branch_of(&a),
         }
+    }
+
+    /// The Euler branch of the angles `a`: shoulder branch * 2 + wrist
+    /// branch, a group's second branch having its middle angle past +-90
+    /// degrees.
+    fn branch_of(&self, a: &[f64; 7]) -> usize {
+        let middle = |angle: f64, axis: SignedAxis| usize::from(wrap(angle * axis.sign).abs() > FRAC_PI_2);
+        middle(a[1], self.shoulder[1]) * 2 + middle(a[5], self.wrist[1])
     }
 
     /// The elbow angle that puts the wrist `d` metres from the shoulder.
@@ -624,17 +637,17 @@ impl ArmSolver {
     /// DOF `k`'s sign and limits about its unsigned axis (the six Euler
     /// DOFs: 0-2 shoulder, 3-5 wrist).
     fn euler_dof(&self, k: usize) -> (f64, (f64, f64)) {
-        let (sign, chain) = if k < 3 {
-            (self.shoulder[k].sign, k)
+        let sign = if k < 3 {
+            self.shoulder[k].sign
         } else {
-            (self.wrist[k - 3].sign, k + 1)
+            self.wrist[k - 3].sign
         };
-        let (lo, hi) = self.limit(chain);
+        let (lo, hi) = self.limit(chain_index(k));
         (sign, if sign > 0.0 { (lo, hi) } else { (-hi, -lo) })
     }
 
     /// What every swivel of the wrist `target` (shoulder frame) shares.
-    pub fn setup(&self, target: &Pose) -> Result<Setup, ArmMiss> {
+    fn setup(&self, target: &Pose) -> Result<Setup, ArmMiss> {
         let w = target.translation.as_dvec3();
         let elbow = self.elbow_angle(w.length())?;
         let n = w.normalize_or_zero();
@@ -682,32 +695,22 @@ impl ArmSolver {
     /// The seven angles of `branch` at `swivel`; a DOF outside its limits
     /// gives its chain index.
     fn angles_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<[f64; 7], usize> {
-        let sc = swivel.sin_cos();
-        let mut angles = [0.0; 7];
-        angles[3] = s.elbow;
-        for (e, angle) in s.angles.iter().enumerate() {
-            let (sign, lim) = self.euler_dof(e);
-            let chain = if e < 3 { e } else { e + 1 };
-            let b = if e < 3 { branch / 2 } else { branch % 2 };
-            angles[chain] = sign * within(angle.at(sc, b), lim).ok_or(chain)?;
-        }
-        Ok(angles)
+        self.rates_at(s, swivel, branch).map(|r| r.map(|a| a[0]))
     }
 
     /// As [`ArmSolver::angles_at`], with each angle's first and second
     /// derivatives with respect to the swivel (the elbow's are 0).
-    fn rates_at(&self, s: &Setup, swivel: f64, branch: usize) -> Option<[[f64; 3]; 7]> {
+    fn rates_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<[[f64; 3]; 7], usize> {
         let sc = swivel.sin_cos();
         let mut out = [[0.0; 3]; 7];
         out[3][0] = s.elbow;
         for (e, angle) in s.angles.iter().enumerate() {
             let (sign, lim) = self.euler_dof(e);
-            let chain = if e < 3 { e } else { e + 1 };
             let b = if e < 3 { branch / 2 } else { branch % 2 };
             let (a, r1, r2) = angle.with_rates(sc, b);
-            out[chain] = [sign * within(a, lim)?, sign * r1, sign * r2];
+            out[chain_index(e)] = [sign * within(a, lim).ok_or(chain_index(e))?, sign * r1, sign * r2];
         }
-        Some(out)
+        Ok(out)
     }
 
     /// The swivels where Euler DOF `e` may cross a limit (either branch),
@@ -792,7 +795,7 @@ impl ArmSolver {
             })
             .unwrap_or(0);
         Err(ArmMiss::Limits {
-            joint: ARM_DOF_NAMES[if binding < 3 { binding } else { binding + 1 }],
+            joint: ARM_DOF_NAMES[chain_index(binding)],
         })
     }
 
@@ -913,17 +916,13 @@ impl ArmSolver {
     /// turns fast with it), and that swivel or, where it is no longer
     /// within the limits, the feasible swivel nearest it; a miss when there
     /// is none within [`MAX_TRACKING_SWING_DEG`].
-    fn tracking_start(&self, setup: &Setup, last: &ArmPosture) -> Result<(f64, f64), ArmMiss> {
-        let a = last.angles.map(f64::from);
+    fn tracking_start(&self, setup: &Setup, a: &[f64; 7], branch: usize) -> Result<(f64, f64), ArmMiss> {
         let z = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]) * self.elbow.vector();
         let (n, u, v) = setup.frame;
         let z = z - n * n.dot(z);
-        let x = if z.length() > 1e-9 {
-            z.dot(v).atan2(z.dot(u))
-        } else {
-            f64::from(last.swivel)
-        };
-        let branch = last.branch;
+        // (Along the new axis only for a target a quarter turn away: any
+        // start will do.)
+        let x = z.dot(v).atan2(z.dot(u));
         if self.angles_at(setup, x, branch).is_ok() {
             return Ok((x, x));
         }
@@ -947,8 +946,9 @@ impl ArmSolver {
         Ok((x, phi))
     }
 
-    /// Tracking: the posture meeting `target` on `last`'s branch nearest
-    /// `last` in joint space, so the elbow neither changes branch nor swings.
+    /// Tracking: the posture meeting `target` on the branch of the angles
+    /// `last` nearest them in joint space, so the elbow neither changes
+    /// branch nor swings.
     /// From the swivel where `last`'s flexion axis lies about the new
     /// shoulder-wrist axis (or, where that is no longer within the limits,
     /// the feasible swivel nearest it), [`NEAR_ITERATIONS`] Newton steps on
@@ -956,15 +956,15 @@ impl ArmSolver {
     /// the fourth powers of the DOF changes (which weighs the largest most).
     /// A miss when the branch has no feasible swivel, or only farther than
     /// [`MAX_TRACKING_SWING_DEG`] (the caller holds its last pose and
-    /// reports the miss). Reads only `last`'s angles and branch.
-    pub fn solve_near(&self, target: &Pose, last: &ArmPosture) -> Result<ArmPosture, ArmMiss> {
+    /// reports the miss).
+    pub fn solve_near(&self, target: &Pose, last: &[f32; 7]) -> Result<ArmPosture, ArmMiss> {
         let setup = self.setup(target)?;
-        let branch = last.branch;
-        let (x, start) = self.tracking_start(&setup, last)?;
-        let last_angles = last.angles.map(f64::from);
+        let last_angles = last.map(f64::from);
+        let branch = self.branch_of(&last_angles);
+        let (x, start) = self.tracking_start(&setup, &last_angles, branch)?;
         let fourth = |a: &[f64; 7]| (0..7).map(|k| (a[k] - last_angles[k]).powi(4)).sum::<f64>();
-        let rates = self.rates_at(&setup, start, branch).ok_or(ArmMiss::Limits {
-            joint: ARM_DOF_NAMES[0],
+        let rates = self.rates_at(&setup, start, branch).map_err(|k| ArmMiss::Limits {
+            joint: ARM_DOF_NAMES[k],
         })?;
         let here = rates.map(|r| r[0]);
         // Newton steps on the sum of the fourth powers of the DOF changes,

@@ -19,7 +19,7 @@ pub use arm_ik::{
 };
 pub use arm_solver::{
     ARM_DOF_NAMES, ArmChain, ArmMiss, ArmPosture, ArmSolver, MAX_TRACKING_SWING_DEG, NATURAL_ELBOW_OUT_DEG,
-    NATURAL_ELBOW_WEIGHT, NotSrs, Setup, SwivelIntervals,
+    NATURAL_ELBOW_WEIGHT, NotSrs, SwivelIntervals,
 };
 pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
 pub use skeleton::{

@@ -327,9 +327,8 @@ impl ReachCheck<'_> {
     /// Whether the arm, from the start posture, tracks the reach `path`
     /// (ending at `end`) tick by tick exactly as SolveIk will: from the
     /// planning tick on (time 0), each tick's wrist target as
-    /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the posture
-    /// of the last tick's angles; every tick within the limits without a
-    /// swing.
+    /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the last
+    /// tick's angles; every tick within the limits without a swing.
     fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
         let solver = self.solver;
         let mut angles = solver.read(self.start_state);
@@ -339,7 +338,7 @@ impl ReachCheck<'_> {
             let t = k as f32 * tick;
             let wrist = if t >= path.duration { *end } else { path.pose_at(t) };
             angles = solver
-                .solve_near(&to_shoulder.mul(&wrist), &solver.posture(&angles))
+                .solve_near(&to_shoulder.mul(&wrist), &angles)
                 .map_err(Refusal::ArmPath)?
                 .angles;
         }
