@@ -564,80 +564,64 @@ impl Checker<'_> {
         GraspError::invalid(self.origin, field, rule)
     }
 
+    /// Ok when `ok`, else the field broken with the rule `rule` gives.
+    fn require(&self, ok: bool, field: &str, rule: impl FnOnce() -> String) -> Result<(), GraspError> {
+        if ok { Ok(()) } else { Err(self.broken(field, rule())) }
+    }
+
     /// `v` finite and within `[lo, hi]` (in `unit`).
     pub(crate) fn number(&self, field: &str, v: f32, (lo, hi): (f32, f32), unit: &str) -> Result<(), GraspError> {
-        if v.is_finite() && (lo..=hi).contains(&v) {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a finite number of {unit} in [{lo}, {hi}], got {v}"),
-            ))
-        }
+        self.require(v.is_finite() && (lo..=hi).contains(&v), field, || {
+            format!("must be a finite number of {unit} in [{lo}, {hi}], got {v}")
+        })
     }
 
     /// An angle: finite and within [`MAX_ANGLE_RAD`] either way.
     pub(crate) fn angle(&self, field: &str, v: f32) -> Result<(), GraspError> {
-        if v.is_finite() && v.abs() <= MAX_ANGLE_RAD {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a finite angle within +-{MAX_ANGLE_RAD:.4} rad (a turn), got {v}"),
-            ))
-        }
+        self.require(v.is_finite() && v.abs() <= MAX_ANGLE_RAD, field, || {
+            format!("must be a finite angle within +-{MAX_ANGLE_RAD:.4} rad (a turn), got {v}")
+        })
     }
 
     /// `v` finite, positive and at most `max` (in `unit`).
     pub(crate) fn positive(&self, field: &str, v: f32, max: f32, unit: &str) -> Result<(), GraspError> {
-        if v.is_finite() && v > 0.0 && v <= max {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a positive finite number of {unit} up to {max}, got {v}"),
-            ))
-        }
+        self.require(v.is_finite() && v > 0.0 && v <= max, field, || {
+            format!("must be a positive finite number of {unit} up to {max}, got {v}")
+        })
     }
 
     /// A position: every coordinate finite and within [`MAX_COORDINATE_M`].
     pub(crate) fn point(&self, field: &str, p: Vec3) -> Result<(), GraspError> {
-        if p.is_finite() && p.abs().max_element() <= MAX_COORDINATE_M {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("each coordinate must be finite and within +-{MAX_COORDINATE_M} m, got {p}"),
-            ))
-        }
+        self.require(
+            p.is_finite() && p.abs().max_element() <= MAX_COORDINATE_M,
+            field,
+            || format!("each coordinate must be finite and within +-{MAX_COORDINATE_M} m, got {p}"),
+        )
+    }
+
+    /// Finite and of length 1 to within [`UNIT_TOLERANCE`]; `what` names
+    /// the kind of value for the rule.
+    fn unit(
+        &self,
+        field: &str,
+        finite: bool,
+        length: f32,
+        what: &str,
+        got: impl std::fmt::Display,
+    ) -> Result<(), GraspError> {
+        self.require(finite && (1.0 - length).abs() <= UNIT_TOLERANCE, field, || {
+            format!("must be a unit {what} to within {UNIT_TOLERANCE}), got {got} of length {length}")
+        })
     }
 
     /// A rotation: a unit quaternion to within [`UNIT_TOLERANCE`].
     pub(crate) fn rotation(&self, field: &str, q: Quat) -> Result<(), GraspError> {
-        let length = q.length();
-        if q.is_finite() && (1.0 - length).abs() <= UNIT_TOLERANCE {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!(
-                    "must be a unit quaternion (x, y, z, w; length 1 to within {UNIT_TOLERANCE}), got {q} of length {length}"
-                ),
-            ))
-        }
+        self.unit(field, q.is_finite(), q.length(), "quaternion (x, y, z, w; length 1", q)
     }
 
     /// A direction: a unit vector to within [`UNIT_TOLERANCE`].
     pub(crate) fn axis(&self, field: &str, v: Vec3) -> Result<(), GraspError> {
-        let length = v.length();
-        if v.is_finite() && (1.0 - length).abs() <= UNIT_TOLERANCE {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a unit vector (length 1 to within {UNIT_TOLERANCE}), got {v} of length {length}"),
-            ))
-        }
+        self.unit(field, v.is_finite(), v.length(), "vector (length 1", v)
     }
 
     /// A pose: its translation a position, its rotation unit.
@@ -674,28 +658,22 @@ impl Checker<'_> {
 
     /// `i` an index into a list of `len` `what`.
     pub(crate) fn index(&self, field: &str, i: usize, len: usize, what: &str) -> Result<(), GraspError> {
-        if i < len {
-            Ok(())
-        } else {
+        self.require(i < len, field, || {
             let range = match len {
                 0 => format!("there are no {what}"),
                 n => format!("0 to {}", n - 1),
             };
-            Err(self.broken(field, format!("must index one of the {len} {what} ({range}), got {i}")))
-        }
+            format!("must index one of the {len} {what} ({range}), got {i}")
+        })
     }
 
     /// A name written into exported files (a BVH joint, a glTF node):
     /// non-empty, without spaces or control characters.
     pub(crate) fn name(&self, field: &str, name: &str) -> Result<(), GraspError> {
-        if !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control()) {
-            Ok(())
-        } else {
-            Err(self.broken(
-                field,
-                format!("must be a non-empty name without spaces or control characters, got {name:?}"),
-            ))
-        }
+        let ok = !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control());
+        self.require(ok, field, || {
+            format!("must be a non-empty name without spaces or control characters, got {name:?}")
+        })
     }
 }
 
