@@ -81,12 +81,12 @@ fn every_spot_within_reach_of_the_shoulder_is_reached() {
 }
 
 /// The shipped study's hands (sizes, sides, bars and boxes) tracked in one
-/// World: no arm DOF but the elbow turns more than 20 degrees between
+/// World: no arm DOF but the elbow turns more than 10 degrees between
 /// keyframes (30 a second), the elbow's angle is the one the wrist's
-/// distance forces, and no arm misses a target. Measured: 15.9 degrees,
-/// hand 61's wrist deviation as its elbow straightens 11 degrees a keyframe
-/// on an approach at 0.9 m/s (the reach's timing, not the solver: the
-/// catalogue's reaches stay within 10, `catalogue_scenes.rs`).
+/// distance forces, and no arm misses a target. Measured: 9.3 degrees over
+/// the first 200 hands (hand 94's forearm supination), 15.7 before planning
+/// timed each path for its arm (hand 61's wrist deviation as the elbow
+/// straightened 11 degrees a keyframe into the pre-grasp point).
 #[test]
 fn tracking_the_study_never_swings_an_arm_dof() {
     let path = scene_path("grasp_study.batch.ron");
@@ -109,7 +109,7 @@ fn tracking_the_study_never_swings_an_arm_dof() {
     }
     println!("study: {} turns {} deg", worst.1, worst.0.to_degrees());
     assert!(
-        worst.0.to_degrees() <= 20.0,
+        worst.0.to_degrees() <= 10.0,
         "{} turns {} deg",
         worst.1,
         worst.0.to_degrees()

@@ -1,7 +1,10 @@
 //! The reach path (thesis section 4.2.2): a parabola in the vertical plane through
 //! start, apex height and end, straight in plan view, then a short approach along
 //! the palm normal; held as a cubic Hermite spline, timed with a minimum-jerk
-//! profile, with the hand's orientation turned by quaternion slerp.
+//! profile, with the hand's orientation turned by quaternion slerp. The
+//! profile runs over s, or, for a default path planning has timed for its
+//! arm ([`Trajectory::retime_for`]), over a blend of s with the arm's way in
+//! joint space, so no arm DOF turns faster than it must.
 
 use crate::geometry::pose::Pose;
 use glam::{Quat, Vec3};
@@ -17,8 +20,12 @@ const MIN_KNOT_GAP: f32 = 1e-4;
 /// An approach shorter than this is none, metres.
 const NO_APPROACH_M: f32 = 1e-6;
 /// The hand has turned to its grasp orientation at this fraction of the
-/// path before the approach.
+/// path before the approach (a path retimed for its arm may choose another,
+/// [`TURN_ENDS`]).
 const TURNED_BY: f32 = 0.85;
+/// The fractions of the path before the approach by which a path retimed
+/// for its arm may have turned the hand.
+pub(crate) const TURN_ENDS: [f32; 3] = [0.7, TURNED_BY, 1.0];
 
 /// One spline knot: position and tangent with respect to the path parameter s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -131,6 +138,49 @@ pub struct Trajectory {
     pub duration: f32,
     /// Apex height above the table, metres (as requested).
     pub apex_height: f32,
+    /// The time law's measure of the way covered at TIMING_SAMPLES + 1 even
+    /// steps of s, rising from 0 to 1 (empty: s itself).
+    #[serde(default)]
+    pub timing: Vec<f32>,
+}
+
+/// Even steps of s at which a retimed path tables its measure of the way.
+pub(crate) const TIMING_SAMPLES: usize = 48;
+/// Even times at which a retiming measures its fastest rate.
+const PEAK_SAMPLES: usize = 4 * TIMING_SAMPLES;
+/// Blends of s and the arm's way a retiming weighs (eighths).
+const BLENDS: usize = 8;
+/// A blend replaces a slower one when its fastest rate is lower by more
+/// than this fraction (rounding never retimes an evenly turning arm).
+const BLEND_GAIN: f32 = 1e-3;
+
+/// The fastest rate, per unit of normalised time, of the `steps` (one per
+/// even step of s) when the minimum-jerk profile runs over the cumulative
+/// measure `way` (TIMING_SAMPLES + 1 values from 0 to 1): at each of
+/// PEAK_SAMPLES even times, the step under way then, its change over its
+/// share of the measure times the profile's speed.
+fn peak_rate(steps: &[f32], way: &[f32]) -> f32 {
+    let mut peak = 0.0f32;
+    let mut i = 0;
+    for k in 0..=PEAK_SAMPLES {
+        let tau = k as f32 / PEAK_SAMPLES as f32;
+        let at = minimum_jerk(tau);
+        while i + 1 < steps.len() && way[i + 1] <= at {
+            i += 1;
+        }
+        let share = way[i + 1] - way[i];
+        if steps[i] > 0.0 {
+            let rate = if share > 0.0 { steps[i] / share } else { f32::INFINITY };
+            peak = peak.max(rate * minimum_jerk_rate(tau));
+        }
+    }
+    peak
+}
+
+/// ds/dtau of the minimum-jerk profile: 30t^2 (1 - t)^2.
+fn minimum_jerk_rate(tau: f32) -> f32 {
+    let t = tau.clamp(0.0, 1.0);
+    30.0 * t * t * (1.0 - t) * (1.0 - t)
 }
 
 /// Minimum-jerk time scaling (Flash & Hogan 1985): s(tau) = 10t^3 - 15t^4 + 6t^5.
@@ -222,9 +272,10 @@ impl Trajectory {
         if spec.approach_distance > NO_APPROACH_M {
             let dir = spec.approach_dir * (spec.approach_distance / (1.0 - s_p));
             // The hand comes to rest at the pre-grasp point (the low-velocity
-            // phase before the grasp): with a zero tangent there, the path
-            // before it keeps its shape and the approach leg is a straight
-            // line along the approach, neither bulging nor dipping below it.
+            // phase before the grasp; a path timed all by its arm's way only
+            // slows there): with a zero tangent there, the path before it
+            // keeps its shape and the approach leg is a straight line along
+            // the approach, neither bulging nor dipping below it.
             if let Some(last) = knots.last_mut() {
                 last.tangent = Vec3::ZERO;
             }
@@ -246,17 +297,69 @@ impl Trajectory {
             },
             duration: spec.duration,
             apex_height,
+            timing: Vec::new(),
         }
     }
 
     /// Path parameter at time t seconds after the start.
     pub fn s_at(&self, t: f32) -> f32 {
-        minimum_jerk(t / self.duration)
+        let a = minimum_jerk(t / self.duration);
+        if self.timing.len() != TIMING_SAMPLES + 1 {
+            return a;
+        }
+        let i = self.timing.partition_point(|&x| x <= a).clamp(1, TIMING_SAMPLES) - 1;
+        let (lo, hi) = (self.timing[i], self.timing[i + 1]);
+        let f = if hi > lo {
+            ((a - lo) / (hi - lo)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (i as f32 + f) / TIMING_SAMPLES as f32
+    }
+
+    /// Retimes the path for the arm that follows it, given `steps`: the
+    /// largest change of any arm DOF over each of the TIMING_SAMPLES even
+    /// steps of s (radians). The minimum-jerk profile then runs over a
+    /// measure of the way that blends s with the arm's way, the blend
+    /// (eighths from all s to all the arm's way) whose fastest DOF turns
+    /// slowest; s itself wins ties, so a path whose arm turns evenly keeps
+    /// its timing. Returns that fastest rate (radians per movement time), or
+    /// None (timing unchanged) for steps of the wrong count or no motion.
+    pub fn retime_for(&mut self, steps: &[f32]) -> Option<f32> {
+        let total: f32 = steps.iter().sum();
+        if steps.len() != TIMING_SAMPLES || total <= MIN_SPAN {
+            return None;
+        }
+        let n = TIMING_SAMPLES as f32;
+        let measure = |blend: f32| -> Vec<f32> {
+            let mut way = Vec::with_capacity(TIMING_SAMPLES + 1);
+            way.push(0.0f32);
+            for (i, w) in steps.iter().enumerate() {
+                way.push(way[i] + (1.0 - blend) / n + blend * w / total);
+            }
+            let end = way[TIMING_SAMPLES];
+            way.iter_mut().for_each(|x| *x /= end);
+            way
+        };
+        let mut best = (peak_rate(steps, &measure(0.0)), 0.0);
+        for k in 1..=BLENDS {
+            let blend = k as f32 / BLENDS as f32;
+            let peak = peak_rate(steps, &measure(blend));
+            if peak < best.0 * (1.0 - BLEND_GAIN) {
+                best = (peak, blend);
+            }
+        }
+        self.timing = if best.1 == 0.0 { Vec::new() } else { measure(best.1) };
+        Some(best.0)
     }
 
     /// Desired wrist pose at time t seconds.
     pub fn pose_at(&self, t: f32) -> Pose {
-        let s = self.s_at(t);
+        self.pose_at_s(self.s_at(t))
+    }
+
+    /// Desired wrist pose at path parameter s.
+    pub fn pose_at_s(&self, s: f32) -> Pose {
         let r = (s / self.rotation_done_s).clamp(0.0, 1.0);
         // Smoothstep so the turn starts and ends gently.
         let r = r * r * (3.0 - 2.0 * r);
@@ -332,6 +435,61 @@ mod tests {
             let p = sp.position(k.s);
             assert!((p - k.position).length() < 1e-6);
         }
+    }
+
+    /// The fastest rate of the way `steps` (one per even step of s) as the
+    /// path plays, sampled every 0.1 ms, radians per movement time.
+    fn fastest_rate(path: &Trajectory, steps: &[f32]) -> f32 {
+        let way = |s: f32| {
+            let x = s * TIMING_SAMPLES as f32;
+            let i = (x as usize).min(TIMING_SAMPLES - 1);
+            steps[..i].iter().sum::<f32>() + steps[i] * (x - i as f32)
+        };
+        let dt = 1e-4;
+        let n = (path.duration / dt) as usize;
+        (0..n)
+            .map(|k| (way(path.s_at((k + 1) as f32 * dt)) - way(path.s_at(k as f32 * dt))) / dt * path.duration)
+            .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn retiming_slows_the_path_where_the_arm_turns_fast() {
+        let mut tr = Trajectory::reach(&spec()).unwrap();
+        let plain = tr.clone();
+        // The arm turns 20 times faster over an eighth of the path, early on.
+        let steps: Vec<f32> = (0..TIMING_SAMPLES)
+            .map(|i| if (8..16).contains(&i) { 0.2 } else { 0.01 })
+            .collect();
+        let before = fastest_rate(&plain, &steps);
+        let peak = tr.retime_for(&steps).unwrap();
+        let after = fastest_rate(&tr, &steps);
+        assert!(!tr.timing.is_empty());
+        assert!(after < 0.5 * before, "fastest {after} against {before} along s");
+        // The rate planning compares is the played path's, within 2 %.
+        assert!((after - peak).abs() <= 0.02 * peak, "played {after}, estimated {peak}");
+        // The retimed path still starts and ends where and when it did.
+        let t_end = tr.duration;
+        assert_eq!(tr.s_at(0.0), 0.0);
+        assert!((tr.s_at(t_end) - 1.0).abs() < 1e-6);
+        assert!((tr.pose_at(t_end).translation - plain.pose_at(t_end).translation).length() < 1e-6);
+        // Never back (but for the f32 rounding of the profile next to 1).
+        let mut last = 0.0;
+        for k in 0..=1000 {
+            let s = tr.s_at(k as f32 * t_end / 1000.0);
+            assert!(s >= last - 1e-5, "s falls at step {k}: {s} after {last}");
+            last = s;
+        }
+    }
+
+    #[test]
+    fn an_arm_that_turns_evenly_keeps_the_timing() {
+        let mut tr = Trajectory::reach(&spec()).unwrap();
+        assert!(tr.retime_for(&[0.01; TIMING_SAMPLES]).is_some());
+        assert!(tr.timing.is_empty());
+        assert_eq!(tr, Trajectory::reach(&spec()).unwrap());
+        // No motion, or steps of another count: nothing to time by.
+        assert_eq!(tr.retime_for(&[0.0; TIMING_SAMPLES]), None);
+        assert_eq!(tr.retime_for(&[0.01; 3]), None);
     }
 
     #[test]

@@ -149,7 +149,8 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     .map_err(|e| fail(PlanError::Search(e)))?;
     let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
     let trajectory = if req.path.is_empty() {
-        Trajectory::reach(&spec).map_err(|e| fail(PlanError::ReachPath(e)))?
+        let path = Trajectory::reach(&spec).map_err(|e| fail(PlanError::ReachPath(e)))?;
+        reach.timed_for_the_arm(&path, &found.wrist, &found.preshape)
     } else {
         Trajectory::edited(&spec, req.path, req.timing.tick_s)
     };

@@ -11,7 +11,7 @@ use crate::knowledge::FacePreference;
 use crate::model::arm_solver::{ArmMiss, ArmSolver};
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
-use crate::motion::trajectory::{ReachSpec, Trajectory};
+use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory};
 use crate::plan::output::PinchPlan;
 use glam::Vec3;
 
@@ -324,6 +324,60 @@ impl ReachCheck<'_> {
         }
     }
 
+    /// The default reach `path` (ending at `end`) timed for the arm: for
+    /// each of [`TURN_ENDS`] (where the hand has turned), the arm tracked
+    /// from the start posture over even steps of s gives each step's
+    /// largest DOF change, and [`Trajectory::retime_for`] the time law whose
+    /// fastest DOF turns slowest. Of these, the one with the slowest fastest
+    /// DOF that passes the tick-by-tick checks again (the arm, and the hand's
+    /// clearance as it shapes) wins; the path as planned (its own turn and
+    /// timing, already checked) is one of them.
+    pub(crate) fn timed_for_the_arm(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Trajectory {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
+        let start = self.solver.read(self.start_state);
+        let mut timings: Vec<(f32, Trajectory)> = Vec::with_capacity(TURN_ENDS.len());
+        for turned_by in TURN_ENDS {
+            let mut timed = path.clone();
+            timed.rotation_done_s = timed.approach_s * turned_by;
+            let mut angles = start;
+            let mut steps = Vec::with_capacity(TIMING_SAMPLES);
+            for i in 1..=TIMING_SAMPLES {
+                let wrist = if i == TIMING_SAMPLES {
+                    *end
+                } else {
+                    timed.pose_at_s(i as f32 / TIMING_SAMPLES as f32)
+                };
+                let Ok(next) = self.solver.solve_near(&to_shoulder.mul(&wrist), &angles) else {
+                    break;
+                };
+                steps.push(
+                    next.angles
+                        .iter()
+                        .zip(&angles)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f32::max),
+                );
+                angles = next.angles;
+            }
+            if let Some(peak) = timed.retime_for(&steps) {
+                timings.push((peak, timed));
+            }
+        }
+        timings.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, timed) in timings {
+            if timed == *path
+                || (self.arm_follows(&timed, end, &to_shoulder).is_ok()
+                    && self
+                        .setting
+                        .reach_clearance(&timed, self.timing.tick_s, self.lateral, self.start_state, preshape)
+                        .is_ok())
+            {
+                return timed;
+            }
+        }
+        path.clone()
+    }
+
     /// Whether the arm, from the start posture, tracks the reach `path`
     /// (ending at `end`) tick by tick exactly as SolveIk will: from the
     /// planning tick on (time 0), each tick's wrist target as
@@ -454,7 +508,7 @@ mod tests {
         model.hand_poses_from_wrist(&path.pose_at(t), &curled, &mut poses);
         let tip = model.segments.iter().position(|s| s.name == "index_distal").unwrap();
         let small = ContactShape::Cuboid {
-            half_extents: Vec3::splat(0.004),
+            half_extents: Vec3::splat(0.002),
         };
         let at_tip = GraspSetting {
             shape: &small,
