@@ -108,11 +108,11 @@ fn a_hand_no_rule_covers_reports_what_was_inferred_and_why_each_rule_failed() {
 /// ever more than 0.5 mm inside its object (the planner refuses grasp poses
 /// whose reach path would pass the hand through the object), and no arm
 /// DOF but the elbow turns more than 10 degrees between keyframes (30 a
-/// second): the arm solver tracks the nearest posture on its branch
-/// (measured: at most 9.6 degrees, the glass's wrist deviation as the wrist
-/// moves 40 mm a keyframe on its approach; 48 with the iterative solver).
-/// The edited path's wrist sweeps out at up to 1.3 m/s (its timing is
-/// minimum-jerk in the spline's parameter, not in distance), so there the
+/// second): the arm solver tracks the nearest posture on its branch and
+/// planning times each default path for its arm (measured: at most 7.7
+/// degrees, drink_from_glass's wrist flexion; 9.6 with the path's own
+/// timing, 48 with the iterative solver). The edited path keeps its own
+/// timing and its wrist sweeps out at up to 1.3 m/s, so there the
 /// bound is 20 degrees (measured: 17, the wrist's deviation as the elbow
 /// straightens 18 degrees in a keyframe). The elbow's angle is the one the
 /// wrist's distance from the shoulder forces, to 0.01 degree.
