@@ -106,7 +106,7 @@ pub fn search_opposition(
 /// The report's kind of a planning failure.
 fn failure_kind(error: &PlanError) -> FailureKind {
     match error {
-        PlanError::StartPose(_) | PlanError::ReachPath(_) | PlanError::Arm(_) => FailureKind::Unreachable,
+        PlanError::StartPose(_) | PlanError::Arm(_) => FailureKind::Unreachable,
         PlanError::NoPosture(_) | PlanError::Vf1NotOneDigit(_) => FailureKind::NoRule,
         PlanError::Search(s) => match s {
             SearchFailure::TooWide(_) => FailureKind::TooWide,

@@ -124,6 +124,7 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
         vf2: vf_members(w, e, VfRole::Vf2),
         vf3: vf_members(w, e, VfRole::Vf3),
         path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
+        apex_height_m: plan.map(|p| p.trajectory.apex_height),
         rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),
         rule_trace: choice.map(|c| c.trace.clone()).unwrap_or_default(),
         opposition_pair: plan.map(|p| p.pair.id),

@@ -106,6 +106,10 @@ pub struct HandReport {
     /// For an edited reach path: the farthest any control point was from the
     /// wrist's closest pass, metres (None for the default parabola).
     pub path_miss_m: Option<f32>,
+    /// The reach path's apex above the table, metres: the scene's
+    /// `apex_height_m`, or higher where the path's ends needed it; an edited
+    /// path's highest point (None without a plan).
+    pub apex_height_m: Option<f32>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub rule_trace: Vec<String>,

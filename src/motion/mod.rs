@@ -9,5 +9,5 @@ pub(crate) mod trajectory;
 pub(crate) mod wrap;
 
 pub use preshape::{NON_CONTACT_CLEARANCE_M, PRESHAPE_STEP_RAD, PreshapeDof, preshape_progress};
-pub use trajectory::{Knot, ReachSpec, Spline, Trajectory, TrajectoryError, minimum_jerk};
+pub use trajectory::{APEX_RISE_M, Knot, ReachSpec, Spline, Trajectory, minimum_jerk};
 pub use wrap::{CONTACT_GAP_M, DigitWrap, MAX_CLOSE_STEP_RAD, StopCause, WrapMode, close_step};

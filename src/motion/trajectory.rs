@@ -13,8 +13,10 @@ use serde::{Deserialize, Serialize};
 /// Shortest chord and parameter span a spline divides by (metres, or a
 /// fraction of the path).
 const MIN_SPAN: f32 = 1e-9;
-/// The apex must be at least this far above both ends of the path, metres.
-const APEX_ABOVE_ENDS_M: f32 = 1e-4;
+/// The default path rises at least this far above its higher end, metres: a
+/// requested apex lower than that is raised to it (the hand lifts a few
+/// centimetres over its way even to an object high up).
+pub const APEX_RISE_M: f32 = 0.03;
 /// Least gap between the parameters of neighbouring control points.
 const MIN_KNOT_GAP: f32 = 1e-4;
 /// An approach shorter than this is none, metres.
@@ -136,7 +138,8 @@ pub struct Trajectory {
     pub approach_s: f32,
     /// Movement time, seconds.
     pub duration: f32,
-    /// Apex height above the table, metres (as requested).
+    /// Apex height above the table, metres: as requested, or raised over
+    /// the path's ends; for an edited path its highest point.
     pub apex_height: f32,
     /// The time law's measure of the way covered at TIMING_SAMPLES + 1 even
     /// steps of s, rising from 0 to 1 (empty: s itself).
@@ -189,28 +192,16 @@ pub fn minimum_jerk(tau: f32) -> f32 {
     t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
 }
 
-/// Why the default path cannot be built.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum TrajectoryError {
-    #[error("apex height {apex_m:.3} m must be above both ends of the path ({highest_m:.3} m)")]
-    ApexTooLow { apex_m: f32, highest_m: f32 },
-}
-
 impl Trajectory {
     /// The thesis's parabola from `start` to the pre-grasp point
     /// (`end` backed off along the approach), then the straight approach.
-    pub fn reach(spec: &ReachSpec) -> Result<Trajectory, TrajectoryError> {
+    /// The apex is the requested height or, where that is not
+    /// [`APEX_RISE_M`] above both ends, that far above the higher end.
+    pub fn reach(spec: &ReachSpec) -> Trajectory {
         let p0 = spec.start.translation;
         let p_end = spec.end.translation;
         let p1 = p_end - spec.approach_dir * spec.approach_distance;
-        let h = spec.apex_height;
-        let highest = p0.y.max(p1.y);
-        if h <= highest + APEX_ABOVE_ENDS_M {
-            return Err(TrajectoryError::ApexTooLow {
-                apex_m: h,
-                highest_m: highest,
-            });
-        }
+        let h = spec.apex_height.max(p0.y.max(p1.y) + APEX_RISE_M);
         // y(u) = h - k (u - u*)^2 with y(0) = y0, y(1) = y1, max h at u*.
         let (a0, a1) = ((h - p0.y).sqrt(), (h - p1.y).sqrt());
         let u_star = a0 / (a0 + a1);
@@ -233,7 +224,7 @@ impl Trajectory {
             .into_iter()
             .map(at)
             .collect();
-        Ok(Trajectory::then_approach(knots, s_p, spec, h))
+        Trajectory::then_approach(knots, s_p, spec, h)
     }
 
     /// The thesis's spline editor: from `start` through each of `controls`
@@ -388,7 +379,7 @@ mod tests {
 
     #[test]
     fn parabola_reaches_apex_and_endpoints() {
-        let tr = Trajectory::reach(&spec()).unwrap();
+        let tr = Trajectory::reach(&spec());
         let n = 2000;
         let top = (0..=n)
             .map(|i| tr.spline.position(i as f32 / n as f32).y)
@@ -403,7 +394,7 @@ mod tests {
     #[test]
     fn straight_in_plan_view_during_the_parabola() {
         let s = spec();
-        let tr = Trajectory::reach(&s).unwrap();
+        let tr = Trajectory::reach(&s);
         let p0 = s.start.translation;
         let p1 = s.end.translation - s.approach_dir * s.approach_distance;
         let d = Vec3::new(p1.x - p0.x, 0.0, p1.z - p0.z).normalize();
@@ -416,10 +407,19 @@ mod tests {
     }
 
     #[test]
-    fn apex_below_the_ends_is_rejected() {
+    fn an_apex_below_the_ends_is_raised_over_them() {
         let mut s = spec();
         s.apex_height = 0.1;
-        assert!(matches!(Trajectory::reach(&s), Err(TrajectoryError::ApexTooLow { .. })));
+        let tr = Trajectory::reach(&s);
+        // The pre-grasp point is the higher end (0.15 + 0.04 along +z: 0.15).
+        let higher = s.start.translation.y.max(s.end.translation.y);
+        assert!((tr.apex_height - (higher + APEX_RISE_M)).abs() < 1e-6);
+        let top = (0..=2000)
+            .map(|i| tr.spline.position(i as f32 / 2000.0).y)
+            .fold(f32::MIN, f32::max);
+        assert!((top - tr.apex_height).abs() < 1e-4, "apex {top}");
+        // A requested apex high enough is kept.
+        assert_eq!(Trajectory::reach(&spec()).apex_height, 0.25);
     }
 
     #[test]
@@ -454,7 +454,7 @@ mod tests {
 
     #[test]
     fn retiming_slows_the_path_where_the_arm_turns_fast() {
-        let mut tr = Trajectory::reach(&spec()).unwrap();
+        let mut tr = Trajectory::reach(&spec());
         let plain = tr.clone();
         // The arm turns 20 times faster over an eighth of the path, early on.
         let steps: Vec<f32> = (0..TIMING_SAMPLES)
@@ -483,10 +483,10 @@ mod tests {
 
     #[test]
     fn an_arm_that_turns_evenly_keeps_the_timing() {
-        let mut tr = Trajectory::reach(&spec()).unwrap();
+        let mut tr = Trajectory::reach(&spec());
         assert!(tr.retime_for(&[0.01; TIMING_SAMPLES]).is_some());
         assert!(tr.timing.is_empty());
-        assert_eq!(tr, Trajectory::reach(&spec()).unwrap());
+        assert_eq!(tr, Trajectory::reach(&spec()));
         // No motion, or steps of another count: nothing to time by.
         assert_eq!(tr.retime_for(&[0.0; TIMING_SAMPLES]), None);
         assert_eq!(tr.retime_for(&[0.01; 3]), None);

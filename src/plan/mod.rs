@@ -26,7 +26,7 @@ use crate::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture};
 use crate::model::arm_ik::IkResidual;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, NotSrs};
 use crate::model::skeleton::{Digit, SkeletonModel};
-use crate::motion::trajectory::{Trajectory, TrajectoryError};
+use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::{DigitWrap, WrapMode};
 use glam::Vec3;
 use pinch::closing_mode;
@@ -91,9 +91,6 @@ pub enum PlanError {
     /// No candidate of the search was accepted.
     #[error("{0}")]
     Search(SearchFailure),
-    /// The default reach path to the accepted candidate cannot be built.
-    #[error("reach path: {0}")]
-    ReachPath(TrajectoryError),
 }
 
 /// A failed plan: why, and the start pose's IK residual when the arm took it.
@@ -149,7 +146,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     .map_err(|e| fail(PlanError::Search(e)))?;
     let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
     let trajectory = if req.path.is_empty() {
-        let path = Trajectory::reach(&spec).map_err(|e| fail(PlanError::ReachPath(e)))?;
+        let path = Trajectory::reach(&spec);
         reach.timed_for_the_arm(&path, &found.wrist, &found.preshape)
     } else {
         Trajectory::edited(&spec, req.path, req.timing.tick_s)

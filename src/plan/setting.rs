@@ -315,13 +315,9 @@ impl ReachCheck<'_> {
         if !self.path.is_empty() {
             return Ok(());
         }
-        match Trajectory::reach(&self.spec(target, approach_dir, approach_distance)) {
-            Ok(path) => {
-                self.arm_follows(&path, target, &to_shoulder)?;
-                s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape)
-            }
-            Err(_) => Ok(()),
-        }
+        let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
+        self.arm_follows(&path, target, &to_shoulder)?;
+        s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape)
     }
 
     /// The default reach `path` (ending at `end`) timed for the arm: for
@@ -464,7 +460,7 @@ mod tests {
             approach_dir: -Vec3::Y,
             duration: 1.2,
         };
-        let path = Trajectory::reach(&spec).unwrap();
+        let path = Trajectory::reach(&spec);
         let shape = ContactShape::Cuboid {
             half_extents: Vec3::splat(0.02),
         };
@@ -528,8 +524,7 @@ mod tests {
         let low = Trajectory::reach(&ReachSpec {
             end: Pose::new(end.translation - Vec3::new(0.0, 0.04, 0.0), end.rotation),
             ..spec
-        })
-        .unwrap();
+        });
         let far = setting(mid + Vec3::new(0.0, 0.0, 0.4));
         assert_eq!(
             far.reach_clearance(&low, dt, false, &q, &[]),
