@@ -10,7 +10,7 @@ use crate::io::report::{
 };
 use crate::io::sequence::{SEQUENCE_UNITS, SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::knowledge::VfMember;
-use crate::model::skeleton::SkeletonModel;
+use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::plan::pinch::pinch_alignment_deg;
 use bevy_ecs::prelude::*;
 
@@ -99,7 +99,9 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
     let choice = w.get::<GraspChoice>(e);
     let plan = w.get::<GraspPlan>(e);
     let object = w.get::<GraspObject>(hand.object).expect("object");
-    let (outcome, reason) = outcome(phase, rec, &w.get::<Skeleton>(e).expect("skeleton").model);
+    let (outcome, reason) = outcome(phase, rec, &w.get::<Skeleton>(e).expect("skeleton").model, || {
+        farthest_member(w, e)
+    });
     let moved = !matches!(phase, Phase::Failed { .. }) || !rec.keyframes.is_empty();
     let pinch = pinch_figures(w, e, plan);
     let task = w.get::<Task>(e).expect("task");
@@ -153,31 +155,103 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
 /// The report's outcome of a hand in `phase` with recording `rec`, and the
 /// reason of a failure: a hand holding after a segment went deeper than
 /// [`GRASP_PENETRATION_LIMIT_M`] into the object or the table did not grasp.
-fn outcome(phase: &Phase, rec: &Recording, model: &SkeletonModel) -> (Outcome, String) {
+fn outcome(
+    phase: &Phase,
+    rec: &Recording,
+    model: &SkeletonModel,
+    farthest: impl FnOnce() -> Option<(VfMember, f32)>,
+) -> (Outcome, String) {
     match phase {
-        Phase::Holding => match rec.deepest {
-            Some(p) if p.depth_m > GRASP_PENETRATION_LIMIT_M => (
-                Outcome::Failed(FailureKind::Penetrated),
-                format!(
-                    "the {} went {:.1} mm {} at t = {:.3} s (a grasp allows {} mm)",
-                    model.segments[p.segment].name,
-                    p.depth_m * 1e3,
-                    if p.table {
-                        "below the table top"
-                    } else {
-                        "into the object"
-                    },
-                    p.time_s,
-                    GRASP_PENETRATION_LIMIT_M * 1e3
+        Phase::Holding => {
+            if let Some(p) = rec.deepest.filter(|p| p.depth_m > GRASP_PENETRATION_LIMIT_M) {
+                return (
+                    Outcome::Failed(FailureKind::Penetrated),
+                    format!(
+                        "the {} went {:.1} mm {} at t = {:.3} s (a grasp allows {} mm)",
+                        model.segments[p.segment].name,
+                        p.depth_m * 1e3,
+                        if p.table {
+                            "below the table top"
+                        } else {
+                            "into the object"
+                        },
+                        p.time_s,
+                        GRASP_PENETRATION_LIMIT_M * 1e3
+                    ),
+                );
+            }
+            if rec.joint_limit_violations > 0 {
+                return (
+                    Outcome::Failed(FailureKind::NotHeld),
+                    format!(
+                        "{} joint-limit violations over the keyframes (a grasp allows none)",
+                        rec.joint_limit_violations
+                    ),
+                );
+            }
+            match farthest() {
+                Some((member, gap)) if gap > CONTACT_REPORT_M => (
+                    Outcome::Failed(FailureKind::NotHeld),
+                    format!(
+                        "the {} ends {:.1} mm from the object (a grasp needs every virtual finger's members within {} mm)",
+                        member_words(member),
+                        gap * 1e3,
+                        CONTACT_REPORT_M * 1e3
+                    ),
                 ),
-            ),
-            _ => (Outcome::Grasped, String::new()),
-        },
+                _ => (Outcome::Grasped, String::new()),
+            }
+        }
         Phase::Failed { kind, reason } => (Outcome::Failed(*kind), reason.clone()),
         Phase::Planning => (Outcome::Planning, String::new()),
         Phase::Reaching => (Outcome::Reaching, String::new()),
         Phase::Enclosing => (Outcome::Enclosing, String::new()),
     }
+}
+
+/// A virtual finger's member in words: "palm", "thumb", "little finger",
+/// "index's radial side".
+fn member_words(m: VfMember) -> String {
+    match m {
+        VfMember::Palm => "palm".into(),
+        VfMember::Digit(Digit::Thumb) => "thumb".into(),
+        VfMember::Digit(d) => format!("{d} finger"),
+        VfMember::DigitSide(d) => format!("{d}'s radial side"),
+    }
+}
+
+/// Of hand `e`'s virtual-finger members (VF1, VF2 and VF3: the palm of a
+/// palm grasp, the thumb, every VF2 finger), the one farthest from the
+/// object at the end, with its gap (its nearest segment's), metres; None
+/// without members.
+fn farthest_member(w: &World, e: Entity) -> Option<(VfMember, f32)> {
+    let hand = w.get::<Hand>(e)?;
+    let skel = w.get::<Skeleton>(e)?;
+    let object = w.get::<GraspObject>(hand.object)?;
+    let opose = w.get::<GlobalPose>(hand.object)?.0;
+    let m = &skel.model;
+    let mut gaps = vec![f32::INFINITY; m.segments.len()];
+    for &s in skel.segments() {
+        if let (Some(seg), Some(pose)) = (w.get::<Segment>(s), w.get::<GlobalPose>(s)) {
+            gaps[seg.index] = approximate_distance(&m.segments[seg.index].shape, &pose.0, &object.shape, &opose);
+        }
+    }
+    let gap = |segment: usize| gaps[segment];
+    [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3]
+        .into_iter()
+        .flat_map(|role| vf_members(w, e, role))
+        .map(|member| {
+            let d = match member.digit() {
+                None => gap(m.palm),
+                Some(d) => m.digits[d.row()]
+                    .segments
+                    .iter()
+                    .map(|&s| gap(s))
+                    .fold(f32::INFINITY, f32::min),
+            };
+            (member, d)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// Hand `e`'s segments within [`CONTACT_REPORT_M`] of its object, with their gaps.

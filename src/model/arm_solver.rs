@@ -695,7 +695,15 @@ impl ArmSolver {
     /// The seven angles of `branch` at `swivel`; a DOF outside its limits
     /// gives its chain index.
     fn angles_at(&self, s: &Setup, swivel: f64, branch: usize) -> Result<[f64; 7], usize> {
-        self.rates_at(s, swivel, branch).map(|r| r.map(|a| a[0]))
+        let sc = swivel.sin_cos();
+        let mut out = [0.0; 7];
+        out[3] = s.elbow;
+        for (e, angle) in s.angles.iter().enumerate() {
+            let (sign, lim) = self.euler_dof(e);
+            let b = if e < 3 { branch / 2 } else { branch % 2 };
+            out[chain_index(e)] = sign * within(angle.at(sc, b), lim).ok_or(chain_index(e))?;
+        }
+        Ok(out)
     }
 
     /// As [`ArmSolver::angles_at`], with each angle's first and second

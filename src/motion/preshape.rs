@@ -16,11 +16,12 @@ pub const PRESHAPE_STEP_RAD: f32 = 0.1;
 const STEP_TOLERANCE_RAD: f32 = 1e-6;
 
 /// How much of its planned shape a hand is due to have at time `t` of its
-/// reach `path`, 0 to 1: spread over the whole reach or, for a `lateral`
-/// pinch (whose anvil, the index, is in place before the straight
-/// approach), over the path before the approach.
-pub fn preshape_progress(path: &Trajectory, t: f32, lateral: bool) -> f32 {
-    if lateral {
+/// reach `path`, 0 to 1: spread over the whole reach or, `before_approach`
+/// (a palm grasp, whose shape is in place as the palm moves in along its
+/// normal; a lateral pinch, whose anvil, the index, is), over the path
+/// before the straight approach.
+pub fn preshape_progress(path: &Trajectory, t: f32, before_approach: bool) -> f32 {
+    if before_approach {
         (path.s_at(t) / path.approach_s).clamp(0.0, 1.0)
     } else {
         (t / path.duration).clamp(0.0, 1.0)

@@ -132,10 +132,20 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         start_state: &start_state,
         path: req.path,
         timing: req.timing,
-        lateral: site == ContactSite::Side,
+        shaped_before_approach: site == ContactSite::Side || req.opposition == Opposition::Palm,
     };
+    let closing = closing_digits(req);
+    let wraps: Vec<DigitWrap> = closing
+        .iter()
+        .map(|&d| {
+            DigitWrap::new(
+                d,
+                wrap_mode(d, req.opposition != Opposition::Palm, site, req.grasp.thumb()),
+            )
+        })
+        .collect();
     let found = match req.opposition {
-        Opposition::Palm => palm::plan_palm(&reach, posture, req.vf2, req.vf3),
+        Opposition::Palm => palm::plan_palm(&reach, posture, req.vf2, req.vf3, &wraps),
         Opposition::Pad | Opposition::Side => {
             let &[thumb] = req.vf1 else {
                 return Err(fail(PlanError::Vf1NotOneDigit(req.vf1.to_vec())));
@@ -151,11 +161,6 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     } else {
         Trajectory::edited(&spec, req.path, req.timing.tick_s)
     };
-    let closing = closing_digits(req);
-    let wraps = closing
-        .iter()
-        .map(|&d| DigitWrap::new(d, wrap_mode(d, found.pinch.is_some(), site, req.grasp.thumb())))
-        .collect();
     Ok(Planned {
         plan: GraspPlan {
             pair: found.pair,

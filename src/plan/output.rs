@@ -31,12 +31,11 @@ pub struct GraspPlan {
 }
 
 impl GraspPlan {
-    /// Whether the grasp is a lateral pinch (its anvil, the index, shaped
-    /// before the straight approach).
-    pub fn lateral(&self) -> bool {
-        self.pinch
-            .as_ref()
-            .is_some_and(|p| p.geometry.site == ContactSite::Side)
+    /// Whether the hand is shaped before the straight approach: a palm
+    /// grasp (the shape in place as the palm moves in) or a lateral pinch
+    /// (its anvil, the index, in place); a pad pinch shapes all the way.
+    pub fn shaped_before_approach(&self) -> bool {
+        self.pinch.as_ref().is_none_or(|p| p.geometry.site == ContactSite::Side)
     }
 }
 

@@ -3,12 +3,14 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
+use crate::geometry::contact::{
+    ContactShape, SeparatingAxis, approximate_distance, distance_within, penetration_depth,
+};
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
-use crate::motion::wrap::{CONTACT_GAP_M, WrapScene, digit_clear_of};
+use crate::motion::wrap::{CONTACT_GAP_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of};
 use crate::plan::setting::{
     Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
     preshape_from,
@@ -162,7 +164,7 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
 /// short of the MCP row: its far side just inside the row.
 const MCP_ROW_INSET: f32 = 0.9;
 /// Most slides of the palm onto a face (a flat face needs one).
-const PALM_SLIDES: usize = 3;
+const PALM_SLIDES: usize = 8;
 /// A face along which "up" has at least this component is one the hand
 /// slides up, to clear the table.
 const SLOPED_FACE_UP: f32 = 0.5;
@@ -257,12 +259,15 @@ fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, u
 /// (VF2's fingers, VF3's thumb), the search over the faces with each
 /// candidate tested as it will run (its preshape fitted at the grasp pose
 /// and the wrist backed off as [`fit_preshape`] does, the reach path and
-/// the approach from there), and the accepted candidate's fitted shape.
+/// the approach from there, then the digits `wraps` closed from the fitted
+/// shape as WrapContact will close them: every one must stop on the object,
+/// with the palm on it), and the accepted candidate's fitted shape.
 pub(crate) fn plan_palm(
     reach: &ReachCheck,
     posture: &Posture,
     vf2: &[Digit],
     vf3: &[Digit],
+    wraps: &[DigitWrap],
 ) -> Result<Found, SearchFailure> {
     let s = &reach.setting;
     let (m, q) = (s.model, reach.start_state);
@@ -285,7 +290,9 @@ pub(crate) fn plan_palm(
     let filter = |wrist: &Pose, dir: Vec3| {
         let fit = fit_preshape(m, q, preshape.clone(), *wrist, -dir, s.shape, &s.pose);
         let approach = approach_distance(m, &shaped_to(&fit.0));
-        let verdict = reach.check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach);
+        let verdict = reach
+            .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+            .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
         if verdict.is_ok() {
             fitted = Some(fit);
         }
@@ -303,6 +310,61 @@ pub(crate) fn plan_palm(
         pinch: None,
     })
 }
+
+/// Whether the digits `wraps`, closed from `shaped` at the grasp pose
+/// `wrist` as WrapContact closes them ([`close_until_stopped`], the scene's
+/// closing step), all end within [`PALM_CONTACT_M`] of the object, and the
+/// palm too (the report's test of a grasp); else which did not.
+fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &[DigitWrap]) -> Result<(), Refusal> {
+    let m = s.model;
+    let palm = &m.segments[m.palm];
+    let palm_gap = distance_within(&palm.shape, &wrist.mul(&palm.local), s.shape, &s.pose, 1e-5);
+    if palm_gap > PALM_CONTACT_M {
+        return Err(Refusal::NotHeld(format!(
+            "the palm {:.1} mm from the object",
+            palm_gap * 1e3
+        )));
+    }
+    let scene = WrapScene {
+        model: m,
+        wrist: *wrist,
+        object: s.shape,
+        object_pose: s.pose,
+        posture: &[],
+    };
+    let mut q = shaped.to_vec();
+    let mut wraps = wraps.to_vec();
+    let ticks = (DRY_RUN_TRAVEL_RAD / s.close_step).ceil().clamp(1.0, 1.0e6) as usize;
+    close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, ticks);
+    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+    m.hand_poses_from_wrist(wrist, &q, &mut poses);
+    let off: Vec<String> = wraps
+        .iter()
+        .filter_map(|w| {
+            let gap = m.digits[w.digit.row()]
+                .segments
+                .iter()
+                .map(|&k| approximate_distance(&m.segments[k].shape, &m.segment_pose(k, &poses), s.shape, &s.pose))
+                .fold(f32::INFINITY, f32::min);
+            (gap > PALM_CONTACT_M).then(|| {
+                let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
+                format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
+            })
+        })
+        .collect();
+    if off.is_empty() {
+        Ok(())
+    } else {
+        Err(Refusal::NotHeld(off.join(", ")))
+    }
+}
+
+/// The palm and every closing digit of an accepted palm grasp end this
+/// close to the object, metres (the report's contact distance).
+const PALM_CONTACT_M: f32 = 1e-3;
+/// Most a digit travels in a dry-run closing, radians (every digit stops
+/// long before).
+const DRY_RUN_TRAVEL_RAD: f32 = 40.0;
 
 /// Halvings of a digit's preshape when it would enter the object.
 const EASE_STEPS: usize = 10;
@@ -370,9 +432,10 @@ pub(crate) fn fit_preshape(
     for &(i, v) in &eased {
         shaped[i] = v;
     }
-    let mut wrist = wrist;
+    extend_fingers_clear(model, &wrist, object, object_pose, &mut eased, &mut shaped);
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
+    let mut wrist = wrist;
     for _ in 0..BACK_OFF_PASSES {
         model.hand_poses_from_wrist(&wrist, &shaped, &mut poses);
         let deepest = (0..model.segments.len())
@@ -387,6 +450,60 @@ pub(crate) fn fit_preshape(
         wrist.translation += n * (deepest + BACK_OFF_MARGIN_M);
     }
     (eased, wrist)
+}
+
+/// A finger of the fitted shape `shaped` still inside the object at the
+/// grasp pose (its proximal phalanx lower than the palm on a thick bar)
+/// extends at its MCP, as far as the joint allows, just enough to clear, so
+/// the palm stays on the object; `eased` (the preshape) takes the new angle.
+fn extend_fingers_clear(
+    model: &SkeletonModel,
+    wrist: &Pose,
+    object: &ContactShape,
+    object_pose: &Pose,
+    eased: &mut [(usize, f32)],
+    shaped: &mut [f32],
+) {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
+    for d in Digit::FINGERS {
+        let Some(k) = eased
+            .iter()
+            .position(|&(i, _)| model.digit_of_dof(i) == Some(d) && model.dof(i).name.ends_with("_mcp_flex"))
+        else {
+            continue;
+        };
+        let (i, from) = eased[k];
+        let most = model.dof(i).min;
+        let segments = model.digits[d.row()].segments;
+        let mut inside = |shaped: &[f32]| {
+            model.hand_poses_from_wrist(wrist, shaped, &mut poses);
+            segments.iter().any(|&s| {
+                let pose = model.segment_pose(s, &poses);
+                penetration_depth(&model.segments[s].shape, &pose, object, object_pose, &mut axes[s]) > 0.0
+            })
+        };
+        if most >= from || !inside(shaped) {
+            continue;
+        }
+        shaped[i] = most;
+        if inside(shaped) {
+            shaped[i] = from;
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..EASE_STEPS {
+            let mid = 0.5 * (lo + hi);
+            shaped[i] = from + (most - from) * mid;
+            if inside(shaped) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        shaped[i] = from + (most - from) * hi;
+        eased[k].1 = shaped[i];
+    }
 }
 
 /// Passes of [`fit_preshape`]'s back-off (each slides by the deepest overlap).
@@ -446,8 +563,8 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t, _| match refuse {
-            Some(why) => Err(why),
+        let g = search_palm_grasp(&input, |t, _| match &refuse {
+            Some(why) => Err(why.clone()),
             None => solver.reaches(&to_shoulder.mul(t)).map_err(Refusal::NoArmPosture),
         })?;
         Ok((g, start.translation - pose.translation))
@@ -458,12 +575,12 @@ mod tests {
     #[test]
     fn a_grasp_whose_every_path_enters_the_object_is_blocked() {
         let path = Refusal::PathThroughObject;
-        match search_refusing(FacePreference::Any, Some(path)) {
+        match search_refusing(FacePreference::Any, Some(path.clone())) {
             Err(SearchFailure::Blocked(why)) => assert!(why.contains(&path.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }
         let arm = Refusal::NoArmPosture(crate::model::ArmMiss::Limits { joint: "wrist_flex" });
-        match search_refusing(FacePreference::Any, Some(arm)) {
+        match search_refusing(FacePreference::Any, Some(arm.clone())) {
             Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(&arm.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }

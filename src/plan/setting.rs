@@ -79,7 +79,10 @@ impl Tally {
     /// Counts a candidate the reach check refused, and notes why.
     pub(crate) fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
         self.refused += 1;
-        self.path_refused += usize::from(matches!(why, Refusal::PathThroughObject | Refusal::PathThroughTable));
+        self.path_refused += usize::from(matches!(
+            why,
+            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld(_)
+        ));
         self.notes.push(format!("{}: {why}", pair.id));
     }
 
@@ -127,7 +130,7 @@ pub(crate) struct GraspSetting<'a> {
 }
 
 /// Why a search skipped a candidate it found otherwise graspable.
-#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub(crate) enum Refusal {
     /// No arm posture within the limits meets the wrist pose.
     #[error("no arm posture: {0}")]
@@ -142,6 +145,10 @@ pub(crate) enum Refusal {
     /// The reach path to it sweeps a segment through the table top.
     #[error("the reach path takes the hand through the table")]
     PathThroughTable,
+    /// Closed at the grasp pose, not every digit (or the palm) ends on the
+    /// object.
+    #[error("the grasp would not hold: {0}")]
+    NotHeld(String),
 }
 
 /// How far below the table top planning lets a segment go on the reach path,
@@ -154,7 +161,8 @@ impl GraspSetting<'_> {
     /// digits move from `start` (the start state) toward the planned shape
     /// as Preshape moves them ([`PreshapeDof::due`] and [`preshape_step`]:
     /// 0.1 rad steps toward their share of the shape, due over the whole
-    /// reach or, for a `lateral` pinch, over the path before the approach, in
+    /// reach or, `shaped_before_approach` (a palm grasp, a lateral pinch),
+    /// over the path before the approach, in
     /// shape a tick early), and the hand must be clear as each tick shows it.
     ///
     /// The object, short of the final straight approach (which ends at the
@@ -173,7 +181,7 @@ impl GraspSetting<'_> {
         &self,
         path: &Trajectory,
         tick_s: f32,
-        lateral: bool,
+        shaped_before_approach: bool,
         start: &[f32],
         preshape: &[PreshapeDof],
     ) -> Result<(), Refusal> {
@@ -189,7 +197,7 @@ impl GraspSetting<'_> {
         let ticks = (path.duration / tick_s).ceil() as usize;
         for k in 1..ticks {
             let t = k as f32 * tick_s;
-            let progress = preshape_progress(path, t + tick_s, lateral);
+            let progress = preshape_progress(path, t + tick_s, shaped_before_approach);
             for p in preshape {
                 let i = p.index;
                 stepped[i] = if progress >= 1.0 {
@@ -278,8 +286,9 @@ pub(crate) struct ReachCheck<'a> {
     /// The scene's control points (empty: the default parabola).
     pub path: &'a [Vec3],
     pub timing: PlanTiming,
-    /// Whether the grasp is a lateral pinch (shaped before the approach).
-    pub lateral: bool,
+    /// Whether the hand is shaped before the approach (a palm grasp, a
+    /// lateral pinch).
+    pub shaped_before_approach: bool,
 }
 
 impl ReachCheck<'_> {
@@ -317,7 +326,13 @@ impl ReachCheck<'_> {
         }
         let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
         self.arm_follows(&path, target, &to_shoulder)?;
-        s.reach_clearance(&path, self.timing.tick_s, self.lateral, self.start_state, preshape)
+        s.reach_clearance(
+            &path,
+            self.timing.tick_s,
+            self.shaped_before_approach,
+            self.start_state,
+            preshape,
+        )
     }
 
     /// The default reach `path` (ending at `end`) timed for the arm: for
@@ -365,7 +380,13 @@ impl ReachCheck<'_> {
                 || (self.arm_follows(&timed, end, &to_shoulder).is_ok()
                     && self
                         .setting
-                        .reach_clearance(&timed, self.timing.tick_s, self.lateral, self.start_state, preshape)
+                        .reach_clearance(
+                            &timed,
+                            self.timing.tick_s,
+                            self.shaped_before_approach,
+                            self.start_state,
+                            preshape,
+                        )
                         .is_ok())
             {
                 return timed;

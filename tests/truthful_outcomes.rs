@@ -1,0 +1,122 @@
+//! A grasp is what the report says (issue 15, point 5): `grasped` only when
+//! every virtual finger's member (the palm of a palm grasp, the thumb, every
+//! VF2 finger) ends within 1 mm of the object, no segment went more than
+//! 0.5 mm into the object or the table at any tick and no joint left its
+//! limits; a hand that closes short says which member and how far. Power
+//! grasps bring the palm onto the object (point 4): planning closes each
+//! palm candidate's digits in a dry run and refuses one that would not hold.
+
+mod common;
+use common::{Outcome, WIDE_POPULATION, hand, scene_path};
+use grasp::Simulation;
+use grasp::batch::BatchSpec;
+use grasp::io::HandReport;
+
+/// The report's member name of a contact segment ("index_distal" -> "index").
+fn member(segment: &str) -> &str {
+    segment.split('_').next().unwrap_or(segment)
+}
+
+/// The members a hand's grasp needs on the object, as contact prefixes.
+fn members(r: &HandReport) -> Vec<String> {
+    r.vf1
+        .iter()
+        .chain(&r.vf2)
+        .chain(&r.vf3)
+        .map(|m| m.to_string().trim_end_matches("_side").to_string())
+        .collect()
+}
+
+/// Whether member `m` has a segment within 1 mm of the object at the end.
+fn on_object(r: &HandReport, m: &str) -> bool {
+    r.contacts
+        .iter()
+        .any(|c| member(&c.segment) == m && c.distance_m <= 0.001)
+}
+
+/// The shipped study's population at `count` hands.
+fn study(count: u32) -> BatchSpec {
+    let path = scene_path("grasp_study.batch.ron");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("count: 200", &format!("count: {count}"));
+    BatchSpec::from_ron(&text, &path).unwrap()
+}
+
+/// 120 hands of the wide population (bars, glasses, cubes and boxes over
+/// the table, both sides, HL 0.165-0.205): every `grasped` hand has every
+/// member within 1 mm, at most 0.5 mm penetration and no limit violation;
+/// every `not_held` hand that names a member ("the ring finger ends 35.1 mm
+/// from the object") has that member off the object. Both kinds occur.
+#[test]
+fn grasped_means_every_member_on_the_object() {
+    let spec = BatchSpec::from_ron(WIDE_POPULATION, "wide").unwrap();
+    let ids: Vec<u32> = (0..120).collect();
+    let mut sim = Simulation::new(&spec.scene(&ids).unwrap());
+    sim.run();
+    let report = sim.report();
+    let (mut grasped, mut short) = (0, 0);
+    for r in &report.hands {
+        match r.outcome {
+            Outcome::Grasped => {
+                grasped += 1;
+                for m in members(r) {
+                    assert!(on_object(r, &m), "{}: {m} is off the object: {:?}", r.name, r.contacts);
+                }
+                assert!(
+                    r.max_penetration_m <= 5e-4,
+                    "{}: {} m deep",
+                    r.name,
+                    r.max_penetration_m
+                );
+                assert_eq!(r.joint_limit_violations, 0, "{}", r.name);
+            }
+            Outcome::Failed(grasp::io::FailureKind::NotHeld) if r.reason.starts_with("the ") => {
+                let named = r.reason["the ".len()..].split(' ').next().unwrap();
+                if members(r).iter().any(|m| m == named) {
+                    short += 1;
+                    assert!(!on_object(r, named), "{}: {} but {:?}", r.name, r.reason, r.contacts);
+                }
+            }
+            _ => {}
+        }
+    }
+    println!("wide: {grasped} grasped, {short} closing short");
+    assert!(grasped >= 40 && short >= 1, "{grasped} grasped, {short} short");
+}
+
+/// Thick bars (r 23-25 mm) in small hands: the proximal phalanges lie lower
+/// than the palm, so planning used to back the wrist off and the palm ended
+/// 1.0-1.5 mm from the bar. Now the fingers extend at the MCP (within its
+/// limits) and the palm stays on: each grasps with the palm within 1 mm.
+#[test]
+fn a_thick_bar_takes_the_palm() {
+    let ids = [19, 23, 67, 143, 150];
+    let mut sim = Simulation::new(&study(200).scene(&ids).unwrap());
+    sim.run();
+    let report = sim.report();
+    for id in ids {
+        let r = hand(&report, &format!("hand_{id}"));
+        assert_eq!(r.outcome, Outcome::Grasped, "hand_{id}: {}", r.reason);
+        let palm = r.contacts.iter().find(|c| c.segment == "palm").map(|c| c.distance_m);
+        assert!(palm.is_some_and(|d| d <= 0.001), "hand_{id}: palm {palm:?}");
+        assert_eq!(r.joint_limit_violations, 0);
+    }
+}
+
+/// A palm on the end of a bar (the `axial` pair of a 20 mm bar, hand 258 of
+/// the study at 1,000 hands) closes with the thumb 15 mm off: planning's dry
+/// run refuses it ("the grasp would not hold", naming the thumb), where the
+/// hand used to end `grasped` with two fingers on the bar.
+#[test]
+fn a_palm_grasp_that_would_not_hold_is_refused() {
+    let mut sim = Simulation::new(&study(1000).scene(&[258]).unwrap());
+    sim.run();
+    let r = &sim.report().hands[0];
+    assert_ne!(r.outcome, Outcome::Grasped);
+    assert!(
+        r.reason.contains("axial: the grasp would not hold") && r.reason.contains("the thumb stops on limit"),
+        "{}",
+        r.reason
+    );
+}
