@@ -7,7 +7,7 @@
 //! palm candidate's digits in a dry run and refuses one that would not hold.
 
 mod common;
-use common::{Outcome, WIDE_POPULATION, hand, scene_path};
+use common::{Outcome, WIDE_POPULATION, batch_spec, hand};
 use grasp::Simulation;
 use grasp::batch::BatchSpec;
 use grasp::io::HandReport;
@@ -36,11 +36,7 @@ fn on_object(r: &HandReport, m: &str) -> bool {
 
 /// The shipped study's population at `count` hands.
 fn study(count: u32) -> BatchSpec {
-    let path = scene_path("grasp_study.batch.ron");
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("count: 200", &format!("count: {count}"));
-    BatchSpec::from_ron(&text, &path).unwrap()
+    batch_spec("grasp_study.batch.ron", count)
 }
 
 /// 120 hands of the wide population (bars, glasses, cubes and boxes over

@@ -16,10 +16,10 @@ mod spec;
 
 pub use digest::FileCheck;
 pub use output::{Finished, finished, merge};
-pub use record::{BatchHand, BatchSummary, HANDS_FORMAT_VERSION, spec_digest, to_jsonl};
+pub use record::{BatchHand, BatchSummary, GoalSummary, HANDS_FORMAT_VERSION, spec_digest, to_jsonl};
 pub use spec::{
     BATCH_VERSION, BatchSpec, BatchTiming, HandPopulation, MAX_BATCH_HANDS, MAX_HAND_KEYFRAMES, MAX_TICKS,
-    ObjectPopulation, Sampled, Shard, SplitMix64,
+    ObjectPopulation, Resting, Sampled, Shard, SplitMix64,
 };
 
 use crate::ecs::simulation::Simulation;

@@ -125,7 +125,7 @@ impl Drop for Staged {
 pub enum Finished {
     /// Its summary is of this spec, program and shard, and its `hands.jsonl`
     /// has the lines, bytes and checksum the summary records.
-    Done(BatchSummary),
+    Done(Box<BatchSummary>),
     /// It has no `summary.json`.
     Absent,
     /// It has one, but not of this run, or its `hands.jsonl` does not match
@@ -165,7 +165,7 @@ pub fn finished(dir: &Path, spec: &BatchSpec, shard: Shard) -> Finished {
         match check_output(&hands_path)
             .and_then(|()| FileCheck::of_file(&hands_path).map_err(|e| GraspError::io(&hands_path, e)))
         {
-            Ok(c) if c == s.hands_jsonl => return Finished::Done(s),
+            Ok(c) if c == s.hands_jsonl => return Finished::Done(Box::new(s)),
             Ok(c) => format!("{HANDS_FILE} holds {c}, {SUMMARY_FILE} records {}", s.hands_jsonl),
             Err(e) => format!("{HANDS_FILE} cannot be read ({e})"),
         }

@@ -40,6 +40,9 @@ pub struct BatchSummary {
     /// Hands by outcome and by grasp kind ("" when no rule fired).
     pub outcomes: BTreeMap<String, usize>,
     pub grasps: BTreeMap<String, usize>,
+    /// Hands by task goal: their outcomes and the share that grasped.
+    #[serde(default)]
+    pub goals: BTreeMap<String, GoalSummary>,
     /// Wall-clock seconds of the run (the only figure that varies between runs).
     pub wall_s: f64,
     pub hand_ticks_per_second: f64,
@@ -49,6 +52,16 @@ pub struct BatchSummary {
     pub spec_digest: String,
     /// What `hands.jsonl` holds, to verify it by.
     pub hands_jsonl: FileCheck,
+}
+
+/// One task goal's hands in a batch.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GoalSummary {
+    pub hands: usize,
+    /// By outcome, as the report names them.
+    pub outcomes: BTreeMap<String, usize>,
+    /// The share of the goal's hands that grasped (0 to 1).
+    pub valid_rate: f64,
 }
 
 /// The digest of everything a batch's results depend on but the shard: the
@@ -78,13 +91,18 @@ pub(super) struct Tally {
     pub(super) ticks: u64,
     outcomes: BTreeMap<String, usize>,
     grasps: BTreeMap<String, usize>,
+    goals: BTreeMap<String, GoalSummary>,
 }
 
 impl Tally {
     pub(super) fn add(&mut self, h: &BatchHand) {
         self.hands += 1;
         // Keyed by the names the report writes ("" when no rule fired).
-        *self.outcomes.entry(h.report.outcome.to_string()).or_insert(0) += 1;
+        let outcome = h.report.outcome.to_string();
+        let goal = self.goals.entry(h.task.clone()).or_default();
+        goal.hands += 1;
+        *goal.outcomes.entry(outcome.clone()).or_insert(0) += 1;
+        *self.outcomes.entry(outcome).or_insert(0) += 1;
         *self
             .grasps
             .entry(h.report.grasp.map(|g| g.to_string()).unwrap_or_default())
@@ -103,7 +121,11 @@ impl Tally {
     }
 
     /// The summary of results of the batch `head` names.
-    pub(super) fn summary_of(self, head: Head, shard: Shard, file: FileCheck, wall_s: f64) -> BatchSummary {
+    pub(super) fn summary_of(mut self, head: Head, shard: Shard, file: FileCheck, wall_s: f64) -> BatchSummary {
+        let grasped = crate::io::Outcome::Grasped.to_string();
+        for g in self.goals.values_mut() {
+            g.valid_rate = g.outcomes.get(&grasped).copied().unwrap_or(0) as f64 / g.hands.max(1) as f64;
+        }
         BatchSummary {
             name: head.name,
             seed: head.seed,
@@ -112,6 +134,7 @@ impl Tally {
             ticks: self.ticks,
             outcomes: self.outcomes,
             grasps: self.grasps,
+            goals: self.goals,
             wall_s,
             hand_ticks_per_second: self.ticks as f64 / wall_s.max(1e-9),
             grasp_version: head.grasp_version,

@@ -96,7 +96,21 @@ pub struct HandPopulation {
     pub start_m: (f32, f32),
 }
 
-/// Objects to draw from: one of them per hand, standing on the table.
+/// How a drawn object rests on the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Resting {
+    /// On its base: a cylinder's axis, a box's y, vertical.
+    Standing,
+    /// On its side: turned a quarter about x, a cylinder's axis (a box's y)
+    /// horizontal, then yawed.
+    Lying,
+}
+
+fn standing() -> Vec<Resting> {
+    vec![Resting::Standing]
+}
+
+/// Objects to draw from: one of them per hand, resting on the table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectPopulation {
@@ -107,6 +121,9 @@ pub struct ObjectPopulation {
     pub z_m: Sampled,
     #[serde(default = "zero")]
     pub yaw_deg: Sampled,
+    /// The ways it may rest, one drawn per hand (default: standing).
+    #[serde(default = "standing")]
+    pub poses: Vec<Resting>,
     #[serde(default)]
     pub material: Option<String>,
     /// The tasks this object is used for; one is drawn per hand.
@@ -276,6 +293,13 @@ impl BatchSpec {
             o.x_m.check(&f("x_m"), origin)?;
             o.z_m.check(&f("z_m"), origin)?;
             o.yaw_deg.check(&f("yaw_deg"), origin)?;
+            if o.poses.is_empty() {
+                return Err(GraspError::invalid(
+                    origin,
+                    f("poses"),
+                    "must list one or more of Standing, Lying",
+                ));
+            }
             if o.tasks.is_empty() {
                 return Err(GraspError::invalid(
                     origin,
@@ -353,14 +377,24 @@ impl BatchSpec {
         let population = rng.below(self.objects.len());
         let o = &self.objects[population];
         let shape = o.shape.draw(|d| d.draw(&mut rng));
-        let half_height = shape.standing_half_height_m();
         let (x, z, yaw) = (o.x_m.draw(&mut rng), o.z_m.draw(&mut rng), o.yaw_deg.draw(&mut rng));
+        // A single pose draws nothing (the stream of a spec without poses
+        // is what it was before they existed).
+        let resting = if o.poses.len() > 1 {
+            o.poses[rng.below(o.poses.len())]
+        } else {
+            o.poses.first().copied().unwrap_or(Resting::Standing)
+        };
+        let (half_height, tilt) = match resting {
+            Resting::Standing => (shape.standing_half_height_m(), 0.0),
+            Resting::Lying => (shape.lying_half_height_m(), 90.0),
+        };
         let task = o.tasks[rng.below(o.tasks.len())].clone();
         let object = ObjectSpec {
             name: format!("object_{id}"),
             shape,
             position_m: (x, half_height, mirror * z),
-            rotation_deg: (0.0, mirror * yaw, 0.0),
+            rotation_deg: (tilt, mirror * yaw, 0.0),
             mass_kg: None,
             material: o.material.clone(),
         };

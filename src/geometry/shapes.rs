@@ -77,6 +77,15 @@ impl ShapeSpec {
         }
     }
 
+    /// Half its height turned a quarter about x (lying on its side: a
+    /// cylinder on its round side, a box on its x-y face), metres.
+    pub fn lying_half_height_m(&self) -> f32 {
+        match *self {
+            ShapeSpec::Cylinder { radius_m, .. } => radius_m,
+            ShapeSpec::Cuboid { size_m, .. } => 0.5 * size_m.2,
+        }
+    }
+
     /// The shape every distance query uses, centred at the object's origin.
     pub fn contact_shape(&self) -> ContactShape {
         match *self {

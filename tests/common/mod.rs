@@ -134,6 +134,16 @@ pub(crate) fn arm_steps(seq: &Sequence) -> ((f32, String), f32) {
     (worst, elbow_gap)
 }
 
+/// The shipped batch spec `name` (under scenes/) with `count` hands instead
+/// of its own.
+pub(crate) fn batch_spec(name: &str, count: u32) -> grasp::batch::BatchSpec {
+    let path = scene_path(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut spec = grasp::batch::BatchSpec::from_ron(&text, &path).unwrap();
+    spec.count = count;
+    spec
+}
+
 /// A population spread over the table in front of the shoulder (0.25-0.42 m
 /// ahead, 0.23 m medial to 0.07 m lateral), bars, glasses, cubes and boxes,
 /// hands HL 0.165-0.205, both sides, the scene apex 0.25 m.

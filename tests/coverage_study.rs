@@ -1,0 +1,74 @@
+//! The coverage study (issue 15, point 6): `scenes/coverage.batch.ron` draws
+//! every task goal of the knowledge base at half to one and a half times its
+//! typical object, standing or lying, yawed, over the table in front of the
+//! shoulder, both sides, the 5th to the 95th percentile hand; the summary
+//! counts each goal's outcomes and its valid-grasp rate.
+
+mod common;
+use common::batch_spec;
+use grasp::batch::{BatchSpec, Shard, run};
+use grasp::geometry::ShapeSpec;
+use std::collections::BTreeSet;
+
+fn coverage(count: u32) -> BatchSpec {
+    batch_spec("coverage.batch.ron", count)
+}
+
+/// 300 hands: every goal of the knowledge base is drawn; each goal's
+/// outcome counts add up to its hands, its valid rate is its grasped share
+/// (to 1e-12), and the goals' hands add up to the batch's.
+#[test]
+fn the_summary_counts_every_goal() {
+    let (hands, summary) = run(&coverage(300), Shard::ALL, 2).unwrap();
+    let kb = grasp::knowledge::KnowledgeBase::default_base();
+    let goals: BTreeSet<&String> = summary.goals.keys().collect();
+    let known: BTreeSet<&String> = kb.tasks.keys().collect();
+    assert_eq!(goals, known, "every goal drawn");
+    let mut total = 0;
+    for (goal, g) in &summary.goals {
+        let mine: Vec<_> = hands.iter().filter(|h| &h.task == goal).collect();
+        assert_eq!(g.hands, mine.len(), "{goal}");
+        assert_eq!(g.outcomes.values().sum::<usize>(), g.hands, "{goal}");
+        let grasped = mine
+            .iter()
+            .filter(|h| h.report.outcome == grasp::io::Outcome::Grasped)
+            .count();
+        assert!((g.valid_rate - grasped as f64 / g.hands as f64).abs() < 1e-12, "{goal}");
+        total += g.hands;
+    }
+    assert_eq!(total, summary.hands);
+}
+
+/// A population with both poses draws both: a lying object is turned a
+/// quarter about x and rests on its side (its centre a cylinder's radius or
+/// half a box's z above the table, its lowest point on the table to 1e-6 m);
+/// a standing one is upright at half its height.
+#[test]
+fn lying_objects_rest_on_their_side() {
+    let spec = coverage(400);
+    let (mut lying, mut standing) = (0, 0);
+    for id in 0..400 {
+        let (_, o) = spec.draw(id);
+        let (rx, _, rz) = o.rotation_deg;
+        let y = o.position_m.1;
+        let (side, upright) = match o.shape {
+            ShapeSpec::Cylinder { radius_m, height_m } => (radius_m, 0.5 * height_m),
+            ShapeSpec::Cuboid { size_m, .. } => (0.5 * size_m.2, 0.5 * size_m.1),
+        };
+        assert_eq!(rz, 0.0);
+        if rx == 90.0 {
+            lying += 1;
+            assert!((y - side).abs() < 1e-6, "hand {id}: centre {y}, side {side}");
+        } else {
+            assert_eq!(rx, 0.0);
+            standing += 1;
+            assert!(
+                (y - upright).abs() < 1e-6,
+                "hand {id}: centre {y}, half height {upright}"
+            );
+        }
+    }
+    assert!(lying > 100 && standing > 100, "{lying} lying, {standing} standing");
+    // And every drawn scene is valid (nothing sinks into the table).
+    assert!(spec.scene(&(0..400).collect::<Vec<_>>()).is_ok());
+}
