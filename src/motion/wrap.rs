@@ -398,6 +398,16 @@ pub(crate) fn close_until_stopped(
     }
 }
 
+/// Most travel of a digit DOF in a dry-run closing, radians (a digit stops
+/// long before): 400 ticks at the default 0.1 rad step.
+const DRY_RUN_TRAVEL_RAD: f32 = 40.0;
+
+/// The ticks a dry-run closing at `step` radians a tick may take
+/// ([`close_until_stopped`]'s bound).
+pub(crate) fn dry_run_ticks(step: f32) -> usize {
+    (DRY_RUN_TRAVEL_RAD / step).ceil().clamp(1.0, 1.0e6) as usize
+}
+
 /// Whether the stopped digits `wraps` hold the object in opposition: a VF2
 /// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
 /// too. Else, in words, what each digit stopped on.

@@ -10,7 +10,7 @@ use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
-use crate::motion::wrap::{CONTACT_GAP_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of};
+use crate::motion::wrap::{CONTACT_GAP_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of, dry_run_ticks};
 use crate::plan::setting::{
     Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
     preshape_from,
@@ -164,7 +164,7 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
 /// short of the MCP row: its far side just inside the row.
 const MCP_ROW_INSET: f32 = 0.9;
 /// Most slides of the palm onto a face (a flat face needs one).
-const PALM_SLIDES: usize = 8;
+const PALM_SLIDES: usize = 3;
 /// A face along which "up" has at least this component is one the hand
 /// slides up, to clear the table.
 const SLOPED_FACE_UP: f32 = 0.5;
@@ -334,8 +334,7 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     };
     let mut q = shaped.to_vec();
     let mut wraps = wraps.to_vec();
-    let ticks = (DRY_RUN_TRAVEL_RAD / s.close_step).ceil().clamp(1.0, 1.0e6) as usize;
-    close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, ticks);
+    close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, dry_run_ticks(s.close_step));
     let mut poses = vec![Pose::IDENTITY; m.joints.len()];
     m.hand_poses_from_wrist(wrist, &q, &mut poses);
     let off: Vec<String> = wraps
@@ -362,9 +361,6 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
 /// The palm and every closing digit of an accepted palm grasp end this
 /// close to the object, metres (the report's contact distance).
 const PALM_CONTACT_M: f32 = 1e-3;
-/// Most a digit travels in a dry-run closing, radians (every digit stops
-/// long before).
-const DRY_RUN_TRAVEL_RAD: f32 = 40.0;
 
 /// Halvings of a digit's preshape when it would enter the object.
 const EASE_STEPS: usize = 10;

@@ -15,7 +15,7 @@ use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::model::skeleton::Digit;
-use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapScene, close_until_stopped};
+use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapScene, close_until_stopped, dry_run_ticks};
 use crate::plan::setting::{RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, Tally};
 use glam::{Quat, Vec3};
 
@@ -50,9 +50,6 @@ const LIFT_UP_Y: f32 = 0.1;
 const ALIGNED_DEG: f32 = 0.2;
 /// Fractions of the turn onto the opposition vector tried, the whole first.
 const TURN_FRACTIONS: [f32; 2] = [1.0, 0.5];
-/// Most travel of a digit DOF in a dry-run closing, radians (a digit stops
-/// long before): 400 ticks at the default 0.1 rad step.
-const DRY_RUN_TRAVEL_RAD: f32 = 40.0;
 
 /// A hand orientation for an opposable pair, before it is placed.
 pub(super) struct Candidate {
@@ -423,9 +420,13 @@ impl<'a> PinchSearch<'a> {
             .iter()
             .map(|&d| DigitWrap::new(d, closing_mode(d, input.site)))
             .collect();
-        let step = input.setting.close_step;
-        let ticks = (DRY_RUN_TRAVEL_RAD / step).ceil().clamp(1.0, 1.0e6) as usize;
-        close_until_stopped(&scene, &mut q, &mut wraps, step, ticks);
+        close_until_stopped(
+            &scene,
+            &mut q,
+            &mut wraps,
+            input.setting.close_step,
+            dry_run_ticks(input.setting.close_step),
+        );
         let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
         (q, all)
     }
