@@ -83,10 +83,11 @@ fn every_spot_within_reach_of_the_shoulder_is_reached() {
 /// The shipped study's hands (sizes, sides, bars and boxes) tracked in one
 /// World: no arm DOF but the elbow turns more than 10 degrees between
 /// keyframes (30 a second), the elbow's angle is the one the wrist's
-/// distance forces, and no arm misses a target. Measured: 9.3 degrees over
-/// the first 200 hands (hand 94's forearm supination), 15.7 before planning
-/// timed each path for its arm (hand 61's wrist deviation as the elbow
-/// straightened 11 degrees a keyframe into the pre-grasp point).
+/// distance forces, and no arm misses a target. Measured on these 64 hands
+/// (and on the first 200 alike): 8.6 degrees, hand 29's wrist deviation;
+/// 15.7 before planning timed each path for its arm (hand 61's wrist
+/// deviation as the elbow straightened 11 degrees a keyframe into the
+/// pre-grasp point).
 #[test]
 fn tracking_the_study_never_swings_an_arm_dof() {
     let path = scene_path("grasp_study.batch.ron");

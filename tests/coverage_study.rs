@@ -7,7 +7,7 @@
 mod common;
 use common::batch_spec;
 use grasp::batch::{BatchSpec, Shard, run};
-use grasp::geometry::ShapeSpec;
+use grasp::geometry::{ShapeSpec, height_above_table};
 use std::collections::BTreeSet;
 
 fn coverage(count: u32) -> BatchSpec {
@@ -41,8 +41,9 @@ fn the_summary_counts_every_goal() {
 
 /// A population with both poses draws both: a lying object is turned a
 /// quarter about x and rests on its side (its centre a cylinder's radius or
-/// half a box's z above the table, its lowest point on the table to 1e-6 m);
-/// a standing one is upright at half its height.
+/// half a box's z above the table); a standing one is upright at half its
+/// height; and the scene's contact shapes of all 400 touch the table top
+/// (their lowest point at y = 0 to 1e-6 m).
 #[test]
 fn lying_objects_rest_on_their_side() {
     let spec = coverage(400);
@@ -69,6 +70,10 @@ fn lying_objects_rest_on_their_side() {
         }
     }
     assert!(lying > 100 && standing > 100, "{lying} lying, {standing} standing");
-    // And every drawn scene is valid (nothing sinks into the table).
-    assert!(spec.scene(&(0..400).collect::<Vec<_>>()).is_ok());
+    // And every one rests on the table: its lowest point at y = 0 (1e-6 m).
+    let scene = spec.scene(&(0..400).collect::<Vec<_>>()).unwrap();
+    for o in &scene.objects {
+        let low = height_above_table(&o.shape, &o.pose);
+        assert!(low.abs() < 1e-6, "{}: lowest point {low} m", o.name);
+    }
 }

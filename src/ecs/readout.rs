@@ -153,8 +153,10 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
 }
 
 /// The report's outcome of a hand in `phase` with recording `rec`, and the
-/// reason of a failure: a hand holding after a segment went deeper than
-/// [`GRASP_PENETRATION_LIMIT_M`] into the object or the table did not grasp.
+/// reason of a failure: a hand holding grasped only when no segment went
+/// deeper than [`GRASP_PENETRATION_LIMIT_M`] into the object or the table,
+/// no keyframe had a joint past its limits, and the `farthest` member of its
+/// virtual fingers ends within [`CONTACT_REPORT_M`] of the object.
 fn outcome(
     phase: &Phase,
     rec: &Recording,
@@ -190,7 +192,7 @@ fn outcome(
                 );
             }
             match farthest() {
-                Some((member, gap)) if gap > CONTACT_REPORT_M => (
+                Some((member, gap)) if gap.is_nan() || gap > CONTACT_REPORT_M => (
                     Outcome::Failed(FailureKind::NotHeld),
                     format!(
                         "the {} ends {:.1} mm from the object (a grasp needs every virtual finger's members within {} mm)",

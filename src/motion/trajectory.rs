@@ -116,7 +116,8 @@ pub(crate) fn minimum_jerk_inverse(s: f32) -> f32 {
 pub struct ReachSpec {
     pub start: Pose,
     pub end: Pose,
-    /// Apex height of the parabola above the table top (world y), metres.
+    /// Least apex height of the parabola above the table top (world y),
+    /// metres: raised to [`APEX_RISE_M`] over the higher end when below it.
     pub apex_height: f32,
     /// Length of the final straight approach along `approach_dir`, metres.
     pub approach_distance: f32,
@@ -151,7 +152,8 @@ pub struct Trajectory {
 pub(crate) const TIMING_SAMPLES: usize = 48;
 /// Even times at which a retiming measures its fastest rate.
 const PEAK_SAMPLES: usize = 4 * TIMING_SAMPLES;
-/// Blends of s and the arm's way a retiming weighs (eighths).
+/// Blends of s and the arm's way a retiming weighs (eighths; the last,
+/// all the arm's way, is not one).
 const BLENDS: usize = 8;
 /// A blend replaces a slower one when its fastest rate is lower by more
 /// than this fraction (rounding never retimes an evenly turning arm).
@@ -312,7 +314,9 @@ impl Trajectory {
     /// largest change of any arm DOF over each of the TIMING_SAMPLES even
     /// steps of s (radians). The minimum-jerk profile then runs over a
     /// measure of the way that blends s with the arm's way, the blend
-    /// (eighths from all s to all the arm's way) whose fastest DOF turns
+    /// (eighths, from all s to seven eighths the arm's way: every step keeps
+    /// a share of s, so the measure always rises and the hand never jumps
+    /// past a stretch where the arm stands still) whose fastest DOF turns
     /// slowest; s itself wins ties, so a path whose arm turns evenly keeps
     /// its timing. Returns that fastest rate (radians per movement time), or
     /// None (timing unchanged) for steps of the wrong count or no motion.
@@ -333,7 +337,7 @@ impl Trajectory {
             way
         };
         let mut best = (peak_rate(steps, &measure(0.0)), 0.0);
-        for k in 1..=BLENDS {
+        for k in 1..BLENDS {
             let blend = k as f32 / BLENDS as f32;
             let peak = peak_rate(steps, &measure(blend));
             if peak < best.0 * (1.0 - BLEND_GAIN) {
@@ -478,6 +482,25 @@ mod tests {
             let s = tr.s_at(k as f32 * t_end / 1000.0);
             assert!(s >= last - 1e-5, "s falls at step {k}: {s} after {last}");
             last = s;
+        }
+    }
+
+    /// Where the arm stands still (steps of zero) the hand still moves on:
+    /// the retimed path starts at s = 0 and never jumps (at most 2% of s in
+    /// a millisecond).
+    #[test]
+    fn a_still_arm_never_makes_the_hand_jump() {
+        let mut tr = Trajectory::reach(&spec());
+        let steps: Vec<f32> = (0..TIMING_SAMPLES)
+            .map(|i| if (6..=40).contains(&i) { 0.05 } else { 0.0 })
+            .collect();
+        assert!(tr.retime_for(&steps).is_some());
+        assert_eq!(tr.s_at(0.0), 0.0);
+        let dt = 1e-3;
+        let n = (tr.duration / dt) as usize;
+        for k in 0..n {
+            let (a, b) = (tr.s_at(k as f32 * dt), tr.s_at((k + 1) as f32 * dt));
+            assert!(b - a <= 0.02 && b >= a - 1e-5, "s {a} -> {b} at step {k}");
         }
     }
 

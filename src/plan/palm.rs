@@ -319,7 +319,7 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     let m = s.model;
     let palm = &m.segments[m.palm];
     let palm_gap = distance_within(&palm.shape, &wrist.mul(&palm.local), s.shape, &s.pose, 1e-5);
-    if palm_gap > PALM_CONTACT_M {
+    if palm_gap.is_nan() || palm_gap > PALM_CONTACT_M {
         return Err(Refusal::NotHeld(format!(
             "the palm {:.1} mm from the object",
             palm_gap * 1e3
@@ -345,7 +345,7 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
                 .iter()
                 .map(|&k| approximate_distance(&m.segments[k].shape, &m.segment_pose(k, &poses), s.shape, &s.pose))
                 .fold(f32::INFINITY, f32::min);
-            (gap > PALM_CONTACT_M).then(|| {
+            (gap.is_nan() || gap > PALM_CONTACT_M).then(|| {
                 let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
                 format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
             })

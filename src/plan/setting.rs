@@ -70,7 +70,9 @@ pub(crate) struct Tally {
     pub reaches: bool,
     /// Candidates no pose of the hand placed clear of the object and the table.
     pub blocked: usize,
-    /// Candidates the reach check refused; and of those, for their path.
+    /// Candidates the reach check refused; and of those, for their path or
+    /// (a palm grasp's dry run) for not holding: what the hand could not do
+    /// there, not where the arm could not go.
     pub refused: usize,
     pub path_refused: usize,
 }
@@ -89,7 +91,8 @@ impl Tally {
     /// The search's failure after `candidates` candidates were ranked and
     /// none accepted: too wide or too narrow when no pair fits (blocked when
     /// none got as far as a width), blocked when no candidate could be placed
-    /// or every path the arm can take enters the object, unreachable when no
+    /// or every candidate the arm can take there enters the object or the
+    /// table on its way or would not hold, unreachable when no
     /// wrist pose is within reach, else no arm posture.
     pub(crate) fn failure(self, candidates: usize) -> SearchFailure {
         let why = self.notes.join("; ");
@@ -307,8 +310,7 @@ impl ReachCheck<'_> {
 
     /// Whether a candidate wrist pose `target`, approached along
     /// `approach_dir` over `approach_distance`, with the hand shaping into
-    /// `preshape`, is reached cleanly; else why not. A path that cannot be
-    /// built passes here, and fails the plan with its own reason.
+    /// `preshape`, is reached cleanly; else why not.
     pub(crate) fn check(
         &self,
         preshape: &[PreshapeDof],
@@ -422,7 +424,8 @@ impl ReachCheck<'_> {
 pub struct PlanTiming {
     /// Reach movement time, seconds.
     pub reach_s: f32,
-    /// Apex height of the default reach path above the table, metres.
+    /// Least apex height of the default reach path above the table, metres
+    /// (a path rises higher over ends that need it).
     pub apex_height_m: f32,
     /// Seconds per tick.
     pub tick_s: f32,
@@ -525,7 +528,7 @@ mod tests {
         model.hand_poses_from_wrist(&path.pose_at(t), &curled, &mut poses);
         let tip = model.segments.iter().position(|s| s.name == "index_distal").unwrap();
         let small = ContactShape::Cuboid {
-            half_extents: Vec3::splat(0.002),
+            half_extents: Vec3::splat(0.004),
         };
         let at_tip = GraspSetting {
             shape: &small,

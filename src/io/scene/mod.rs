@@ -114,7 +114,9 @@ pub struct SceneSpec {
     pub tick_rate_hz: f32,
     /// Keyframes per second; must divide the tick rate.
     pub keyframe_rate_hz: f32,
-    /// Apex of the reach parabola above the table top, metres.
+    /// Least apex of the reach parabola above the table top, metres (a path
+    /// rises [`crate::motion::APEX_RISE_M`] over its higher end when that is
+    /// higher).
     pub apex_height_m: f32,
     /// Finger closing speed while wrapping, degrees per second.
     #[serde(default = "default_close_speed")]
