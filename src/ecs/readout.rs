@@ -11,11 +11,11 @@ use crate::io::report::{
 use crate::io::sequence::{SEQUENCE_UNITS, SEQUENCE_VERSION, Sequence, SequenceObject};
 use crate::knowledge::VfMember;
 use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::motion::wrap::member_gap;
 use crate::plan::pinch::pinch_alignment_deg;
 use bevy_ecs::prelude::*;
 
-/// A segment this close to the object at the end counts as a contact, metres.
-pub const CONTACT_REPORT_M: f32 = 0.001;
+pub use crate::io::report::CONTACT_REPORT_M;
 
 impl Simulation {
     /// The report of every hand, in scene order.
@@ -231,27 +231,19 @@ fn farthest_member(w: &World, e: Entity) -> Option<(VfMember, f32)> {
     let skel = w.get::<Skeleton>(e)?;
     let object = w.get::<GraspObject>(hand.object)?;
     let opose = w.get::<GlobalPose>(hand.object)?.0;
-    let m = &skel.model;
-    let mut gaps = vec![f32::INFINITY; m.segments.len()];
-    for &s in skel.segments() {
-        if let (Some(seg), Some(pose)) = (w.get::<Segment>(s), w.get::<GlobalPose>(s)) {
-            gaps[seg.index] = approximate_distance(&m.segments[seg.index].shape, &pose.0, &object.shape, &opose);
-        }
-    }
-    let gap = |segment: usize| gaps[segment];
+    let poses: Vec<Pose> = skel
+        .joints()
+        .iter()
+        .map(|&j| w.get::<GlobalPose>(j).map_or(Pose::IDENTITY, |p| p.0))
+        .collect();
     [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3]
         .into_iter()
         .flat_map(|role| vf_members(w, e, role))
         .map(|member| {
-            let d = match member.digit() {
-                None => gap(m.palm),
-                Some(d) => m.digits[d.row()]
-                    .segments
-                    .iter()
-                    .map(|&s| gap(s))
-                    .fold(f32::INFINITY, f32::min),
-            };
-            (member, d)
+            (
+                member,
+                member_gap(&skel.model, &poses, member.digit(), &object.shape, &opose),
+            )
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }

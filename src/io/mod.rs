@@ -19,7 +19,9 @@ pub use render::{
     BACKGROUND_RGB, Camera, HAND_RGB, MAX_FRAMES, OBJECT_RGB, Panel, Picture, RenderError, RenderOptions, TABLE_RGB,
     View, is_hand_colour, is_object_colour, render,
 };
-pub use report::{ContactReport, DigitReport, FailureKind, GRASP_PENETRATION_LIMIT_M, HandReport, Outcome, Report};
+pub use report::{
+    CONTACT_REPORT_M, ContactReport, DigitReport, FailureKind, GRASP_PENETRATION_LIMIT_M, HandReport, Outcome, Report,
+};
 pub use scene::{
     DEMO_SCENE, DEMO_SCENE_NAME, HandSpec, Libraries, MAX_HAND_TICKS, MAX_HANDS, MAX_NAME_CHARS, MAX_OBJECTS,
     MAX_PATH_POINTS, MAX_SCENE_KEYFRAMES, MAX_TICKS, ObjectSpec, Scene, SceneHand, SceneObject, SceneSpec, TaskSpec,

@@ -29,6 +29,8 @@ pub enum FailureKind {
 /// tick of a `grasped` hand, metres.
 pub const GRASP_PENETRATION_LIMIT_M: f32 = 5e-4;
 
+pub use crate::motion::wrap::CONTACT_REPORT_M;
+
 /// How a hand ended: `grasped`, or the failure's kind; or, in a report taken
 /// before the scene's end, the phase it is in (`planning`, `reaching`,
 /// `enclosing`).

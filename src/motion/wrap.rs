@@ -398,6 +398,39 @@ pub(crate) fn close_until_stopped(
     }
 }
 
+/// A segment this close to the object at the end counts as a contact, and
+/// every virtual finger's member of a `grasped` hand is, metres.
+pub const CONTACT_REPORT_M: f32 = 0.001;
+
+/// The gap between the object and a virtual finger's member (`None`: the
+/// palm; a digit: the nearest of its segments), the joints at world
+/// `poses`, metres: what a `grasped` hand needs within
+/// [`CONTACT_REPORT_M`] of every member.
+pub(crate) fn member_gap(
+    model: &SkeletonModel,
+    poses: &[Pose],
+    digit: Option<Digit>,
+    object: &ContactShape,
+    object_pose: &Pose,
+) -> f32 {
+    let gap = |k: usize| {
+        approximate_distance(
+            &model.segments[k].shape,
+            &model.segment_pose(k, poses),
+            object,
+            object_pose,
+        )
+    };
+    match digit {
+        None => gap(model.palm),
+        Some(d) => model.digits[d.row()]
+            .segments
+            .iter()
+            .map(|&k| gap(k))
+            .fold(f32::INFINITY, f32::min),
+    }
+}
+
 /// Most travel of a digit DOF in a dry-run closing, radians (a digit stops
 /// long before): 400 ticks at the default 0.1 rad step.
 const DRY_RUN_TRAVEL_RAD: f32 = 40.0;

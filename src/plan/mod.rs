@@ -132,7 +132,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         start_state: &start_state,
         path: req.path,
         timing: req.timing,
-        shaped_before_approach: site == ContactSite::Side || req.opposition == Opposition::Palm,
+        shaped_before_approach: output::shaped_before_approach((req.opposition != Opposition::Palm).then_some(site)),
     };
     let closing = closing_digits(req);
     let wraps: Vec<DigitWrap> = closing

@@ -35,8 +35,14 @@ impl GraspPlan {
     /// grasp (the shape in place as the palm moves in) or a lateral pinch
     /// (its anvil, the index, in place); a pad pinch shapes all the way.
     pub fn shaped_before_approach(&self) -> bool {
-        self.pinch.as_ref().is_none_or(|p| p.geometry.site == ContactSite::Side)
+        shaped_before_approach(self.pinch.as_ref().map(|p| p.geometry.site))
     }
+}
+
+/// Whether a grasp whose pinch has `site` (None: a palm grasp) is shaped
+/// before the straight approach.
+pub(crate) fn shaped_before_approach(site: Option<ContactSite>) -> bool {
+    site.is_none_or(|s| s == ContactSite::Side)
 }
 
 /// The precision algorithm's plan (thesis 4.2.3).

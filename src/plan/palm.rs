@@ -3,14 +3,15 @@
 //! ranked by least wrist translation plus rotation; and the wrist pose that puts
 //! the palm on the chosen surface for palm opposition.
 
-use crate::geometry::contact::{
-    ContactShape, SeparatingAxis, approximate_distance, distance_within, penetration_depth,
-};
+use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
-use crate::motion::wrap::{CONTACT_GAP_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of, dry_run_ticks};
+use crate::motion::wrap::{
+    CONTACT_GAP_M, CONTACT_REPORT_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of, dry_run_ticks,
+    member_gap,
+};
 use crate::plan::setting::{
     Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
     preshape_from,
@@ -313,13 +314,14 @@ pub(crate) fn plan_palm(
 
 /// Whether the digits `wraps`, closed from `shaped` at the grasp pose
 /// `wrist` as WrapContact closes them ([`close_until_stopped`], the scene's
-/// closing step), all end within [`PALM_CONTACT_M`] of the object, and the
+/// closing step), all end within [`CONTACT_REPORT_M`] of the object, and the
 /// palm too (the report's test of a grasp); else which did not.
 fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &[DigitWrap]) -> Result<(), Refusal> {
     let m = s.model;
-    let palm = &m.segments[m.palm];
-    let palm_gap = distance_within(&palm.shape, &wrist.mul(&palm.local), s.shape, &s.pose, 1e-5);
-    if palm_gap.is_nan() || palm_gap > PALM_CONTACT_M {
+    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+    m.hand_poses_from_wrist(wrist, shaped, &mut poses);
+    let palm_gap = member_gap(m, &poses, None, s.shape, &s.pose);
+    if palm_gap.is_nan() || palm_gap > CONTACT_REPORT_M {
         return Err(Refusal::NotHeld(format!(
             "the palm {:.1} mm from the object",
             palm_gap * 1e3
@@ -335,17 +337,12 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     let mut q = shaped.to_vec();
     let mut wraps = wraps.to_vec();
     close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, dry_run_ticks(s.close_step));
-    let mut poses = vec![Pose::IDENTITY; m.joints.len()];
     m.hand_poses_from_wrist(wrist, &q, &mut poses);
     let off: Vec<String> = wraps
         .iter()
         .filter_map(|w| {
-            let gap = m.digits[w.digit.row()]
-                .segments
-                .iter()
-                .map(|&k| approximate_distance(&m.segments[k].shape, &m.segment_pose(k, &poses), s.shape, &s.pose))
-                .fold(f32::INFINITY, f32::min);
-            (gap.is_nan() || gap > PALM_CONTACT_M).then(|| {
+            let gap = member_gap(m, &poses, Some(w.digit), s.shape, &s.pose);
+            (gap.is_nan() || gap > CONTACT_REPORT_M).then(|| {
                 let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
                 format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
             })
@@ -357,10 +354,6 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
         Err(Refusal::NotHeld(off.join(", ")))
     }
 }
-
-/// The palm and every closing digit of an accepted palm grasp end this
-/// close to the object, metres (the report's contact distance).
-const PALM_CONTACT_M: f32 = 1e-3;
 
 /// Halvings of a digit's preshape when it would enter the object.
 const EASE_STEPS: usize = 10;

@@ -74,14 +74,14 @@ pub(crate) struct Tally {
     /// (a palm grasp's dry run) for not holding: what the hand could not do
     /// there, not where the arm could not go.
     pub refused: usize,
-    pub path_refused: usize,
+    pub hand_refused: usize,
 }
 
 impl Tally {
     /// Counts a candidate the reach check refused, and notes why.
     pub(crate) fn refuse(&mut self, pair: &OpposablePair, why: Refusal) {
         self.refused += 1;
-        self.path_refused += usize::from(matches!(
+        self.hand_refused += usize::from(matches!(
             why,
             Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld(_)
         ));
@@ -108,7 +108,7 @@ impl Tally {
             SearchFailure::Blocked(why)
         } else if !self.reaches {
             SearchFailure::Unreachable(why)
-        } else if self.refused > 0 && self.path_refused == self.refused {
+        } else if self.refused > 0 && self.hand_refused == self.refused {
             SearchFailure::Blocked(why)
         } else {
             SearchFailure::NoArmPosture(why)
@@ -327,14 +327,7 @@ impl ReachCheck<'_> {
             return Ok(());
         }
         let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
-        self.arm_follows(&path, target, &to_shoulder)?;
-        s.reach_clearance(
-            &path,
-            self.timing.tick_s,
-            self.shaped_before_approach,
-            self.start_state,
-            preshape,
-        )
+        self.tick_checks(&path, target, &to_shoulder, preshape)
     }
 
     /// The default reach `path` (ending at `end`) timed for the arm: for
@@ -347,50 +340,24 @@ impl ReachCheck<'_> {
     /// timing, already checked) is one of them.
     pub(crate) fn timed_for_the_arm(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Trajectory {
         let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
-        let start = self.solver.read(self.start_state);
         let mut timings: Vec<(f32, Trajectory)> = Vec::with_capacity(TURN_ENDS.len());
         for turned_by in TURN_ENDS {
             let mut timed = path.clone();
             timed.rotation_done_s = timed.approach_s * turned_by;
-            let mut angles = start;
-            let mut steps = Vec::with_capacity(TIMING_SAMPLES);
-            for i in 1..=TIMING_SAMPLES {
-                let wrist = if i == TIMING_SAMPLES {
-                    *end
-                } else {
-                    timed.pose_at_s(i as f32 / TIMING_SAMPLES as f32)
-                };
-                let Ok(next) = self.solver.solve_near(&to_shoulder.mul(&wrist), &angles) else {
-                    break;
-                };
-                steps.push(
-                    next.angles
-                        .iter()
-                        .zip(&angles)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f32::max),
-                );
-                angles = next.angles;
-            }
+            let even = (1..=TIMING_SAMPLES).map(|i| match i {
+                TIMING_SAMPLES => *end,
+                _ => timed.pose_at_s(i as f32 / TIMING_SAMPLES as f32),
+            });
+            let Ok(steps) = self.track(even, &to_shoulder) else {
+                continue;
+            };
             if let Some(peak) = timed.retime_for(&steps) {
                 timings.push((peak, timed));
             }
         }
         timings.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (_, timed) in timings {
-            if timed == *path
-                || (self.arm_follows(&timed, end, &to_shoulder).is_ok()
-                    && self
-                        .setting
-                        .reach_clearance(
-                            &timed,
-                            self.timing.tick_s,
-                            self.shaped_before_approach,
-                            self.start_state,
-                            preshape,
-                        )
-                        .is_ok())
-            {
+            if timed == *path || self.tick_checks(&timed, end, &to_shoulder, preshape).is_ok() {
                 return timed;
             }
         }
@@ -403,19 +370,48 @@ impl ReachCheck<'_> {
     /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the last
     /// tick's angles; every tick within the limits without a swing.
     fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
-        let solver = self.solver;
-        let mut angles = solver.read(self.start_state);
         let tick = self.timing.tick_s;
         let ticks = (path.duration / tick).ceil() as usize;
-        for k in 0..=ticks {
+        let wrists = (0..=ticks).map(|k| {
             let t = k as f32 * tick;
-            let wrist = if t >= path.duration { *end } else { path.pose_at(t) };
-            angles = solver
-                .solve_near(&to_shoulder.mul(&wrist), &angles)
-                .map_err(Refusal::ArmPath)?
-                .angles;
+            if t >= path.duration { *end } else { path.pose_at(t) }
+        });
+        self.track(wrists, to_shoulder).map(|_| ()).map_err(Refusal::ArmPath)
+    }
+
+    /// The arm tracked from the start posture through the wrist poses
+    /// `wrists` (world; `to_shoulder` takes them to the shoulder frame), each
+    /// [`ArmSolver::solve_near`] from the last angles: each step's largest
+    /// DOF change (radians), or the first miss.
+    fn track(&self, wrists: impl Iterator<Item = Pose>, to_shoulder: &Pose) -> Result<Vec<f32>, ArmMiss> {
+        let mut angles = self.solver.read(self.start_state);
+        let mut steps = Vec::with_capacity(wrists.size_hint().0);
+        for wrist in wrists {
+            let next = self.solver.solve_near(&to_shoulder.mul(&wrist), &angles)?.angles;
+            steps.push(next.iter().zip(&angles).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max));
+            angles = next;
         }
-        Ok(())
+        Ok(steps)
+    }
+
+    /// The tick-by-tick checks of a reach `path` ending at `end`: the arm
+    /// follows it ([`ReachCheck::arm_follows`]) and the hand, shaping into
+    /// `preshape`, stays clear ([`GraspSetting::reach_clearance`]).
+    fn tick_checks(
+        &self,
+        path: &Trajectory,
+        end: &Pose,
+        to_shoulder: &Pose,
+        preshape: &[PreshapeDof],
+    ) -> Result<(), Refusal> {
+        self.arm_follows(path, end, to_shoulder)?;
+        self.setting.reach_clearance(
+            path,
+            self.timing.tick_s,
+            self.shaped_before_approach,
+            self.start_state,
+            preshape,
+        )
     }
 }
 
