@@ -9,6 +9,10 @@
 //! its last posture, the nearest it has, and the miss is recorded with the
 //! time of the first one; the arm takes the target again once it can.
 //!
+//! Where planning found that the tracking alone would miss and planned the
+//! elbow's swivel tick by tick with look-ahead (the plan's swivels), each
+//! tick takes its planned swivel ([`ArmSolver::solve_at_swivel`]).
+//!
 //! A hand whose arm already meets its target (the last solve met this
 //! target from these arm angles: a hand closing its fingers or holding) is
 //! not solved again; the solve would give the same angles (to 1e-5 rad:
@@ -51,7 +55,12 @@ pub fn solve_ik(
             if status.met != Some(unchanged) {
                 load_state(&state, q);
                 let frame = solver.shoulder_frame(&hand.base);
-                match solver.solve_near(&frame.inverse().mul(&target.pose), &solver.read(q)) {
+                let to = frame.inverse().mul(&target.pose);
+                let planned = plan.swivels.as_ref().and_then(|s| {
+                    let swivel = s.at(target.time, plan.trajectory.duration)?;
+                    solver.solve_at_swivel(&to, swivel, s.branch).ok()
+                });
+                match planned.map_or_else(|| solver.solve_near(&to, &solver.read(q)), Ok) {
                     Ok(p) => {
                         solver.write(q, &p.angles);
                         status.missed_ticks = 0;

@@ -209,3 +209,59 @@ fn an_oracle_of_random_restarts_finds_nothing_the_solver_misses() {
     // The grid is not trivial: some targets are reachable, some not.
     assert!(both > 50 && agree > 20, "{both} both, {agree} neither");
 }
+
+/// Where the tick-by-tick tracking would run the elbow into a part of its
+/// feasible swivels that closes ahead (hands of the coverage study, whose
+/// lying and yawed objects turn the hand far), planning keeps the elbow's
+/// swivel for every tick of the reach (the plan's swivels) and SolveIk
+/// takes it: such hands occur, none misses a tick of its path, each arm
+/// meets its grasp pose to 1 mm, and no arm DOF turns between keyframes
+/// (two ticks) more than twice the tracking's largest swing of a tick
+/// (today's worst: 11.3 degrees; the shipped study's paths, which the
+/// tracking follows alone, stay under 10).
+#[test]
+fn a_reach_the_tracker_alone_would_miss_follows_its_planned_swivels() {
+    use grasp::ecs::components::Phase;
+    use grasp::plan::GraspPlan;
+    let spec = common::batch_spec("coverage.batch.ron", 1000);
+    let ids: Vec<u32> = (0..400).collect();
+    let mut sim = Simulation::new(&spec.scene(&ids).unwrap());
+    sim.step();
+    let planned: Vec<usize> = (0..ids.len())
+        .filter(|&k| {
+            let e = sim.hands[k];
+            !matches!(sim.world.get::<Phase>(e), Some(Phase::Failed { .. }))
+                && sim.world.get::<GraspPlan>(e).is_some_and(|p| p.swivels.is_some())
+        })
+        .collect();
+    sim.run();
+    let report = sim.report();
+    let sequences = sim.sequences();
+    println!("{} hands follow planned swivels", planned.len());
+    assert!(!planned.is_empty());
+    for k in planned {
+        let r = &report.hands[k];
+        assert!(r.arm_miss.is_none(), "{}: {:?}", r.name, r.arm_miss);
+        assert!(
+            r.wrist_position_error_m <= 0.001,
+            "{}: {}",
+            r.name,
+            r.wrist_position_error_m
+        );
+        let seq = &sequences.iter().find(|(n, _)| *n == r.name).unwrap().1;
+        let ((step, which), _) = arm_steps(seq);
+        println!(
+            "{}: {:?}, {which} turns {:.1} deg",
+            r.name,
+            r.outcome,
+            step.to_degrees()
+        );
+        let bound = 2.0 * grasp::model::MAX_TRACKING_SWING_DEG;
+        assert!(
+            step.to_degrees() <= bound,
+            "{}: {which} turns {} deg",
+            r.name,
+            step.to_degrees()
+        );
+    }
+}

@@ -241,3 +241,33 @@ fn the_cli_writes_the_outputs_and_a_rerun_skips_a_finished_shard() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.batch.ron:1:"));
     assert!(!empty.join("hands.jsonl").exists());
 }
+
+/// `grasp batch SPEC --scene-of ID -o FILE` writes hand ID alone as a scene
+/// file; `grasp run` on it reports exactly what the batch reports for that
+/// hand (a hand of a study can be looked at, rendered and exported). An id
+/// outside the batch is refused, naming the field, and writes nothing.
+#[test]
+fn one_hand_of_a_batch_is_written_as_a_scene_that_runs_the_same() {
+    let dir = common::fresh_dir("scene-of");
+    let spec = scene_path("coverage.batch.ron");
+    let scene = dir.join("hand_52.ron");
+    let out = common::grasp_cli(&["batch", &spec, "--scene-of", "52", "-o", scene.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let alone = grasp::io::Scene::from_ron(&text, "hand_52.ron", grasp::io::Libraries::embedded()).unwrap();
+    let mut sim = Simulation::new(&alone);
+    sim.run();
+    let batch = BatchSpec::from_ron(&std::fs::read_to_string(&spec).unwrap(), &spec).unwrap();
+    let mut within = Simulation::new(&batch.scene(&[52]).unwrap());
+    within.run();
+    assert_eq!(sim.report().hands, within.report().hands);
+    let missing = dir.join("missing.ron");
+    let out = common::grasp_cli(&["batch", &spec, "--scene-of", "1000", "-o", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("count"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!missing.exists());
+}

@@ -77,3 +77,36 @@ fn lying_objects_rest_on_their_side() {
         assert!(low.abs() < 1e-6, "{}: lowest point {low} m", o.name);
     }
 }
+
+/// Power grasps of objects lying on the table that the palm search's twelve
+/// fixed wrist poses (the palm at the object's centre, a round face at four
+/// azimuths, two rolls) could not take: a steel bar and a hammer handle
+/// lying yawed, a heavy box on its side, a drinking glass on its side. The
+/// search over the continuum (a round face at every 22.5 degrees about its
+/// axis, the hand rolled 30 degrees either way, the palm along a lying
+/// bar) takes each, ranked by the arm's comfort: grasped, with the palm,
+/// the thumb and every VF2 finger within 1 mm of the object, at most
+/// 0.5 mm into it or the table and no joint past its limits.
+#[test]
+fn lying_objects_are_taken_from_the_continuum() {
+    use common::{Outcome, hand};
+    let ids = [37, 80, 176, 218, 231];
+    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
+    sim.run();
+    let report = sim.report();
+    for id in ids {
+        let r = hand(&report, &format!("hand_{id}"));
+        assert_eq!(r.outcome, Outcome::Grasped, "hand_{id}: {}", r.reason);
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Palm));
+        let members = r.vf1.iter().chain(&r.vf2).chain(&r.vf3).map(|m| m.to_string());
+        for m in members.chain(["palm".to_string()]) {
+            let on = r
+                .contacts
+                .iter()
+                .any(|c| c.segment.starts_with(&m) && c.distance_m <= 0.001);
+            assert!(on, "hand_{id}: {m} is off the object: {:?}", r.contacts);
+        }
+        assert!(r.max_penetration_m <= 0.0005, "hand_{id}: {}", r.max_penetration_m);
+        assert_eq!(r.joint_limit_violations, 0, "hand_{id}");
+    }
+}

@@ -39,7 +39,15 @@ fn the_wrist_passes_within_a_millimetre_of_each_control_point() {
     let shipped = load("edited_reach_path.ron");
     let other = with_path("(0.24, 0.30, 0.34), (0.46, 0.34, 0.12)");
     let tight = with_path("(0.30, 0.12, 0.30), (0.32, 0.22, 0.26), (0.40, 0.20, 0.12), (0.44, 0.22, 0.06)");
-    for (name, scene) in [("shipped", &shipped), ("other", &other), ("tight", &tight)] {
+    // Through the bar's axis: no grasp's hand clears it.
+    let through = with_path("(0.30, 0.18, 0.30), (0.42, 0.15, 0.02)");
+    let paths = [
+        ("shipped", &shipped),
+        ("other", &other),
+        ("tight", &tight),
+        ("through", &through),
+    ];
+    for (name, scene) in paths {
         let points = scene.hands[0].path.clone();
         let (sim, wrist) = wrist_track(scene);
         for p in &points {
@@ -52,10 +60,13 @@ fn the_wrist_passes_within_a_millimetre_of_each_control_point() {
         }
         let report = sim.report();
         let h = hand(&report, "right");
-        if name == "tight" {
-            // These points sweep the thumb through the bar between two
-            // keyframes (planning does not second-guess an edited path):
-            // the hand closes on it, and the report says it penetrated.
+        if name == "through" {
+            // Planning takes a grasp whose hand the path carries clear of
+            // the bar where there is one (the tight points sweep the
+            // thumb through the bar for the grasp it would take on a
+            // default path, not for the one it takes); here there is
+            // none, so the path is taken as given: the hand closes on
+            // the bar, and the report says it penetrated.
             assert_eq!(h.outcome, Outcome::Failed(grasp::io::FailureKind::Penetrated), "{name}");
             assert!(h.reason.contains("into the object"), "{name}: {}", h.reason);
             assert!(h.max_penetration_m > 0.01, "{name}: {}", h.max_penetration_m);

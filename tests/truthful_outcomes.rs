@@ -101,17 +101,30 @@ fn a_thick_bar_takes_the_palm() {
 }
 
 /// A palm on the end of a bar (the `axial` pair of a 20 mm bar, hand 258 of
-/// the study at 1,000 hands) closes with the thumb 15 mm off: planning's dry
-/// run refuses it ("the grasp would not hold", naming the thumb), where the
-/// hand used to end `grasped` with two fingers on the bar.
+/// the shipped study at 1,000 hands) closes with the thumb 15 mm off; the
+/// search goes on round the bar and takes it on its side, palm, thumb and
+/// fingers within 1 mm. A thin hammer handle lying on the table (r 9.4 mm,
+/// hand 52 of the coverage study) taken from above has the fingers stop on
+/// the table before they reach it: planning's dry run refuses those
+/// candidates ("the grasp would not hold", naming the fingers and the
+/// table), where the hand would end with the palm alone on the handle.
 #[test]
 fn a_palm_grasp_that_would_not_hold_is_refused() {
     let mut sim = Simulation::new(&study(1000).scene(&[258]).unwrap());
     sim.run();
     let r = &sim.report().hands[0];
+    assert_eq!(r.outcome, Outcome::Grasped, "{}", r.reason);
+    assert_eq!(r.opposition_pair, Some(grasp::geometry::PairId::RadialAcross));
+    for m in members(r).iter().map(String::as_str).chain(["palm"]) {
+        assert!(on_object(r, m), "{m} is off the object: {:?}", r.contacts);
+    }
+    let mut sim = Simulation::new(&batch_spec("coverage.batch.ron", 1000).scene(&[52]).unwrap());
+    sim.run();
+    let r = &sim.report().hands[0];
     assert_ne!(r.outcome, Outcome::Grasped);
     assert!(
-        r.reason.contains("axial: the grasp would not hold") && r.reason.contains("the thumb stops on limit"),
+        r.reason
+            .contains("radial_across: the grasp would not hold: the index stops on table"),
         "{}",
         r.reason
     );

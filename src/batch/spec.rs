@@ -417,6 +417,30 @@ impl BatchSpec {
         (hand, object, population)
     }
 
+    /// Hand `id` alone as a scene file (RON, the units of a human-written
+    /// scene): `grasp run` on it steps the hand exactly as the batch does,
+    /// so one hand of a study can be looked at, rendered and exported. An
+    /// id outside the batch, or a drawn value that breaks a rule, is an error.
+    pub fn scene_of(&self, id: u32) -> Result<String, GraspError> {
+        if id >= self.count {
+            return Err(GraspError::invalid(
+                &self.origin,
+                "count",
+                format!("hand {id} is not in the batch: ids run 0..{}", self.count),
+            ));
+        }
+        let (hands, objects, _) = self.draw_scene(&[id])?;
+        let mut spec = self.scene_spec(hands, objects);
+        spec.name = format!("{}_hand_{id}", self.name);
+        Ok(format!(
+            "// Hand {id} of batch {:?} (seed {}), drawn by grasp {}.\n{}\n",
+            self.name,
+            self.seed,
+            env!("CARGO_PKG_VERSION"),
+            ron::ser::to_string_pretty(&spec, ron::ser::PrettyConfig::new()).expect("a scene serialises")
+        ))
+    }
+
     /// One scene with the given hands, each with its own object; a broken
     /// rule names the spec's field and the hand that drew the value.
     pub fn scene(&self, ids: &[u32]) -> Result<Scene, GraspError> {

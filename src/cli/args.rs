@@ -121,6 +121,10 @@ pub enum Command {
         /// Worker threads, each stepping its own sub-worlds of 100 hands (default: the cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Write hand ID alone as a scene file to OUT instead of running
+        /// (`grasp run OUT` then steps it as the batch does).
+        #[arg(long, value_name = "ID", conflicts_with_all = ["shard", "shards", "threads"])]
+        scene_of: Option<u32>,
     },
     /// Join batch shard outputs (DIR/hands.jsonl + DIR/summary.json each) into one.
     Merge {

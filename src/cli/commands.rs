@@ -169,6 +169,15 @@ pub(super) fn batch(
     Ok(0)
 }
 
+/// `grasp batch SPEC --scene-of ID -o FILE`: one hand of a batch as a scene file.
+pub(super) fn batch_scene(spec: &Path, out: &Path, id: u32) -> Result<i32, GraspError> {
+    let origin = spec.display().to_string();
+    let batch = BatchSpec::from_ron(&read(spec)?, &origin)?;
+    crate::io::files::write_atomic(out, batch.scene_of(id)?.as_bytes())?;
+    println!("{}: hand {id} of {}", out.display(), batch.name);
+    Ok(0)
+}
+
 /// `grasp merge`: shard outputs joined into one.
 pub(super) fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, GraspError> {
     let summary = crate::batch::merge(dirs, out)?;

@@ -41,7 +41,14 @@ pub fn main_with(cli: Cli) -> Result<i32, GraspError> {
             shard,
             shards,
             threads,
+            scene_of: None,
         } => commands::batch(&spec, &out, shard.as_deref(), shards, threads),
+        Command::Batch {
+            spec,
+            out,
+            scene_of: Some(id),
+            ..
+        } => commands::batch_scene(&spec, &out, id),
         Command::Merge { dirs, out } => commands::merge(&dirs, &out),
         Command::Sample { seq, time, json } => commands::sample(&seq, time, json),
         Command::Stretch {

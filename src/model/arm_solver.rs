@@ -851,6 +851,14 @@ impl ArmSolver {
     /// those is within the limits), the best refined by golden section over
     /// a sample step either side.
     pub fn solve_natural(&self, target: &Pose) -> Result<ArmPosture, ArmMiss> {
+        self.solve_natural_scored(target).map(|(posture, _)| posture)
+    }
+
+    /// As [`ArmSolver::solve_natural`], with the posture's comfort: its
+    /// least limit margin (1 with every DOF the swivel moves mid-range, 0
+    /// with one at a limit) less the elbow's departure from its natural
+    /// swivel, weighted by [`NATURAL_ELBOW_WEIGHT`].
+    pub fn solve_natural_scored(&self, target: &Pose) -> Result<(ArmPosture, f32), ArmMiss> {
         let setup = self.setup(target)?;
         let mut best: Option<(f64, f64, usize, [f64; 7])> = None;
         let consider = |best: &mut Option<(f64, f64, usize, [f64; 7])>, phi: f64, branch: usize| {
@@ -910,11 +918,12 @@ impl ArmSolver {
                 fd = score(d);
             }
         }
-        Ok(ArmPosture {
+        let posture = ArmPosture {
             angles: angles.map(|v| v as f32),
             swivel: wrap(phi) as f32,
             branch,
-        })
+        };
+        Ok((posture, top as f32))
     }
 
     /// Where tracking starts from `last` toward the target of `setup`: the
@@ -925,12 +934,7 @@ impl ArmSolver {
     /// within the limits, the feasible swivel nearest it; a miss when there
     /// is none within [`MAX_TRACKING_SWING_DEG`].
     fn tracking_start(&self, setup: &Setup, a: &[f64; 7], branch: usize) -> Result<(f64, f64), ArmMiss> {
-        let z = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]) * self.elbow.vector();
-        let (n, u, v) = setup.frame;
-        let z = z - n * n.dot(z);
-        // (Along the new axis only for a target a quarter turn away: any
-        // start will do.)
-        let x = z.dot(v).atan2(z.dot(u));
+        let x = self.swivel_about(setup, a);
         if self.angles_at(setup, x, branch).is_ok() {
             return Ok((x, x));
         }
@@ -952,6 +956,16 @@ impl ArmSolver {
             });
         }
         Ok((x, phi))
+    }
+
+    /// The swivel, about the shoulder-wrist axis of `setup`, at which the
+    /// angles `a` have the elbow's flexion axis. (Along the new axis only
+    /// for a target a quarter turn away: any swivel will do.)
+    fn swivel_about(&self, setup: &Setup, a: &[f64; 7]) -> f64 {
+        let z = Self::rotation(&self.shoulder, [a[0], a[1], a[2]]) * self.elbow.vector();
+        let (n, u, v) = setup.frame;
+        let z = z - n * n.dot(z);
+        z.dot(v).atan2(z.dot(u))
     }
 
     /// Tracking: the posture meeting `target` on the branch of the angles
@@ -1016,6 +1030,9 @@ impl ArmSolver {
         })
     }
 }
+
+mod path;
+pub(crate) use path::Tracked;
 
 #[cfg(test)]
 mod tests {
@@ -1082,5 +1099,86 @@ mod tests {
         let bent = Pose::from_translation(Vec3::new(solver.reach() - 0.01, 0.0, 0.0));
         let (a, b) = (solver.setup(&straight).unwrap(), solver.setup(&bent).unwrap());
         assert!(wrap(a.elbow_offset - b.elbow_offset).abs() < 1e-9);
+    }
+
+    /// Look-ahead tracking over 3,000 reaches between random postures
+    /// (60 steps, the wrist's position straight and its rotation slerped):
+    /// where the tick-by-tick tracker follows a path, track_path gives its
+    /// postures unchanged; where it misses, the look-ahead follows some
+    /// of them; every posture it gives meets its target (1e-4 m, 1e-3 rad)
+    /// within the limits, its swivel at most MAX_TRACKING_SWING_DEG from
+    /// the last posture's about the new axis.
+    #[test]
+    fn look_ahead_follows_paths_the_tracker_misses() {
+        let solver = right_arm();
+        let mut seed = 7u32;
+        let mut unit = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            f32::from(u16::try_from(seed >> 16).unwrap()) / 65_536.0
+        };
+        let (mut missed, mut recovered) = (0, 0);
+        for _ in 0..3_000 {
+            let mut posture = || -> [f32; 7] {
+                std::array::from_fn(|k| {
+                    let (lo, hi) = solver.limits[k];
+                    lo + (hi - lo) * (0.1 + 0.8 * unit())
+                })
+            };
+            let (a, b) = (posture(), posture());
+            let (from, to) = (solver.forward(&a), solver.forward(&b));
+            let targets: Vec<Pose> = (0..=60)
+                .map(|i| {
+                    let u = i as f32 / 60.0;
+                    Pose::new(
+                        from.translation.lerp(to.translation, u),
+                        from.rotation.slerp(to.rotation, u),
+                    )
+                })
+                .collect();
+            let mut last = a;
+            let greedy: Result<Vec<ArmPosture>, ArmMiss> = targets
+                .iter()
+                .map(|t| {
+                    let p = solver.solve_near(t, &last)?;
+                    last = p.angles;
+                    Ok(p)
+                })
+                .collect();
+            let tracked = solver.track_path(&targets, &a);
+            match (&greedy, &tracked) {
+                (Ok(g), Ok(t)) => assert!(!t.planned && *g == t.postures),
+                (Ok(_), Err(e)) => panic!("the tracker follows, track_path misses: {e:?}"),
+                (Err(_), _) => missed += 1,
+            }
+            let Ok(t) = tracked else { continue };
+            recovered += usize::from(t.planned);
+            let mut last = a;
+            for (p, target) in t.postures.iter().zip(&targets) {
+                let reached = solver.forward(&p.angles);
+                assert!(reached.translation.distance(target.translation) < 1e-4);
+                // From the difference's vector part (acos near 1 is coarse in f32).
+                let angle = 2.0
+                    * (reached.rotation.inverse() * target.rotation)
+                        .xyz()
+                        .length()
+                        .min(1.0)
+                        .asin();
+                assert!(angle < 1e-3, "planned {}: {angle} rad off", t.planned);
+                for (k, &v) in p.angles.iter().enumerate() {
+                    let (lo, hi) = solver.limits[k];
+                    assert!(v >= lo - 1e-5 && v <= hi + 1e-5, "DOF {k} at {v}");
+                }
+                let setup = solver.setup(target).unwrap();
+                let from = solver.swivel_about(&setup, &last.map(f64::from));
+                let turn = wrap(f64::from(p.swivel) - from).abs().to_degrees();
+                assert!(
+                    turn <= f64::from(MAX_TRACKING_SWING_DEG) + 1e-3,
+                    "the swivel turns {turn} deg"
+                );
+                last = p.angles;
+            }
+        }
+        println!("the tracker misses {missed} paths; the look-ahead follows {recovered} of them");
+        assert!(recovered > 0 && recovered < missed, "{recovered} of {missed}");
     }
 }

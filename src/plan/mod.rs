@@ -15,7 +15,7 @@ pub(crate) mod palm;
 pub(crate) mod pinch;
 pub(crate) mod setting;
 
-pub use output::{GraspPlan, PinchPlan};
+pub use output::{GraspPlan, PinchPlan, SwivelPlan};
 pub use pinch::{ContactSite, ContactSurface, PinchGeometry};
 pub use setting::{PlanTiming, SearchFailure};
 
@@ -116,42 +116,45 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         .get(req.posture)
         .ok_or_else(|| fail(PlanError::NoPosture(req.posture.to_string())))?;
     let solver = arm_solver(req.model).map_err(fail)?;
-    let setting = GraspSetting {
-        model: req.model,
-        base: req.base,
-        start_wrist: req.start,
-        shape: req.object,
-        pose: req.object_pose,
-        prefer: req.prefer_faces,
-        close_step: req.timing.close_step_rad,
-    };
     let site = ContactSite::of(req.opposition, posture.contact);
     let reach = ReachCheck {
-        setting,
+        setting: GraspSetting {
+            model: req.model,
+            base: req.base,
+            start_wrist: req.start,
+            shape: req.object,
+            pose: req.object_pose,
+            prefer: req.prefer_faces,
+            close_step: req.timing.close_step_rad,
+        },
         solver,
         start_state: &start_state,
         path: req.path,
         timing: req.timing,
         shaped_before_approach: output::shaped_before_approach((req.opposition != Opposition::Palm).then_some(site)),
+        clear_edited_path: false,
     };
     let closing = closing_digits(req);
-    let wraps: Vec<DigitWrap> = closing
-        .iter()
-        .map(|&d| {
-            DigitWrap::new(
-                d,
-                wrap_mode(d, req.opposition != Opposition::Palm, site, req.grasp.thumb()),
-            )
+    let wraps = closing_wraps(req, &closing, site);
+    let thumb = match (req.opposition, req.vf1) {
+        (Opposition::Palm, _) => None,
+        (_, &[thumb]) => Some(thumb),
+        _ => return Err(fail(PlanError::Vf1NotOneDigit(req.vf1.to_vec()))),
+    };
+    let search = |reach: &ReachCheck| match thumb {
+        None => palm::plan_palm(reach, posture, req.vf2, req.vf3, &wraps),
+        Some(thumb) => pinch::plan_pinch(reach, posture, thumb, req.vf2, site),
+    };
+    // An edited path is the scene's own: the candidates whose hand it
+    // carries clear of the object and the table first, else the best as given.
+    let found = if req.path.is_empty() {
+        search(&reach)
+    } else {
+        search(&ReachCheck {
+            clear_edited_path: true,
+            ..reach
         })
-        .collect();
-    let found = match req.opposition {
-        Opposition::Palm => palm::plan_palm(&reach, posture, req.vf2, req.vf3, &wraps),
-        Opposition::Pad | Opposition::Side => {
-            let &[thumb] = req.vf1 else {
-                return Err(fail(PlanError::Vf1NotOneDigit(req.vf1.to_vec())));
-            };
-            pinch::plan_pinch(&reach, posture, thumb, req.vf2, site)
-        }
+        .or_else(|_| search(&reach))
     }
     .map_err(|e| fail(PlanError::Search(e)))?;
     let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
@@ -161,6 +164,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     } else {
         Trajectory::edited(&spec, req.path, req.timing.tick_s)
     };
+    let swivels = reach.swivel_plan(&trajectory, &found.wrist);
     Ok(Planned {
         plan: GraspPlan {
             pair: found.pair,
@@ -171,11 +175,25 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
             preshape: found.preshape,
             closing,
             pinch: found.pinch,
+            swivels,
         },
         start_state,
         start_residual,
         wraps,
     })
+}
+
+/// How each closing digit closes (WrapContact's wrap of it).
+fn closing_wraps(req: &PlanRequest, closing: &[Digit], site: ContactSite) -> Vec<DigitWrap> {
+    closing
+        .iter()
+        .map(|&d| {
+            DigitWrap::new(
+                d,
+                wrap_mode(d, req.opposition != Opposition::Palm, site, req.grasp.thumb()),
+            )
+        })
+        .collect()
 }
 
 /// The arm posed for the start wrist pose: its most natural posture there

@@ -28,6 +28,36 @@ pub struct GraspPlan {
     pub closing: Vec<Digit>,
     /// Pad and side grasps: the pinch (None for palm opposition).
     pub pinch: Option<PinchPlan>,
+    /// The elbow's planned swivel at each tick of the reach, where the arm
+    /// would not follow the path tick by tick on its own (None: SolveIk's
+    /// tracking alone follows it).
+    pub swivels: Option<SwivelPlan>,
+}
+
+/// The elbow's swivel at each tick of a reach, planned with look-ahead
+/// ([`crate::model::ArmSolver::track_path`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwivelPlan {
+    /// Seconds per tick; tick k is at time k x tick_s.
+    pub tick_s: f32,
+    /// Radians, from the planning tick (time 0) to the reach's end.
+    pub swivels: Vec<f32>,
+    /// The arm solver's branch they are on.
+    pub branch: usize,
+}
+
+impl SwivelPlan {
+    /// The swivel planned for a wrist target at `time` on a reach of
+    /// `duration` seconds: the tick's, the last one's from the end on.
+    pub fn at(&self, time: f32, duration: f32) -> Option<f32> {
+        let last = self.swivels.len().checked_sub(1)?;
+        let k = if time >= duration {
+            last
+        } else {
+            ((time / self.tick_s).round() as usize).min(last)
+        };
+        Some(self.swivels[k])
+    }
 }
 
 impl GraspPlan {

@@ -5,7 +5,7 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
 use crate::geometry::pose::{Pose, rotation_angle_between};
-use crate::geometry::shapes::{OpposablePair, half_extent};
+use crate::geometry::shapes::{OpposablePair, PairId, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{
@@ -13,8 +13,8 @@ use crate::motion::wrap::{
     member_gap,
 };
 use crate::plan::setting::{
-    Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure, Tally,
-    preshape_from,
+    COMFORT_COST_M, Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure,
+    Tally, preshape_from,
 };
 use glam::{Mat3, Quat, Vec3};
 
@@ -53,6 +53,9 @@ pub(crate) struct PalmGrasp {
     pub preferred: bool,
     /// Wrist pose at the grasp, world.
     pub wrist: Pose,
+    /// Whether the hand comes in open (the digits at their start angles),
+    /// the shaping thumb being in the way.
+    pub open: bool,
     /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians.
     pub cost: f32,
 }
@@ -106,9 +109,20 @@ fn thumb_reach_x(model: &SkeletonModel, from: &[f32], to: &[f32]) -> f32 {
     reach
 }
 
-/// Wrist pose that lays the palm on the face with outward normal `n`, hand z
-/// along `z_axis`; `thumb_x` is [`thumb_reach_x`] of the search's preshape.
-fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pose {
+/// Wrist pose that lays the palm over the face of `pair` with outward
+/// normal `n`, hand z along `z_axis`, before it touches ([`palm_touch`]);
+/// `thumb_x` is [`thumb_reach_x`] of the search's preshape and of the open
+/// hand. The object's far side lies just inside the MCP row, or, where the
+/// shaping thumb would meet it there, beyond the thumb's reach; unless the
+/// open hand's thumb clears it at the MCP row: then the hand comes in open
+/// (the second value).
+fn palm_over_face(
+    input: &SearchInput,
+    pair: &OpposablePair,
+    n: Vec3,
+    z_axis: Vec3,
+    thumb_x: ThumbReach,
+) -> (Pose, bool) {
     let m = input.setting.model;
     let y = n;
     let x = y.cross(z_axis).normalize();
@@ -117,19 +131,33 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
     let palm = &m.segments[m.palm];
     let mcp_x = m.palm_extent(Vec3::X);
     let palm_z = palm.local.translation.z;
-    let depth_x = half_extent(input.setting.shape, &input.setting.pose, x);
+    let depth_x = across_palm(input.setting, pair, x);
     let depth_n = half_extent(input.setting.shape, &input.setting.pose, n);
     // Object centre in the hand frame: its far side just inside the MCP row,
     // centred on the palm's breadth, one half-width below the palm surface.
     let palm_bottom = m.palm_extent(-Vec3::Y);
-    let behind_x = half_extent(input.setting.shape, &input.setting.pose, -x);
-    let clear_x = thumb_x + THUMB_CLEARANCE_M + behind_x;
-    let c_hand = Vec3::new(
-        (mcp_x - MCP_ROW_INSET * depth_x).max(clear_x),
-        -(palm_bottom + depth_n),
-        palm_z,
-    );
-    let mut wrist = Pose::new(input.setting.pose.translation - rotation * c_hand, rotation);
+    let behind_x = across_palm(input.setting, pair, -x);
+    let clear_x = |thumb: f32| thumb + THUMB_CLEARANCE_M + behind_x;
+    let at_row = mcp_x - MCP_ROW_INSET * depth_x;
+    let open = at_row < clear_x(thumb_x.shaping) && at_row >= clear_x(thumb_x.open);
+    let x = if open {
+        at_row
+    } else {
+        at_row.max(clear_x(thumb_x.shaping))
+    };
+    let c_hand = Vec3::new(x, -(palm_bottom + depth_n), palm_z);
+    (
+        Pose::new(input.setting.pose.translation - rotation * c_hand, rotation),
+        open,
+    )
+}
+
+/// The palm over the face of `pair` with outward normal `n` at `wrist`
+/// ([`palm_over_face`]) brought onto it: the grasp's wrist pose.
+fn palm_touch(input: &SearchInput, pair: &OpposablePair, n: Vec3, wrist: Pose) -> Pose {
+    let m = input.setting.model;
+    let palm = &m.segments[m.palm];
+    let mut wrist = wrist;
     // Touch exactly: slide along n until the palm's gap is PALM_GAP_M (a
     // flat face needs one slide, a curved one a few).
     for _ in 0..PALM_SLIDES {
@@ -147,8 +175,14 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
         }
     }
     // A short object on the table: slide the hand up along the face until the
-    // preshaped hand clears the table (the fingers then wrap its upper part).
-    let up = Vec3::Y - n * n.y;
+    // preshaped hand clears the table (the fingers then wrap its upper part);
+    // on a round face only along its straight direction, which keeps the
+    // palm on it.
+    let up = if pair.curved {
+        pair.along[0] * pair.along[0].y
+    } else {
+        Vec3::Y - n * n.y
+    };
     if up.length() > SLOPED_FACE_UP {
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         m.hand_poses_from_wrist(&wrist, input.preshape, &mut poses);
@@ -159,6 +193,31 @@ fn palm_on_face(input: &SearchInput, n: Vec3, z_axis: Vec3, thumb_x: f32) -> Pos
         }
     }
     wrist
+}
+
+/// Half the object's extent along the fingers' direction `x` where the
+/// palm holds it: a box's half extent; across a round face, the bar's
+/// section at the palm (its radius, longer as the bar crosses the palm
+/// obliquely), not its length.
+fn across_palm(setting: GraspSetting, pair: &OpposablePair, x: Vec3) -> f32 {
+    if !pair.curved {
+        return half_extent(setting.shape, &setting.pose, x);
+    }
+    let across = (1.0 - pair.along[0].dot(x).powi(2)).max(0.0).sqrt();
+    let oblique = 0.5 * pair.width / across.max(MOST_OBLIQUE_COS);
+    oblique.min(half_extent(setting.shape, &setting.pose, x))
+}
+
+/// The most a bar may cross the palm obliquely in [`across_palm`]: the
+/// cosine of the angle between the fingers and the bar's section.
+const MOST_OBLIQUE_COS: f32 = 0.5;
+
+/// How far along the fingers the thumb reaches ([`thumb_reach_x`]) as the
+/// hand shapes, and with the hand open.
+#[derive(Clone, Copy, Debug)]
+struct ThumbReach {
+    shaping: f32,
+    open: f32,
 }
 
 /// The object's centre sits this fraction of its depth along the fingers
@@ -174,19 +233,51 @@ const SLOPED_FACE_UP: f32 = 0.5;
 const PALM_SLIDE_TOL_M: f32 = 1e-5;
 
 /// Ranks the candidates and returns the first graspable one: the faces the
-/// task prefers first (thesis 4.2.2, condition 3), then least cost.
-/// `arm_can_reach` tests a candidate's wrist pose (with the direction of
-/// the approach that leads to it), as it will run; a candidate it refuses
-/// is skipped, its reason noted in the failure.
+/// task prefers first (thesis 4.2.2, condition 3), then least cost, the
+/// arm's comfort there counting (`arm_comfort`, the natural posture's limit
+/// margin, or why no posture meets the pose: a cheap test that passes over
+/// most of the continuum). `arm_follows` tests whether the arm follows a
+/// reach path to a candidate (with the direction of the approach that leads
+/// to it), `arm_can_reach` the best [`MAX_CHECKED`] of those that pass, as
+/// they will run; a candidate either refuses is skipped, its reason noted
+/// in the failure.
 pub(crate) fn search_palm_grasp(
     input: &SearchInput,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3) -> Result<(), Refusal>,
+    mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
+    mut arm_follows: impl FnMut(&Pose, Vec3) -> Result<(), Refusal>,
+    mut arm_can_reach: impl FnMut(&PalmGrasp) -> Result<(), Refusal>,
 ) -> Result<PalmGrasp, SearchFailure> {
     let mut tally = Tally::default();
-    let (mut candidates, fitting) = palm_candidates(input, &mut tally);
-    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
-    for c in &candidates {
-        match arm_can_reach(&c.wrist, -c.face_normal) {
+    let (candidates, fitting) = palm_candidates(input, &mut tally);
+    let mut comfortable: Vec<PalmGrasp> = candidates
+        .into_iter()
+        .filter_map(|mut c| match arm_comfort(&c.wrist) {
+            Ok(comfort) => {
+                c.cost -= COMFORT_COST_M * comfort;
+                Some(c)
+            }
+            Err(why) => {
+                // Not a refusal of the hand's: the arm cannot take the pose.
+                tally.note(format!("{}: {why}", c.pair.id));
+                None
+            }
+        })
+        .collect();
+    comfortable.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    let mut checked = 0;
+    for c in &comfortable {
+        if checked == MAX_CHECKED {
+            break;
+        }
+        let c = &PalmGrasp {
+            wrist: palm_touch(input, &c.pair, c.face_normal, c.wrist),
+            ..*c
+        };
+        let verdict = arm_follows(&c.wrist, -c.face_normal).and_then(|()| {
+            checked += 1;
+            arm_can_reach(c)
+        });
+        match verdict {
             Ok(()) => return Ok(*c),
             Err(why) => tally.refuse(&c.pair, why),
         }
@@ -194,64 +285,131 @@ pub(crate) fn search_palm_grasp(
     Err(tally.failure(fitting))
 }
 
+/// Candidates of a palm grasp that get the full test (the reach path, the
+/// dry-run closing), best first.
+pub(crate) const MAX_CHECKED: usize = 8;
+/// Turns of a round face's palm normal about the cylinder's axis from each
+/// of its pairs' four normals: together the whole turn in 22.5-degree steps.
+const ROUND_AZIMUTHS_DEG: [f32; 4] = [0.0, 22.5, -22.5, 45.0];
+/// Rolls of the hand about the palm normal from the finger row along a
+/// straight direction of the face: on a flat face, with the row along
+/// either axis, the whole turn in 30-degree steps; on a round face an
+/// oblique hold (the bar across the palm) either way.
+const HAND_ROLLS_DEG: [f32; 3] = [0.0, 30.0, -30.0];
+
+/// The palm's faces of one pair with outward normal `n`: a flat face as
+/// it is, a round one at every [`ROUND_AZIMUTHS_DEG`] about its axis.
+fn palm_faces(pair: &OpposablePair, n: Vec3) -> Vec<Vec3> {
+    if !pair.curved {
+        return vec![n];
+    }
+    ROUND_AZIMUTHS_DEG
+        .iter()
+        .map(|a| Quat::from_axis_angle(pair.along[0], a.to_radians()) * n)
+        .collect()
+}
+
+/// Where along a lying cylinder's axis the palm may hold it, from its
+/// centre, metres: [0, +-1/2, +-1] of the length left beyond the palm's
+/// breadth and [`ALONG_MARGIN_M`] each side (the hand within the object);
+/// the centre alone for a short or an upright one.
+fn along_offsets(setting: &GraspSetting, pair: &OpposablePair) -> Vec<f32> {
+    let axis = pair.along[0];
+    if !pair.curved || axis.y.abs() > SLOPED_FACE_UP {
+        return vec![0.0];
+    }
+    let free = half_extent(setting.shape, &setting.pose, axis) - 0.5 * setting.model.palm_width() - ALONG_MARGIN_M;
+    if free < 2.0 * ALONG_MARGIN_M {
+        return vec![0.0];
+    }
+    vec![0.0, 0.5 * free, -0.5 * free, free, -free]
+}
+
+/// Length of a lying cylinder kept clear of the palm at each end, metres.
+const ALONG_MARGIN_M: f32 = 0.01;
+
+/// Keeps the nearest wrist target beyond the arm's reach of each pair.
+fn nearest_beyond(beyond: &mut Vec<(PairId, f32)>, id: PairId, dist: f32) {
+    match beyond.iter_mut().find(|(p, _)| *p == id) {
+        Some((_, d)) => *d = d.min(dist),
+        None => beyond.push((id, dist)),
+    }
+}
+
 /// The palm on each face of each opposable pair that is not on the table
-/// nor on the far side, the finger row along each straight direction of the
-/// face: the candidates within the hand's spread and the arm's reach (the
-/// others noted in `tally`), and how many were within the spread.
+/// nor on the far side (a round face at every azimuth), the finger row
+/// along each straight direction of the face and rolled from it: the
+/// candidates within the hand's spread and the arm's reach (the others
+/// noted in `tally`), and how many were within the spread.
 fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, usize) {
     let setting = &input.setting;
     let spread = max_hand_spread(setting.model);
     let (reach, shoulder, start) = (setting.arm_reach(), setting.shoulder(), setting.start_wrist);
-    let thumb_x = thumb_reach_x(setting.model, input.start_state, input.preshape);
+    let thumb_x = ThumbReach {
+        shaping: thumb_reach_x(setting.model, input.start_state, input.preshape),
+        open: thumb_reach_x(setting.model, input.start_state, input.start_state),
+    };
     let resting = setting.resting();
     let mut candidates = Vec::new();
     let mut fitting = 0;
-    for (pair, n) in setting.pairs().iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
-        if resting && n.y < -RESTING_FACE_Y {
-            tally.notes.push(format!("{}: face rests on the table", pair.id));
-            continue;
-        }
-        // The palm comes from the hand's side or from above, never round the far side.
-        if !setting.approaches_from_near_side(n) {
-            continue;
-        }
-        let preferred = setting.prefer.admits(n);
-        // Hand z (the finger row) runs along the face: along either of a flat
-        // face's axes, along a round face's straight direction (a cylinder's axis).
-        let straight = if pair.curved { &pair.along[..1] } else { &pair.along[..] };
-        for z in straight.iter().flat_map(|a| [*a, -*a]) {
-            let wrist = palm_on_face(input, n, z, thumb_x);
-            let x = wrist.rotation * Vec3::X;
-            let wrap = 2.0 * half_extent(setting.shape, &setting.pose, x);
-            if pair.width > spread || wrap > spread {
-                tally.too_wide = true;
-                tally.notes.push(format!(
-                    "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
-                    pair.id, pair.width, wrap, spread
-                ));
+    let mut beyond = Vec::new();
+    for (pair, n0) in setting.pairs().iter().flat_map(|p| [(*p, p.axis), (*p, -p.axis)]) {
+        for n in palm_faces(&pair, n0) {
+            if resting && n.y < -RESTING_FACE_Y {
+                tally.note(format!("{}: face rests on the table", pair.id));
                 continue;
             }
-            tally.fits = true;
-            fitting += 1;
-            let dist = (wrist.translation - shoulder).length();
-            if dist > reach {
-                tally.notes.push(format!(
-                    "{}: wrist target {:.3} m from the shoulder, arm reach {:.3} m",
-                    pair.id, dist, reach
-                ));
+            // The palm comes from the hand's side or from above, never round
+            // the far side, nor from below an object on the table.
+            if !setting.approaches_from_near_side(n) || (resting && pair.curved && n.y < 0.0) {
                 continue;
             }
-            tally.reaches = true;
-            let translation = (wrist.translation - start.translation).length();
-            let rotation = rotation_angle_between(start.rotation, wrist.rotation);
-            candidates.push(PalmGrasp {
-                pair,
-                face_normal: n,
-                preferred,
-                wrist,
-                cost: translation + ROTATION_COST_M_PER_RAD * rotation,
-            });
+            let preferred = setting.prefer.admits(n);
+            // Hand z (the finger row) runs along the face: along either of a flat
+            // face's axes, along a round face's straight direction (a cylinder's axis).
+            let straight = if pair.curved { &pair.along[..1] } else { &pair.along[..] };
+            for z0 in straight.iter().flat_map(|a| [*a, -*a]) {
+                for roll in HAND_ROLLS_DEG {
+                    let z = Quat::from_axis_angle(n, roll.to_radians()) * z0;
+                    let (wrist, open) = palm_over_face(input, &pair, n, z, thumb_x);
+                    let wrap = 2.0 * across_palm(*setting, &pair, wrist.rotation * Vec3::X);
+                    if pair.width > spread || wrap > spread {
+                        tally.too_wide = true;
+                        tally.note(format!(
+                            "{}: width {:.3} m / wrap {:.3} m exceeds the hand spread {:.3} m",
+                            pair.id, pair.width, wrap, spread
+                        ));
+                        continue;
+                    }
+                    tally.fits = true;
+                    fitting += 1;
+                    for t in along_offsets(setting, &pair) {
+                        let wrist = Pose::new(wrist.translation + pair.along[0] * t, wrist.rotation);
+                        let dist = (wrist.translation - shoulder).length();
+                        if dist > reach {
+                            nearest_beyond(&mut beyond, pair.id, dist);
+                            continue;
+                        }
+                        tally.reaches = true;
+                        let translation = (wrist.translation - start.translation).length();
+                        let rotation = rotation_angle_between(start.rotation, wrist.rotation);
+                        candidates.push(PalmGrasp {
+                            pair,
+                            face_normal: n,
+                            preferred,
+                            wrist,
+                            open,
+                            cost: translation + ROTATION_COST_M_PER_RAD * rotation,
+                        });
+                    }
+                }
+            }
         }
+    }
+    for (id, dist) in beyond {
+        tally.note(format!(
+            "{id}: wrist target {dist:.3} m from the shoulder at the nearest, arm reach {reach:.3} m"
+        ));
     }
     (candidates, fitting)
 }
@@ -288,18 +446,34 @@ pub(crate) fn plan_palm(
         start_state: q,
     };
     let mut fitted = None;
-    let filter = |wrist: &Pose, dir: Vec3| {
-        let fit = fit_preshape(m, q, preshape.clone(), *wrist, -dir, s.shape, &s.pose);
-        let approach = approach_distance(m, &shaped_to(&fit.0));
-        let verdict = reach
-            .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-            .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
-        if verdict.is_ok() {
-            fitted = Some(fit);
+    // The digits at their start angles: the open hand a thin object lying
+    // under the palm needs on the way in, the curled one sweeping through it.
+    let open: Vec<(usize, f32)> = preshape.iter().map(|&(i, _)| (i, q[i])).collect();
+    let filter = |c: &PalmGrasp| {
+        let (wrist, dir) = (&c.wrist, -c.face_normal);
+        let mut verdict = Err(Refusal::PathThroughObject);
+        let shapes = if c.open { &[&open][..] } else { &[&preshape, &open][..] };
+        for &shape in shapes {
+            let fit = fit_preshape(m, q, shape.clone(), *wrist, -dir, s.shape, &s.pose);
+            let approach = approach_distance(m, &shaped_to(&fit.0));
+            verdict = reach
+                .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+                .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
+            match verdict {
+                Ok(()) => {
+                    fitted = Some(fit);
+                    break;
+                }
+                Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
+                Err(_) => break,
+            }
         }
         verdict
     };
-    let g = search_palm_grasp(&input, filter)?;
+    let comfort = |wrist: &Pose| reach.arm_comfort(wrist);
+    let unfitted_approach = approach_distance(m, &preshaped);
+    let follows = |wrist: &Pose, dir: Vec3| reach.arm_follows_default(wrist, dir, unfitted_approach);
+    let g = search_palm_grasp(&input, comfort, follows, filter)?;
     let (preshape, wrist) = fitted.expect("the accepted candidate was fitted");
     Ok(Found {
         pair: g.pair,
@@ -552,10 +726,23 @@ mod tests {
             preshape: &q,
             start_state: &q,
         };
-        let g = search_palm_grasp(&input, |t, _| match &refuse {
-            Some(why) => Err(why.clone()),
-            None => solver.reaches(&to_shoulder.mul(t)).map_err(Refusal::NoArmPosture),
-        })?;
+        let comfort = |t: &Pose| {
+            solver
+                .solve_natural_scored(&to_shoulder.mul(t))
+                .map(|(_, c)| c)
+                .map_err(Refusal::NoArmPosture)
+        };
+        let g = search_palm_grasp(
+            &input,
+            comfort,
+            |_, _| Ok(()),
+            |c| match &refuse {
+                Some(why) => Err(why.clone()),
+                None => solver
+                    .reaches(&to_shoulder.mul(&c.wrist))
+                    .map_err(Refusal::NoArmPosture),
+            },
+        )?;
         Ok((g, start.translation - pose.translation))
     }
 

@@ -8,15 +8,18 @@ use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than, heigh
 use crate::geometry::pose::Pose;
 use crate::geometry::shapes::{OpposablePair, opposable_pairs};
 use crate::knowledge::FacePreference;
-use crate::model::arm_solver::{ArmMiss, ArmSolver};
+use crate::model::arm_solver::{ArmMiss, ArmSolver, Tracked};
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
 use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory};
-use crate::plan::output::PinchPlan;
+use crate::plan::output::{PinchPlan, SwivelPlan};
 use glam::Vec3;
 
 /// Metres of wrist travel one radian of hand rotation costs in the ranking.
 pub(crate) const ROTATION_COST_M_PER_RAD: f32 = 0.1;
+/// Metres of wrist travel a unit of arm comfort is worth in the ranking
+/// (comfort 1: every arm DOF mid-range; 0: one at a limit).
+pub(crate) const COMFORT_COST_M: f32 = 0.1;
 
 /// An object whose lowest point is less than this above the table rests on
 /// it, metres.
@@ -58,8 +61,9 @@ pub enum SearchFailure {
 /// accepted.
 #[derive(Debug, Default)]
 pub(crate) struct Tally {
-    /// Why each candidate or pair was passed over, in the order met.
-    pub notes: Vec<String>,
+    /// Why candidates or pairs were passed over, in the order first met,
+    /// each with how many it held back.
+    pub notes: Vec<(String, usize)>,
     /// Some pair's width fits the hand (its spread, the pinch's range).
     pub fits: bool,
     /// Of the pairs that did not fit, one was too wide for the hand; and one
@@ -85,7 +89,16 @@ impl Tally {
             why,
             Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld(_)
         ));
-        self.notes.push(format!("{}: {why}", pair.id));
+        self.note(format!("{}: {why}", pair.id));
+    }
+
+    /// Notes why a candidate or pair was passed over; the same reason
+    /// again counts once more.
+    pub(crate) fn note(&mut self, why: String) {
+        match self.notes.iter_mut().find(|(n, _)| *n == why) {
+            Some((_, count)) => *count += 1,
+            None => self.notes.push((why, 1)),
+        }
     }
 
     /// The search's failure after `candidates` candidates were ranked and
@@ -95,7 +108,15 @@ impl Tally {
     /// table on its way or would not hold, unreachable when no
     /// wrist pose is within reach, else no arm posture.
     pub(crate) fn failure(self, candidates: usize) -> SearchFailure {
-        let why = self.notes.join("; ");
+        let why = self
+            .notes
+            .iter()
+            .map(|(n, count)| match count {
+                1 => n.clone(),
+                _ => format!("{n} ({count} candidates)"),
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
         if !self.fits {
             if self.too_narrow {
                 SearchFailure::TooNarrow(why)
@@ -292,9 +313,23 @@ pub(crate) struct ReachCheck<'a> {
     /// Whether the hand is shaped before the approach (a palm grasp, a
     /// lateral pinch).
     pub shaped_before_approach: bool,
+    /// Whether an edited path must carry the hand clear of the object and
+    /// the table (else it is taken as given).
+    pub clear_edited_path: bool,
 }
 
 impl ReachCheck<'_> {
+    /// The arm's comfort at the wrist pose `wrist` (world): its natural
+    /// posture's ([`ArmSolver::solve_natural_scored`]), or why no posture
+    /// meets it. One solve: the cheap first test of a candidate.
+    pub(crate) fn arm_comfort(&self, wrist: &Pose) -> Result<f32, Refusal> {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
+        self.solver
+            .solve_natural_scored(&to_shoulder.mul(wrist))
+            .map(|(_, comfort)| comfort)
+            .map_err(Refusal::NoArmPosture)
+    }
+
     /// The default reach path's inputs for a grasp at `end`, approached
     /// along `approach_dir` over `approach_distance` metres.
     pub(crate) fn spec(&self, end: &Pose, approach_dir: Vec3, approach_distance: f32) -> ReachSpec {
@@ -324,10 +359,46 @@ impl ReachCheck<'_> {
             .reaches(&to_shoulder.mul(target))
             .map_err(Refusal::NoArmPosture)?;
         if !self.path.is_empty() {
-            return Ok(());
+            if !self.clear_edited_path {
+                return Ok(());
+            }
+            let tick = self.timing.tick_s;
+            let path = Trajectory::edited(&self.spec(target, approach_dir, approach_distance), self.path, tick);
+            return self
+                .setting
+                .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape);
         }
+        self.default_path(preshape, target, approach_dir, approach_distance)
+            .map(|_| ())
+    }
+
+    /// The default reach path to `target` (approached along `approach_dir`
+    /// over `approach_distance`, the hand shaping into `preshape`), when its
+    /// every tick passes the checks; else why not.
+    pub(crate) fn default_path(
+        &self,
+        preshape: &[PreshapeDof],
+        target: &Pose,
+        approach_dir: Vec3,
+        approach_distance: f32,
+    ) -> Result<Trajectory, Refusal> {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
         let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
-        self.tick_checks(&path, target, &to_shoulder, preshape)
+        self.tick_checks(&path, target, &to_shoulder, preshape).map(|()| path)
+    }
+
+    /// Whether the arm follows the default reach path to `target`: the
+    /// arm's part of [`ReachCheck::default_path`]'s checks alone, a cheap
+    /// first test of a candidate.
+    pub(crate) fn arm_follows_default(
+        &self,
+        target: &Pose,
+        approach_dir: Vec3,
+        approach_distance: f32,
+    ) -> Result<(), Refusal> {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
+        let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
+        self.arm_follows(&path, target, &to_shoulder)
     }
 
     /// The default reach `path` (ending at `end`) timed for the arm: for
@@ -348,7 +419,7 @@ impl ReachCheck<'_> {
                 TIMING_SAMPLES => *end,
                 _ => timed.pose_at_s(i as f32 / TIMING_SAMPLES as f32),
             });
-            let Ok(steps) = self.track(even, &to_shoulder) else {
+            let Ok((steps, _)) = self.track(even, &to_shoulder) else {
                 continue;
             };
             if let Some(peak) = timed.retime_for(&steps) {
@@ -370,28 +441,61 @@ impl ReachCheck<'_> {
     /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the last
     /// tick's angles; every tick within the limits without a swing.
     fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
+        self.track_ticks(path, end, to_shoulder).map(|_| ())
+    }
+
+    /// The arm tracked over every tick of `path` (ending at `end`), as
+    /// [`ReachCheck::arm_follows`] tracks it.
+    fn track_ticks(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<Tracked, Refusal> {
         let tick = self.timing.tick_s;
         let ticks = (path.duration / tick).ceil() as usize;
         let wrists = (0..=ticks).map(|k| {
             let t = k as f32 * tick;
             if t >= path.duration { *end } else { path.pose_at(t) }
         });
-        self.track(wrists, to_shoulder).map(|_| ()).map_err(Refusal::ArmPath)
+        self.track(wrists, to_shoulder)
+            .map(|(_, tracked)| tracked)
+            .map_err(Refusal::ArmPath)
+    }
+
+    /// The elbow's swivels over the ticks of the chosen `path` (ending at
+    /// `end`) where the arm follows it only with look-ahead, for SolveIk to
+    /// take (None where its tracking alone follows the path, or nothing does).
+    pub(crate) fn swivel_plan(&self, path: &Trajectory, end: &Pose) -> Option<SwivelPlan> {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
+        let tracked = self.track_ticks(path, end, &to_shoulder).ok()?;
+        tracked.planned.then(|| SwivelPlan {
+            tick_s: self.timing.tick_s,
+            swivels: tracked.postures.iter().map(|p| p.swivel).collect(),
+            branch: self.solver.posture(&self.solver.read(self.start_state)).branch,
+        })
     }
 
     /// The arm tracked from the start posture through the wrist poses
-    /// `wrists` (world; `to_shoulder` takes them to the shoulder frame), each
-    /// [`ArmSolver::solve_near`] from the last angles: each step's largest
-    /// DOF change (radians), or the first miss.
-    fn track(&self, wrists: impl Iterator<Item = Pose>, to_shoulder: &Pose) -> Result<Vec<f32>, ArmMiss> {
-        let mut angles = self.solver.read(self.start_state);
-        let mut steps = Vec::with_capacity(wrists.size_hint().0);
-        for wrist in wrists {
-            let next = self.solver.solve_near(&to_shoulder.mul(&wrist), &angles)?.angles;
-            steps.push(next.iter().zip(&angles).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max));
-            angles = next;
-        }
-        Ok(steps)
+    /// `wrists` (world; `to_shoulder` takes them to the shoulder frame),
+    /// with look-ahead where the tick-by-tick tracking would miss
+    /// ([`ArmSolver::track_path`]): each step's largest DOF change
+    /// (radians) and the postures, or the first miss.
+    fn track(&self, wrists: impl Iterator<Item = Pose>, to_shoulder: &Pose) -> Result<(Vec<f32>, Tracked), ArmMiss> {
+        let targets: Vec<Pose> = wrists.map(|w| to_shoulder.mul(&w)).collect();
+        let start = self.solver.read(self.start_state);
+        let tracked = self.solver.track_path(&targets, &start).map_err(|(_, miss)| miss)?;
+        let mut last = start;
+        let steps = tracked
+            .postures
+            .iter()
+            .map(|p| {
+                let step = p
+                    .angles
+                    .iter()
+                    .zip(&last)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f32::max);
+                last = p.angles;
+                step
+            })
+            .collect();
+        Ok((steps, tracked))
     }
 
     /// The tick-by-tick checks of a reach `path` ending at `end`: the arm

@@ -55,7 +55,7 @@ pub(crate) fn search_pinch_grasp(
         let open_state = search.open_at(s_open, &contact_state);
         let dist = (wrist.translation - shoulder).length();
         if dist > reach {
-            tally.notes.push(format!(
+            tally.note(format!(
                 "{}: wrist target {dist:.3} m from the shoulder, arm reach {reach:.3} m",
                 c.pair.id
             ));
@@ -94,7 +94,7 @@ pub(crate) fn search_pinch_grasp(
         return Ok(g);
     }
     if tally.blocked > 0 {
-        tally.notes.push(format!(
+        tally.note(format!(
             "{} hand orientations would touch the object with the palm or a finger outside the virtual fingers, or the table",
             tally.blocked
         ));

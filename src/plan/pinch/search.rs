@@ -105,9 +105,7 @@ impl<'a> PinchSearch<'a> {
                 continue;
             }
             if resting && pair.axis.y.abs() > RESTING_FACE_Y {
-                tally
-                    .notes
-                    .push(format!("{}: one of its faces rests on the table", pair.id));
+                tally.note(format!("{}: one of its faces rests on the table", pair.id));
                 continue;
             }
             self.pair_candidates(pair, tally, &mut candidates);
@@ -123,7 +121,7 @@ impl<'a> PinchSearch<'a> {
             Ok(s) => Some(s),
             Err(PinchFailure::TooWide { max, .. }) => {
                 tally.too_wide = true;
-                tally.notes.push(format!(
+                tally.note(format!(
                     "{}: width {:.4} m exceeds the posture's widest pinch {max:.4} m",
                     pair.id, pair.width
                 ));
@@ -131,7 +129,7 @@ impl<'a> PinchSearch<'a> {
             }
             Err(PinchFailure::TooNarrow { min, .. }) => {
                 tally.too_narrow = true;
-                tally.notes.push(format!(
+                tally.note(format!(
                     "{}: width {:.4} m is below the posture's narrowest pinch {min:.4} m",
                     pair.id, pair.width
                 ));
@@ -173,7 +171,7 @@ impl<'a> PinchSearch<'a> {
         let depth = -pinch.centre.y - m.palm_extent(-Vec3::Y);
         let depth_limit = hand_depth(m);
         if depth > depth_limit {
-            tally.notes.push(format!(
+            tally.note(format!(
                 "{}: pinch midpoint {depth:.3} m from the palm, deeper than the hand {depth_limit:.3} m",
                 pair.id
             ));
