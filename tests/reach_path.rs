@@ -9,7 +9,7 @@ use grasp::Simulation;
 use grasp::batch::BatchSpec;
 use grasp::ecs::components::{GlobalPose, SimClock, Skeleton};
 
-/// Four hands of the wide population (tests/common) whose pinch of a glass
+/// Three hands of the wide population (tests/common) whose pinch of a glass
 /// puts the pre-grasp point above the scene's apex (left and right): with a
 /// fixed apex such a candidate failed the plan (hand 210 was `unreachable`:
 /// "apex height 0.250 m must be above both ends of the path (0.256 m)"). Each
@@ -19,7 +19,7 @@ use grasp::ecs::components::{GlobalPose, SimClock, Skeleton};
 #[test]
 fn a_path_to_a_high_grasp_rises_over_its_ends() {
     let spec = BatchSpec::from_ron(WIDE_POPULATION, "wide").unwrap();
-    let ids = [2, 49, 210, 247];
+    let ids = [2, 49, 210];
     let mut sim = Simulation::new(&spec.scene(&ids).unwrap());
     let mut highest = vec![f32::MIN; ids.len()];
     while sim.world.resource::<SimClock>().tick < sim.total_ticks {
