@@ -11,7 +11,9 @@
 //!
 //! Where planning found that the tracking alone would miss and planned the
 //! elbow's swivel tick by tick with look-ahead (the plan's swivels), each
-//! tick takes its planned swivel ([`ArmSolver::solve_at_swivel`]).
+//! tick takes its planned swivel ([`ArmSolver::solve_at_swivel`]); should
+//! that ever fail (it met the same target in planning), the tracking's
+//! nearest posture.
 //!
 //! A hand whose arm already meets its target (the last solve met this
 //! target from these arm angles: a hand closing its fingers or holding) is

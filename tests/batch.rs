@@ -264,10 +264,10 @@ fn one_hand_of_a_batch_is_written_as_a_scene_that_runs_the_same() {
     let missing = dir.join("missing.ron");
     let out = common::grasp_cli(&["batch", &spec, "--scene-of", "1000", "-o", missing.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("count"),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        err.contains("count") && err.contains("hand 1000 is not in the batch"),
+        "{err}"
     );
     assert!(!missing.exists());
 }

@@ -30,7 +30,7 @@ pub struct GraspPlan {
     pub pinch: Option<PinchPlan>,
     /// The elbow's planned swivel at each tick of the reach, where the arm
     /// would not follow the path tick by tick on its own (None: SolveIk's
-    /// tracking alone follows it).
+    /// tracking alone follows it, or nothing does).
     pub swivels: Option<SwivelPlan>,
 }
 

@@ -1,7 +1,10 @@
-//! Opposition search (thesis section 4.2.2): the three opposable surface pairs of
-//! a box or a cylinder (treated as a box), each tested for reach and hand spread,
-//! ranked by least wrist translation plus rotation; and the wrist pose that puts
-//! the palm on the chosen surface for palm opposition.
+//! Opposition search (thesis section 4.2.2) for palm opposition, over a
+//! continuum: the palm on each face of the three opposable pairs of a box or
+//! a cylinder, a round face at every azimuth, the hand rolled, along a lying
+//! bar; each pose tested for reach and hand spread, ranked by least wrist
+//! translation plus rotation less the arm's comfort there, the best tested
+//! as they will run; and the wrist pose that puts the palm on the chosen
+//! surface.
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
 use crate::geometry::pose::{Pose, rotation_angle_between};
@@ -56,7 +59,8 @@ pub(crate) struct PalmGrasp {
     /// Whether the hand comes in open (the digits at their start angles),
     /// the shaping thumb being in the way.
     pub open: bool,
-    /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians.
+    /// Ranking cost: translation metres + ROTATION_COST_M_PER_RAD x radians
+    /// (less COMFORT_COST_M x the arm's comfort, once scored).
     pub cost: f32,
 }
 
@@ -325,6 +329,10 @@ fn along_offsets(setting: &GraspSetting, pair: &OpposablePair) -> Vec<f32> {
     vec![0.0, 0.5 * free, -0.5 * free, free, -free]
 }
 
+/// A round face's normal at most this far below level still faces the
+/// side, not the table (rounding of a lying axis).
+const LEVEL_Y: f32 = 1e-3;
+
 /// Length of a lying cylinder kept clear of the palm at each end, metres.
 const ALONG_MARGIN_M: f32 = 0.01;
 
@@ -361,7 +369,7 @@ fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, u
             }
             // The palm comes from the hand's side or from above, never round
             // the far side, nor from below an object on the table.
-            if !setting.approaches_from_near_side(n) || (resting && pair.curved && n.y < 0.0) {
+            if !setting.approaches_from_near_side(n) || (resting && pair.curved && n.y < -LEVEL_Y) {
                 continue;
             }
             let preferred = setting.prefer.admits(n);

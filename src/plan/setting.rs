@@ -113,7 +113,7 @@ impl Tally {
             .iter()
             .map(|(n, count)| match count {
                 1 => n.clone(),
-                _ => format!("{n} ({count} candidates)"),
+                _ => format!("{n} ({count} times)"),
             })
             .collect::<Vec<_>>()
             .join("; ");
@@ -297,10 +297,11 @@ impl GraspSetting<'_> {
 
 /// The test every candidate of a search must pass, as it will run: some arm
 /// posture within the limits meets its wrist pose (the closed-form solver),
-/// and on the default reach path to it (an edited path is the scene's own,
-/// taken as given) the arm tracks every tick from the start posture and
-/// the hand, shaping from the start state toward the candidate's preshape,
-/// stays out of the object and the table.
+/// and on the default reach path to it the arm tracks every tick from the
+/// start posture (with look-ahead where it must) and the hand, shaping from
+/// the start state toward the candidate's preshape, stays out of the object
+/// and the table. An edited path is the scene's own: its arm is taken as
+/// given, and its hand's clearance checked only when `clear_edited_path`.
 pub(crate) struct ReachCheck<'a> {
     pub setting: GraspSetting<'a>,
     /// The arm's closed-form solver.
@@ -396,6 +397,10 @@ impl ReachCheck<'_> {
         approach_dir: Vec3,
         approach_distance: f32,
     ) -> Result<(), Refusal> {
+        if !self.path.is_empty() {
+            // An edited path's arm is taken as given.
+            return Ok(());
+        }
         let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
         let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
         self.arm_follows(&path, target, &to_shoulder)
@@ -439,7 +444,8 @@ impl ReachCheck<'_> {
     /// (ending at `end`) tick by tick exactly as SolveIk will: from the
     /// planning tick on (time 0), each tick's wrist target as
     /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the last
-    /// tick's angles; every tick within the limits without a swing.
+    /// tick's angles, or where that would miss, the look-ahead
+    /// ([`ArmSolver::track_path`]); every tick within the limits without a swing.
     fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
         self.track_ticks(path, end, to_shoulder).map(|_| ())
     }

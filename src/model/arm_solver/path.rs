@@ -26,7 +26,7 @@ pub struct Tracked {
 /// Swivel arcs on the circle, each within [-pi, pi], ascending.
 type Circle = Vec<(f64, f64)>;
 
-/// `arcs` turned by `by` and widened by `by_each` either side, folded back
+/// `arcs` turned by `by` and widened by `widen` either side, folded back
 /// into [-pi, pi] and merged.
 fn shifted(arcs: &[(f64, f64)], by: f64, widen: f64) -> Circle {
     let mut out: Circle = Vec::with_capacity(arcs.len() + 2);

@@ -102,7 +102,8 @@ pub(crate) fn search_pinch_grasp(
             tally.blocked
         ));
     }
-    Err(tally.failure(found))
+    // Counted among the candidates the arm can take, unless it takes none.
+    Err(tally.failure(if candidates.is_empty() { found } else { candidates.len() }))
 }
 
 /// The candidates the arm can take where the pinch lies on the object
