@@ -369,27 +369,12 @@ impl ReachCheck<'_> {
                 .setting
                 .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape);
         }
-        self.default_path(preshape, target, approach_dir, approach_distance)
-            .map(|_| ())
-    }
-
-    /// The default reach path to `target` (approached along `approach_dir`
-    /// over `approach_distance`, the hand shaping into `preshape`), when its
-    /// every tick passes the checks; else why not.
-    pub(crate) fn default_path(
-        &self,
-        preshape: &[PreshapeDof],
-        target: &Pose,
-        approach_dir: Vec3,
-        approach_distance: f32,
-    ) -> Result<Trajectory, Refusal> {
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
         let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
-        self.tick_checks(&path, target, &to_shoulder, preshape).map(|()| path)
+        self.tick_checks(&path, target, &to_shoulder, preshape)
     }
 
     /// Whether the arm follows the default reach path to `target`: the
-    /// arm's part of [`ReachCheck::default_path`]'s checks alone, a cheap
+    /// arm's part of [`ReachCheck::check`]'s path checks alone, a cheap
     /// first test of a candidate.
     pub(crate) fn arm_follows_default(
         &self,
