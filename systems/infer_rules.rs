@@ -30,24 +30,7 @@ pub fn infer_rules(
         };
         match kb.0.infer(&object.facts, &task.attributes, skeleton.model.palm_width()) {
             Ok(inf) => {
-                let fingers = inf.vf2.iter().copied();
-                let thumb = vec![VfMember::Digit(Digit::Thumb)];
-                let vfs: Vec<(VfRole, Vec<VfMember>)> = match inf.decision.opposition {
-                    Opposition::Palm => vec![
-                        (VfRole::Vf1, vec![VfMember::Palm]),
-                        (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
-                        (VfRole::Vf3, thumb),
-                    ],
-                    Opposition::Pad => vec![
-                        (VfRole::Vf1, thumb),
-                        (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
-                    ],
-                    Opposition::Side => vec![
-                        (VfRole::Vf1, thumb),
-                        (VfRole::Vf2, fingers.map(VfMember::DigitSide).collect()),
-                    ],
-                };
-                for (role, members) in vfs {
+                for (role, members) in virtual_fingers(inf.decision.opposition, &inf.vf2) {
                     commands.spawn((
                         VirtualFinger {
                             hand: entity,
@@ -62,6 +45,8 @@ pub fn infer_rules(
                     grasp: inf.decision.grasp,
                     prefer_faces: inf.decision.prefer_faces,
                     posture: inf.posture,
+                    fewer_fingers: inf.fewer_fingers,
+                    rule_vf2: Vec::new(),
                     rule: inf.rule,
                     trace: inf.trace,
                 });
@@ -91,6 +76,29 @@ pub fn infer_rules(
                 });
             }
         }
+    }
+}
+
+/// The members of each virtual finger of `opposition` with VF2 `fingers`:
+/// the palm, the fingers and the thumb over the object (palm); the thumb
+/// and the finger pads (pad) or the index's side (side).
+fn virtual_fingers(opposition: Opposition, fingers: &[Digit]) -> Vec<(VfRole, Vec<VfMember>)> {
+    let fingers = fingers.iter().copied();
+    let thumb = vec![VfMember::Digit(Digit::Thumb)];
+    match opposition {
+        Opposition::Palm => vec![
+            (VfRole::Vf1, vec![VfMember::Palm]),
+            (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
+            (VfRole::Vf3, thumb),
+        ],
+        Opposition::Pad => vec![
+            (VfRole::Vf1, thumb),
+            (VfRole::Vf2, fingers.map(VfMember::Digit).collect()),
+        ],
+        Opposition::Side => vec![
+            (VfRole::Vf1, thumb),
+            (VfRole::Vf2, fingers.map(VfMember::DigitSide).collect()),
+        ],
     }
 }
 

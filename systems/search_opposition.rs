@@ -11,6 +11,7 @@ use crate::ecs::components::{
 };
 use crate::ecs::tiles::{HandTiles, load_state, store_state};
 use crate::io::report::FailureKind;
+use crate::knowledge::{FewerFingers, VfMember};
 use crate::model::skeleton::Digit;
 use crate::motion::wrap::close_step;
 use crate::plan::setting::SearchFailure;
@@ -22,7 +23,7 @@ type Unplanned<'a> = (
     Entity,
     &'a Hand,
     &'a Skeleton,
-    &'a GraspChoice,
+    &'a mut GraspChoice,
     &'a mut Phase,
     &'a mut IkStatus,
     &'a mut HandState,
@@ -35,7 +36,7 @@ pub fn search_opposition(
     postures: Res<Postures>,
     tiles: Res<HandTiles>,
     mut hands: Query<Unplanned, Without<GraspPlan>>,
-    vfs: Query<&VirtualFinger>,
+    mut vfs: Query<&mut VirtualFinger>,
     objects: Query<(&GraspObject, &GlobalPose)>,
 ) {
     let timing = PlanTiming {
@@ -45,7 +46,7 @@ pub fn search_opposition(
         close_step_rad: close_step(clock.close_speed, clock.dt),
     };
     let mut state_now = Vec::new();
-    for (entity, hand, skel, choice, mut phase, mut ik_status, mut state, children) in
+    for (entity, hand, skel, mut choice, mut phase, mut ik_status, mut state, children) in
         hands.iter_many_unique_mut(tiles.current()).flatten()
     {
         if *phase != Phase::Planning {
@@ -68,6 +69,7 @@ pub fn search_opposition(
             grasp: choice.grasp,
             prefer_faces: choice.prefer_faces,
             posture: &choice.posture,
+            fewer_fingers: &choice.fewer_fingers,
             postures: &postures.0,
             vf1: &vf1,
             vf2: &vf2,
@@ -75,7 +77,10 @@ pub fn search_opposition(
             timing,
         };
         match plan(&request) {
-            Ok(planned) => {
+            Ok(mut planned) => {
+                if let Some(fewer) = planned.narrowed.take() {
+                    narrow_vf2(children, &mut vfs, &mut choice, fewer);
+                }
                 ik_status.position_error_m = planned.start_residual.position_error_m;
                 ik_status.angle_error_rad = planned.start_residual.angle_error_rad;
                 store_state(&mut state, &planned.start_state);
@@ -103,6 +108,26 @@ pub fn search_opposition(
     }
 }
 
+/// Takes the narrower VF2 the plan fell back on: the VF2 entity's members
+/// and the posture become the narrower one's, the rules' VF2 is kept in the
+/// choice for the report.
+fn narrow_vf2(
+    children: Option<&Children>,
+    vfs: &mut Query<&mut VirtualFinger>,
+    choice: &mut GraspChoice,
+    fewer: FewerFingers,
+) {
+    for c in children.into_iter().flat_map(|c| c.iter()) {
+        if let Ok(mut vf) = vfs.get_mut(c)
+            && vf.role == VfRole::Vf2
+        {
+            choice.rule_vf2 = vf.members.iter().filter_map(|m| m.digit()).collect();
+            vf.members = fewer.vf2.iter().map(|&d| VfMember::Digit(d)).collect();
+        }
+    }
+    choice.posture = fewer.posture;
+}
+
 /// The report's kind of a planning failure.
 fn failure_kind(error: &PlanError) -> FailureKind {
     match error {
@@ -120,7 +145,7 @@ fn failure_kind(error: &PlanError) -> FailureKind {
 /// Real digits of a hand's virtual finger `role` (none for the palm): the
 /// VF entities are the hand's children, so this reads the hand's few
 /// children, not every VF of the World.
-fn digits_of(children: Option<&Children>, role: VfRole, vfs: &Query<&VirtualFinger>) -> Vec<Digit> {
+fn digits_of(children: Option<&Children>, role: VfRole, vfs: &Query<&mut VirtualFinger>) -> Vec<Digit> {
     children
         .into_iter()
         .flat_map(|c| c.iter())

@@ -89,24 +89,61 @@ fn lying_objects_rest_on_their_side() {
 /// 0.5 mm into it or the table and no joint past its limits.
 #[test]
 fn lying_objects_are_taken_from_the_continuum() {
+    for (id, r) in held(&[37, 80, 176, 218, 231]) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Palm), "hand_{id}");
+    }
+}
+
+/// Coverage hands `ids` run together, each asserted grasped with the
+/// thumb, every VF2 finger and for a palm grasp the palm within 1 mm of
+/// the object, at most 0.5 mm into it or the table, no joint past its
+/// limits; their reports.
+fn held(ids: &[u32]) -> Vec<(u32, grasp::io::HandReport)> {
     use common::{Outcome, hand};
-    let ids = [37, 80, 176, 218, 231];
-    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
+    let mut sim = grasp::Simulation::new(&coverage(1000).scene(ids).unwrap());
     sim.run();
     let report = sim.report();
-    for id in ids {
-        let r = hand(&report, &format!("hand_{id}"));
-        assert_eq!(r.outcome, Outcome::Grasped, "hand_{id}: {}", r.reason);
-        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Palm));
-        let members = r.vf1.iter().chain(&r.vf2).chain(&r.vf3).map(|m| m.to_string());
-        for m in members.chain(["palm".to_string()]) {
-            let on = r
-                .contacts
-                .iter()
-                .any(|c| c.segment.starts_with(&m) && c.distance_m <= 0.001);
-            assert!(on, "hand_{id}: {m} is off the object: {:?}", r.contacts);
-        }
-        assert!(r.max_penetration_m <= 0.0005, "hand_{id}: {}", r.max_penetration_m);
-        assert_eq!(r.joint_limit_violations, 0, "hand_{id}");
+    ids.iter()
+        .map(|&id| {
+            let r = hand(&report, &format!("hand_{id}")).clone();
+            assert_eq!(r.outcome, Outcome::Grasped, "hand_{id}: {}", r.reason);
+            let palm = (r.opposition == Some(grasp::knowledge::Opposition::Palm)).then(|| "palm".to_string());
+            let members = r.vf1.iter().chain(&r.vf2).chain(&r.vf3).map(|m| m.to_string());
+            for m in members.chain(palm) {
+                let on = r
+                    .contacts
+                    .iter()
+                    .any(|c| c.segment.starts_with(&m) && c.distance_m <= 0.001);
+                assert!(on, "hand_{id}: {m} is off the object: {:?}", r.contacts);
+            }
+            assert!(r.max_penetration_m <= 0.0005, "hand_{id}: {}", r.max_penetration_m);
+            assert_eq!(r.joint_limit_violations, 0, "hand_{id}");
+            (id, r)
+        })
+        .collect()
+}
+
+/// Pinches of glasses whose rules' VF2 (by palm-width quarters) leaves its
+/// outer finger off the object at every pose the arm takes (before: the
+/// ring finger 35-55 mm off, `not_held`, or `blocked`): the plan takes the
+/// fingers nearest the thumb that all reach it, with the rule's posture for
+/// that many, and says so; every member of the narrower VF2 and the thumb
+/// within 1 mm, at most 0.5 mm into anything, no joint past its limits.
+/// Both sides, 2-to-1, 3-to-2 and 4-to-3 fingers.
+#[test]
+fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
+    let ids = [0, 68, 144, 322, 716];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.rule, "cylinder_precision_large_pad", "hand_{id}");
+        assert!(
+            !r.vf2.is_empty() && r.vf2.len() < r.vf2_of_rule.len() && r.vf2_of_rule.starts_with(&r.vf2),
+            "hand_{id}: vf2 {:?} of the rule's {:?}",
+            r.vf2,
+            r.vf2_of_rule
+        );
+        assert_eq!(r.posture, format!("prismatic_{}", r.vf2.len() + 1), "hand_{id}");
     }
+    let scene = coverage(1000).scene(&ids).unwrap();
+    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
+    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
 }

@@ -43,7 +43,9 @@ fn study(count: u32) -> BatchSpec {
 /// the table, both sides, HL 0.165-0.205): every `grasped` hand has every
 /// member within 1 mm, at most 0.5 mm penetration and no limit violation;
 /// every `not_held` hand that names a member ("the ring finger ends 35.1 mm
-/// from the object") has that member off the object. Both kinds occur.
+/// from the object") has that member off the object (since pinches fall
+/// back on fewer fingers none does here; `a_finger_left_off_is_named`
+/// makes one).
 #[test]
 fn grasped_means_every_member_on_the_object() {
     let spec = BatchSpec::from_ron(WIDE_POPULATION, "wide").unwrap();
@@ -78,7 +80,52 @@ fn grasped_means_every_member_on_the_object() {
         }
     }
     println!("wide: {grasped} grasped, {short} closing short");
-    assert!(grasped >= 40 && short >= 1, "{grasped} grasped, {short} short");
+    assert!(grasped >= 40, "{grasped} grasped, {short} short");
+}
+
+/// Glasses pinched with four fingers by a knowledge base that offers no
+/// narrower VF2 (the pad rule's VF2 all four fingers, one posture):
+/// coverage hands whose ring and little fingers miss the glass are
+/// `not_held`, the reason naming a member that is indeed more than 1 mm off
+/// the object, the thumb and index on it.
+#[test]
+fn a_finger_left_off_is_named() {
+    use grasp::knowledge::VfMapping;
+    let ids = [68, 144, 322];
+    let mut scene = batch_spec("coverage.batch.ron", 1000).scene(&ids).unwrap();
+    let rule = scene
+        .knowledge
+        .rules
+        .iter_mut()
+        .find(|r| r.name == "cylinder_precision_large_pad")
+        .unwrap();
+    rule.then.vf2 = VfMapping::AllFingers;
+    rule.then.postures = vec!["prismatic_5".into()];
+    let mut sim = Simulation::new(&scene);
+    sim.run();
+    let report = sim.report();
+    let mut named = 0;
+    for id in ids {
+        let r = hand(&report, &format!("hand_{id}"));
+        assert_eq!(r.vf2.len(), 4, "hand_{id}");
+        assert!(r.vf2_of_rule.is_empty(), "hand_{id}: no narrower VF2 to take");
+        if r.outcome == Outcome::Failed(grasp::io::FailureKind::NotHeld) && r.reason.starts_with("the ") {
+            let m = r.reason["the ".len()..].split(' ').next().unwrap();
+            assert!(members(r).iter().any(|x| x == m), "hand_{id}: {}", r.reason);
+            assert!(!on_object(r, m), "hand_{id}: {} but {:?}", r.reason, r.contacts);
+            assert!(
+                on_object(r, "thumb") && on_object(r, "index"),
+                "hand_{id}: {:?}",
+                r.contacts
+            );
+            named += 1;
+        }
+    }
+    assert!(
+        named >= 2,
+        "{named} of {} hands name a member off the object",
+        ids.len()
+    );
 }
 
 /// Thick bars (r 23-25 mm) in small hands: the proximal phalanges lie lower

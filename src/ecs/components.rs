@@ -8,9 +8,10 @@ use crate::io::report::FailureKind;
 use crate::io::sequence::Keyframe;
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{
-    FacePreference, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery, VfMember,
+    FacePreference, FewerFingers, GraspKind, KnowledgeBase, ObjectFacts, Opposition, TaskAttributes, TaskQuery,
+    VfMember,
 };
-use crate::model::skeleton::SkeletonModel;
+use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::DigitWrap;
 // The plan a hand carries is the plan layer's output (`grasp::plan`); the
 // systems name it beside the components they read.
@@ -181,6 +182,12 @@ pub struct GraspChoice {
     pub prefer_faces: FacePreference,
     /// Library posture the grasp shapes toward.
     pub posture: String,
+    /// The narrower VF2s the plan may fall back on, widest first
+    /// ([`crate::knowledge::Inference::fewer_fingers`]).
+    pub fewer_fingers: Vec<FewerFingers>,
+    /// The rules' VF2 when the plan took a narrower one (empty: the VF2
+    /// entity's members are the rules').
+    pub rule_vf2: Vec<Digit>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub trace: Vec<String>,

@@ -125,6 +125,9 @@ fn hand_report(w: &World, e: Entity) -> HandReport {
         vf1: vf_members(w, e, VfRole::Vf1),
         vf2: vf_members(w, e, VfRole::Vf2),
         vf3: vf_members(w, e, VfRole::Vf3),
+        vf2_of_rule: choice
+            .map(|c| c.rule_vf2.iter().map(|&d| VfMember::Digit(d)).collect())
+            .unwrap_or_default(),
         path_miss_m: (!rec.path_miss_m.is_empty()).then(|| rec.path_miss_m.iter().fold(0.0f32, |m, &d| m.max(d))),
         apex_height_m: plan.map(|p| p.trajectory.apex_height),
         rule: choice.map(|c| c.rule.clone()).unwrap_or_default(),

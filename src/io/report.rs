@@ -105,6 +105,11 @@ pub struct HandReport {
     pub vf2: Vec<VfMember>,
     /// The thumb in palm opposition; empty for pad and side.
     pub vf3: Vec<VfMember>,
+    /// The rules' VF2 when the plan took fewer fingers because the outer
+    /// ones did not reach the object (`vf2` and `posture` are then the
+    /// narrower VF2's); empty otherwise.
+    #[serde(default)]
+    pub vf2_of_rule: Vec<VfMember>,
     /// For an edited reach path: the farthest any control point was from the
     /// wrist's closest pass, metres (None for the default parabola).
     pub path_miss_m: Option<f32>,

@@ -10,9 +10,9 @@ pub(crate) mod terms;
 
 pub use postures::{DEFAULT_POSTURES, DEFAULT_POSTURES_NAME, PadContact, Posture, PostureLibrary, PostureSpec};
 pub use rules::{
-    CatalogueObject, Conditions, DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME, Decision, ExpectedGrasp, Inference,
-    InferenceSettings, KNOWLEDGE_VERSION, KnowledgeBase, MAX_DENSITY_KG_M3, MAX_MASS_KG, NoRule, ObjectFacts, Range,
-    Rule, TaskGoal, vf2_count, vf2_fingers,
+    CatalogueObject, Conditions, DEFAULT_KNOWLEDGE, DEFAULT_KNOWLEDGE_NAME, Decision, ExpectedGrasp, FewerFingers,
+    Inference, InferenceSettings, KNOWLEDGE_VERSION, KnowledgeBase, MAX_DENSITY_KG_M3, MAX_MASS_KG, NoRule,
+    ObjectFacts, Range, Rule, TaskGoal, vf2_count, vf2_fingers,
 };
 pub use terms::{
     FacePreference, GraspKind, Level, Opposition, TaskAttributes, TaskQuery, ThumbPosture, VfMapping, VfMember,

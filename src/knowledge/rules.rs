@@ -193,10 +193,23 @@ pub struct Inference {
     pub vf2: Vec<Digit>,
     /// The library posture chosen.
     pub posture: String,
+    /// With VF2 by palm-width quarters: the narrower VF2s, one finger fewer
+    /// each, and the posture the rule names for each, for the plan to fall
+    /// back on when the outer fingers do not reach the object (thesis 4.1:
+    /// as many fingers as the object allows, nearest the thumb).
+    pub fewer_fingers: Vec<FewerFingers>,
     pub task: TaskAttributes,
     pub mass_kg: f32,
     pub trace: Vec<String>,
     pub assumptions: Vec<String>,
+}
+
+/// A narrower VF2: the fingers nearest the thumb, and the library posture
+/// the rule names for that many.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FewerFingers {
+    pub vf2: Vec<Digit>,
+    pub posture: String,
 }
 
 /// No rule fired.
@@ -585,16 +598,25 @@ impl KnowledgeBase {
                 Some(why) => trace.push(format!("{}: {why}", rule.name)),
                 None => {
                     let vf2 = vf2_fingers(rule.then.vf2, obj.thickness_m, palm_width);
-                    let posture = if rule.then.postures.len() == 4 {
-                        rule.then.postures[vf2.len() - 1].clone()
+                    let by_count = rule.then.postures.len() == 4;
+                    let posture_for = |n: usize| rule.then.postures[if by_count { n - 1 } else { 0 }].clone();
+                    let fewer_fingers = if by_count {
+                        (1..vf2.len())
+                            .rev()
+                            .map(|n| FewerFingers {
+                                vf2: vf2[..n].to_vec(),
+                                posture: posture_for(n),
+                            })
+                            .collect()
                     } else {
-                        rule.then.postures[0].clone()
+                        Vec::new()
                     };
                     return Ok(Inference {
                         rule: rule.name.clone(),
                         decision: rule.then.clone(),
+                        posture: posture_for(vf2.len()),
                         vf2,
-                        posture,
+                        fewer_fingers,
                         task: attributes,
                         mass_kg: mass,
                         trace,
@@ -643,6 +665,43 @@ mod tests {
         assert_eq!(inf.decision.grasp, GraspKind::PowerThumbAdducted);
         assert!(!inf.trace.is_empty(), "the higher-priority rules' failures are traced");
         assert!(inf.assumptions.is_empty());
+    }
+
+    /// VF2 by palm-width quarters: a 50 mm glass against an 85 mm palm takes
+    /// three fingers and the posture named for them, and the plan may fall
+    /// back on two (prismatic_3), then the index alone (prismatic_2); a rule
+    /// with one posture offers none.
+    #[test]
+    fn palm_width_quarters_offer_the_narrower_vf2s_nearest_the_thumb() {
+        let kb = KnowledgeBase::default_base();
+        let glass = ObjectFacts::of(
+            &ShapeSpec::Cylinder {
+                radius_m: 0.025,
+                height_m: 0.10,
+            },
+            Some(0.3),
+            Some("glass".into()),
+        );
+        let inf = kb.infer(&glass, &query(Level::Low, Level::High), 0.085).unwrap();
+        assert_eq!(inf.rule, "cylinder_precision_large_pad");
+        assert_eq!(inf.vf2, [Digit::Index, Digit::Middle, Digit::Ring]);
+        assert_eq!(inf.posture, "prismatic_4");
+        let fewer: Vec<(Vec<Digit>, &str)> = inf
+            .fewer_fingers
+            .iter()
+            .map(|f| (f.vf2.clone(), f.posture.as_str()))
+            .collect();
+        assert_eq!(
+            fewer,
+            [
+                (vec![Digit::Index, Digit::Middle], "prismatic_3"),
+                (vec![Digit::Index], "prismatic_2"),
+            ]
+        );
+        let power = kb
+            .infer(&cylinder(), &query(Level::Medium, Level::Medium), 0.085)
+            .unwrap();
+        assert!(power.fewer_fingers.is_empty());
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub use setting::{PlanTiming, SearchFailure};
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::PostureLibrary;
-use crate::knowledge::{FacePreference, GraspKind, Opposition, ThumbPosture};
+use crate::knowledge::{FacePreference, FewerFingers, GraspKind, Opposition, ThumbPosture};
 use crate::model::arm_ik::IkResidual;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, NotSrs};
 use crate::model::skeleton::{Digit, SkeletonModel};
@@ -54,6 +54,9 @@ pub struct PlanRequest<'a> {
     pub grasp: GraspKind,
     pub prefer_faces: FacePreference,
     pub posture: &'a str,
+    /// Narrower VF2s to fall back on, widest first, when a pinch's outer
+    /// fingers do not reach the object (empty: none).
+    pub fewer_fingers: &'a [FewerFingers],
     pub postures: &'a PostureLibrary,
     /// The real digits of the virtual fingers (VF1 is the palm's, and so
     /// empty, in palm opposition).
@@ -73,6 +76,9 @@ pub struct Planned {
     pub start_residual: IkResidual,
     /// How each closing digit is to close, in `plan.closing` order.
     pub wraps: Vec<DigitWrap>,
+    /// The narrower VF2 the plan took, when the rules' VF2 left a finger
+    /// off the object ([`PlanRequest::fewer_fingers`]); None: the rules' own.
+    pub narrowed: Option<FewerFingers>,
 }
 
 /// Why a hand cannot be planned.
@@ -101,8 +107,38 @@ pub struct PlanFailure {
 }
 
 /// Plans one hand's grasp: the start posture, the search for the rules'
-/// opposition, the reach path and the closing digits.
+/// opposition, the reach path and the closing digits. A pinch whose search
+/// finds no pose where every digit stops on the object (it is blocked, or
+/// its best leaves a finger off) is planned again with each narrower VF2 of
+/// [`PlanRequest::fewer_fingers`] in turn, the first whose every digit
+/// stops on the object taken (thesis 4.1: as many fingers as the object
+/// allows); else the rules' own result stands.
 pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
+    let first = plan_with(req);
+    let retry = match &first {
+        Ok((_, all_touch)) => !all_touch,
+        Err(f) => matches!(f.error, PlanError::Search(SearchFailure::Blocked(_))),
+    };
+    if retry {
+        for fewer in req.fewer_fingers {
+            let narrower = PlanRequest {
+                vf2: &fewer.vf2,
+                posture: &fewer.posture,
+                fewer_fingers: &[],
+                ..*req
+            };
+            if let Ok((mut planned, true)) = plan_with(&narrower) {
+                planned.narrowed = Some(fewer.clone());
+                return Ok(planned);
+            }
+        }
+    }
+    first.map(|(planned, _)| planned)
+}
+
+/// [`plan`] with the rules' virtual fingers as given, and whether every
+/// closing digit stopped on the object in the search's dry run.
+fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
     let (start_state, start_residual) = start_posture(req).map_err(|error| PlanFailure {
         error,
         start_residual: None,
@@ -157,15 +193,9 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         .or_else(|_| search(&reach))
     }
     .map_err(|e| fail(PlanError::Search(e)))?;
-    let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
-    let trajectory = if req.path.is_empty() {
-        let path = Trajectory::reach(&spec);
-        reach.timed_for_the_arm(&path, &found.wrist, &found.preshape)
-    } else {
-        Trajectory::edited(&spec, req.path, req.timing.tick_s)
-    };
+    let trajectory = reach_path(req, &reach, &found);
     let swivels = reach.swivel_plan(&trajectory, &found.wrist);
-    Ok(Planned {
+    let planned = Planned {
         plan: GraspPlan {
             pair: found.pair,
             face_normal: found.face_normal,
@@ -180,7 +210,21 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
         start_state,
         start_residual,
         wraps,
-    })
+        narrowed: None,
+    };
+    Ok((planned, found.all_touch))
+}
+
+/// The reach path to the grasp `found`: the parabola, timed for the arm,
+/// or the scene's edited path.
+fn reach_path(req: &PlanRequest, reach: &ReachCheck, found: &setting::Found) -> Trajectory {
+    let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
+    if req.path.is_empty() {
+        let path = Trajectory::reach(&spec);
+        reach.timed_for_the_arm(&path, &found.wrist, &found.preshape)
+    } else {
+        Trajectory::edited(&spec, req.path, req.timing.tick_s)
+    }
 }
 
 /// How each closing digit closes (WrapContact's wrap of it).

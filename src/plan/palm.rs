@@ -490,6 +490,7 @@ pub(crate) fn plan_palm(
         wrist,
         approach_m: approach_distance(m, &shaped_to(&preshape)),
         preshape: preshape_from(q, preshape),
+        all_touch: true,
         pinch: None,
     })
 }

@@ -534,6 +534,9 @@ pub(crate) struct Found {
     pub preshape: Vec<PreshapeDof>,
     /// Length of the straight final approach, metres.
     pub approach_m: f32,
+    /// Whether every closing digit stopped on the object in the search's
+    /// dry run (a palm grasp is accepted only so).
+    pub all_touch: bool,
     pub pinch: Option<PinchPlan>,
 }
 

@@ -71,6 +71,8 @@ pub(crate) struct PinchGrasp {
     pub depth_m: f32,
     /// Length of the straight approach, metres.
     pub approach_m: f32,
+    /// Whether every digit stopped on the object in the dry run.
+    pub all_touch: bool,
 }
 /// How a digit of a pad or side grasp closes: all move toward the posture,
 /// except the index of a lateral pinch, which holds still as the anvil.

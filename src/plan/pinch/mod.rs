@@ -87,6 +87,7 @@ pub(crate) fn search_pinch_grasp(
             open_state,
             depth_m: c.depth,
             approach_m: approach,
+            all_touch,
         };
         if quality == 2 {
             return Ok(grasp);
@@ -168,6 +169,7 @@ pub(crate) fn plan_pinch(
         wrist: g.wrist,
         preshape: opening(&g.open_state),
         approach_m: g.approach_m,
+        all_touch: g.all_touch,
         pinch: Some(PinchPlan {
             geometry: PinchGeometry::new(m, thumb, vf2, site),
             axis: g.axis,
