@@ -147,3 +147,32 @@ fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
     let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
     assert_eq!(sides.len(), 2, "both sides: {sides:?}");
 }
+
+/// Keys lying flat on the table (25-75 mm long, 1.5-4.5 mm thick), whose
+/// broad faces a lateral pinch would hold are on the table and on top
+/// (before: every one of 59 `blocked`): the rules take them by their edges
+/// in a tip pinch, and each is grasped, the thumb and index within 1 mm, at
+/// most 0.5 mm into the key or the table, the pinch line within 5 degrees
+/// of the opposition vector. Both sides, pinched across the length and
+/// across the width.
+#[test]
+fn keys_lying_flat_are_pinched_at_their_edges() {
+    let ids = [1, 10, 41, 50, 133];
+    let mut pairs = BTreeSet::new();
+    for (id, r) in held(&ids) {
+        assert_eq!(r.rule, "thin_flat_object_lying_tip_pinch", "hand_{id}");
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+        let off = r.pinch_alignment_deg.unwrap();
+        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+        assert!(
+            r.min_table_clearance_m >= -0.0005,
+            "hand_{id}: {}",
+            r.min_table_clearance_m
+        );
+        pairs.insert(format!("{:?}", r.opposition_pair));
+    }
+    assert_eq!(pairs.len(), 2, "across the length and the width: {pairs:?}");
+    let scene = coverage(1000).scene(&ids).unwrap();
+    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
+    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+}

@@ -12,7 +12,7 @@
 
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Primitive object shapes (thesis section 3.3): what a rule's `shapes`
@@ -84,6 +84,26 @@ impl ShapeSpec {
             ShapeSpec::Cylinder { radius_m, .. } => radius_m,
             ShapeSpec::Cuboid { size_m, .. } => 0.5 * size_m.2,
         }
+    }
+
+    /// Whether the shape, turned by `rotation` with its lowest point
+    /// `bottom_m` above the table, lies flat on it: resting there (within
+    /// 1 mm) with its smallest dimension within 45 degrees of vertical (a
+    /// box's thinnest axis, any of them for a cube; a cylinder's axis when
+    /// it is shorter than it is across). A key or a coin lying on the table
+    /// does; a pencil, whose thinnest dimension is across it, does not.
+    pub fn lies_flat(&self, rotation: Quat, bottom_m: f32) -> bool {
+        const RESTING_M: f32 = 0.001;
+        let axes: &[(Vec3, f32)] = match *self {
+            ShapeSpec::Cylinder { radius_m, height_m } if height_m < 2.0 * radius_m => &[(Vec3::Y, height_m)],
+            ShapeSpec::Cylinder { .. } => &[],
+            ShapeSpec::Cuboid { size_m: (x, y, z) } => &[(Vec3::X, x), (Vec3::Y, y), (Vec3::Z, z)],
+        };
+        let thinnest = axes.iter().map(|a| a.1).fold(f32::INFINITY, f32::min);
+        bottom_m < RESTING_M
+            && axes.iter().any(|&(a, size)| {
+                size <= thinnest * (1.0 + 1e-4) && (rotation * a).y.abs() > std::f32::consts::FRAC_1_SQRT_2
+            })
     }
 
     /// The shape every distance query uses, centred at the object's origin.
@@ -234,7 +254,40 @@ pub fn opposable_pairs(shape: &ContactShape, pose: &Pose, toward: Vec3) -> Vec<O
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Quat;
+
+    /// A key lying on the table (its 3 mm axis turned upright) lies flat;
+    /// standing on its edge, or held 12 cm up in a lock, it does not; a coin
+    /// flat does, a pencil on its side does not (its thinnest dimension is
+    /// across it), a cube on any face does, a box tilted 60 degrees does not.
+    #[test]
+    fn lies_flat_when_the_thinnest_dimension_is_upright_on_the_table() {
+        let key = ShapeSpec::Cuboid {
+            size_m: (0.05, 0.025, 0.003),
+        };
+        let quarter = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        let yawed = Quat::from_rotation_y(1.1) * quarter;
+        assert!(key.lies_flat(quarter, 0.0) && key.lies_flat(yawed, 0.0));
+        assert!(!key.lies_flat(Quat::IDENTITY, 0.0), "on its edge");
+        assert!(!key.lies_flat(quarter, 0.12), "in the air");
+        let coin = ShapeSpec::Cylinder {
+            radius_m: 0.0095,
+            height_m: 0.0025,
+        };
+        assert!(coin.lies_flat(Quat::IDENTITY, 0.0) && !coin.lies_flat(quarter, 0.0));
+        let pencil = ShapeSpec::Cylinder {
+            radius_m: 0.0035,
+            height_m: 0.175,
+        };
+        assert!(!pencil.lies_flat(quarter, 0.0) && !pencil.lies_flat(Quat::IDENTITY, 0.0));
+        let cube = ShapeSpec::Cuboid {
+            size_m: (0.025, 0.025, 0.025),
+        };
+        assert!(cube.lies_flat(Quat::IDENTITY, 0.0) && cube.lies_flat(yawed, 0.0));
+        assert!(!key.lies_flat(
+            Quat::from_rotation_x(60f32.to_radians() - std::f32::consts::FRAC_PI_2),
+            0.0
+        ));
+    }
 
     /// The authored dimensions, the contact shape and the pairs agree: a box's
     /// pair widths are its sizes and its faces extend along its other axes;

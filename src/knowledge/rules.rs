@@ -97,6 +97,8 @@ pub struct Conditions {
     /// Largest dimension ("dimensions large"), metres.
     pub length_m: Option<Range>,
     pub mass_kg: Option<Range>,
+    /// Whether the object lies flat on the table ([`ObjectFacts::lies_flat`]).
+    pub lies_flat: Option<bool>,
 }
 
 /// What a rule decides.
@@ -167,6 +169,10 @@ pub struct ObjectFacts {
     pub volume_m3: f32,
     pub mass_kg: Option<f32>,
     pub material: Option<String>,
+    /// It rests on the table with its smallest dimension upright (a key or
+    /// a coin lying flat: [`ShapeSpec::lies_flat`]); false for an object in
+    /// the air or of unknown pose.
+    pub lies_flat: bool,
 }
 
 impl ObjectFacts {
@@ -180,6 +186,7 @@ impl ObjectFacts {
             volume_m3: shape.volume_m3(),
             mass_kg,
             material,
+            lies_flat: false,
         }
     }
 }
@@ -232,6 +239,7 @@ impl Conditions {
             self.width_m.is_some(),
             self.length_m.is_some(),
             self.mass_kg.is_some(),
+            self.lies_flat.is_some(),
         ]
         .iter()
         .filter(|b| **b)
@@ -254,6 +262,11 @@ impl Conditions {
             && !p.contains(&task.precision)
         {
             return Some(format!("precision {:?} not in {:?}", task.precision, p));
+        }
+        if let Some(flat) = self.lies_flat
+            && flat != obj.lies_flat
+        {
+            return Some(if flat { "does not lie flat" } else { "lies flat" }.to_string());
         }
         for (name, range, v, unit) in [
             ("thickness", self.thickness_m, obj.thickness_m, "m"),
@@ -702,6 +715,42 @@ mod tests {
             .infer(&cylinder(), &query(Level::Medium, Level::Medium), 0.085)
             .unwrap();
         assert!(power.fewer_fingers.is_empty());
+    }
+
+    /// A key (50 x 25 x 3 mm) lying flat on the table is taken by its edges
+    /// in a tip pinch; standing in a lock it is held in a lateral pinch, the
+    /// lying rule's trace saying why it did not fire.
+    #[test]
+    fn a_thin_flat_object_lying_flat_is_taken_at_its_edges() {
+        let kb = KnowledgeBase::default_base();
+        let key = ObjectFacts::of(
+            &ShapeSpec::Cuboid {
+                size_m: (0.05, 0.025, 0.003),
+            },
+            Some(0.008),
+            Some("brass".into()),
+        );
+        let turn = query(Level::Medium, Level::Medium);
+        let lying = ObjectFacts {
+            lies_flat: true,
+            ..key.clone()
+        };
+        let inf = kb.infer(&lying, &turn, 0.085).unwrap();
+        assert_eq!(inf.rule, "thin_flat_object_lying_tip_pinch");
+        assert_eq!(
+            (inf.decision.opposition, inf.posture.as_str()),
+            (Opposition::Pad, "tip_pinch")
+        );
+        assert_eq!(inf.vf2, [Digit::Index]);
+        let inf = kb.infer(&key, &turn, 0.085).unwrap();
+        assert_eq!(inf.rule, "thin_flat_object_lateral_pinch");
+        assert!(
+            inf.trace
+                .iter()
+                .any(|t| t == "thin_flat_object_lying_tip_pinch: does not lie flat"),
+            "{:?}",
+            inf.trace
+        );
     }
 
     #[test]

@@ -183,7 +183,10 @@ impl Check<'_> {
             name: o.name.clone(),
             shape,
             pose,
-            facts: ObjectFacts::of(&o.shape, o.mass_kg, o.material.clone()),
+            facts: ObjectFacts {
+                lies_flat: o.shape.lies_flat(rotation, bottom),
+                ..ObjectFacts::of(&o.shape, o.mass_kg, o.material.clone())
+            },
         })
     }
 
