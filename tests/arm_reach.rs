@@ -214,7 +214,9 @@ fn an_oracle_of_random_restarts_finds_nothing_the_solver_misses() {
 /// feasible swivels that closes ahead (hands of the coverage study, whose
 /// lying and yawed objects turn the hand far), planning keeps the elbow's
 /// swivel for every tick of the reach (the plan's swivels) and SolveIk
-/// takes it: such hands occur, none misses a tick of its path, each arm
+/// takes it; where the arm cannot hold the orientations the shortest turn
+/// passes through, the path's turn bends toward another (its
+/// `via_rotation`): both occur, none misses a tick of its path, each arm
 /// meets its grasp pose to 1 mm, and no arm DOF turns between keyframes
 /// (two ticks) more than twice the tracking's largest swing of a tick
 /// (today's worst: 11.3 degrees; the shipped study's paths, which the
@@ -227,18 +229,30 @@ fn a_reach_the_tracker_alone_would_miss_follows_its_planned_swivels() {
     let ids: Vec<u32> = (0..400).collect();
     let mut sim = Simulation::new(&spec.scene(&ids).unwrap());
     sim.step();
+    let plan_of = |k: usize| {
+        let e = sim.hands[k];
+        let failed = matches!(sim.world.get::<Phase>(e), Some(Phase::Failed { .. }));
+        sim.world.get::<GraspPlan>(e).filter(|_| !failed)
+    };
     let planned: Vec<usize> = (0..ids.len())
-        .filter(|&k| {
-            let e = sim.hands[k];
-            !matches!(sim.world.get::<Phase>(e), Some(Phase::Failed { .. }))
-                && sim.world.get::<GraspPlan>(e).is_some_and(|p| p.swivels.is_some())
-        })
+        .filter(|&k| plan_of(k).is_some_and(|p| p.swivels.is_some() || p.trajectory.via_rotation.is_some()))
         .collect();
+    let bent = planned
+        .iter()
+        .filter(|&&k| plan_of(k).is_some_and(|p| p.trajectory.via_rotation.is_some()))
+        .count();
     sim.run();
     let report = sim.report();
     let sequences = sim.sequences();
-    println!("{} hands follow planned swivels", planned.len());
-    assert!(!planned.is_empty());
+    println!(
+        "{} hands follow planned swivels or a bent turn ({bent} bent)",
+        planned.len()
+    );
+    assert!(
+        bent >= 1 && planned.len() > bent,
+        "{} planned, {bent} bent",
+        planned.len()
+    );
     for k in planned {
         let r = &report.hands[k];
         assert!(r.arm_miss.is_none(), "{}: {:?}", r.name, r.arm_miss);

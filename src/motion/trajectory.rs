@@ -135,6 +135,12 @@ pub struct Trajectory {
     pub end_rotation: Quat,
     /// Orientation reaches `end_rotation` at this s (the approach keeps it).
     pub rotation_done_s: f32,
+    /// An orientation the turn bends toward half way (a spherical quadratic
+    /// Bezier through it as control), for a path whose shortest turn takes
+    /// the hand through orientations the arm cannot hold; None: the
+    /// shortest turn.
+    #[serde(default)]
+    pub via_rotation: Option<Quat>,
     /// The straight final approach starts at this s (1 when there is none).
     pub approach_s: f32,
     /// Movement time, seconds.
@@ -283,6 +289,7 @@ impl Trajectory {
             start_rotation: spec.start.rotation,
             end_rotation: spec.end.rotation,
             rotation_done_s: s_p * TURNED_BY,
+            via_rotation: None,
             approach_s: if spec.approach_distance > NO_APPROACH_M {
                 s_p
             } else {
@@ -358,12 +365,55 @@ impl Trajectory {
         let r = (s / self.rotation_done_s).clamp(0.0, 1.0);
         // Smoothstep so the turn starts and ends gently.
         let r = r * r * (3.0 - 2.0 * r);
-        let mut end = self.end_rotation;
-        if self.start_rotation.dot(end) < 0.0 {
-            end = -end;
-        }
-        Pose::new(self.spline.position(s), self.start_rotation.slerp(end, r).normalize())
+        let rotation = match self.via_rotation {
+            None => slerp_near(self.start_rotation, self.end_rotation, r),
+            Some(via) => {
+                let via = slerp_near(self.start_rotation, via, 1.0);
+                let (a, b) = (
+                    slerp_near(self.start_rotation, via, r),
+                    slerp_near(via, self.end_rotation, r),
+                );
+                slerp_near(a, b, r)
+            }
+        };
+        Pose::new(self.spline.position(s), rotation)
     }
+}
+
+/// Turns about the vertical, each way, of the half-way orientation that
+/// [`via_rotations`] also tries, degrees.
+const VIA_YAW_DEG: f32 = 45.0;
+
+/// Orientations a reach path's turn from `start` to `end` may bend toward
+/// (its [`Trajectory::via_rotation`]) when the arm cannot hold the shortest
+/// turn's: the turn about the vertical done first, the rest first, the long
+/// way round, and the half-way orientation turned [`VIA_YAW_DEG`] about the
+/// vertical either way. Each is where the hand might be half way; the
+/// arm's tracking decides.
+pub(crate) fn via_rotations(start: Quat, end: Quat) -> Vec<Quat> {
+    let turn = slerp_near(start, end, 1.0) * start.inverse();
+    let mut vias = Vec::with_capacity(5);
+    let twist = Quat::from_xyzw(0.0, turn.y, 0.0, turn.w);
+    if twist.length() > 1e-3 {
+        let twist = twist.normalize();
+        vias.push((twist * start).normalize());
+        vias.push((turn * twist.inverse() * start).normalize());
+    }
+    let (axis, angle) = turn.to_axis_angle();
+    if angle > 1e-3 {
+        vias.push((Quat::from_axis_angle(axis, 0.5 * angle - std::f32::consts::PI) * start).normalize());
+    }
+    let half = slerp_near(start, end, 0.5);
+    for yaw in [VIA_YAW_DEG, -VIA_YAW_DEG] {
+        vias.push((Quat::from_rotation_y(yaw.to_radians()) * half).normalize());
+    }
+    vias
+}
+
+/// The shorter way from `a` toward `b`, a fraction `t` of it (normalised).
+fn slerp_near(a: Quat, b: Quat, t: f32) -> Quat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    a.slerp(b, t).normalize()
 }
 
 #[cfg(test)]
@@ -378,6 +428,52 @@ mod tests {
             approach_distance: 0.04,
             approach_dir: -Vec3::Z,
             duration: 1.2,
+        }
+    }
+
+    /// A turn bent toward a via orientation starts and ends where the
+    /// shortest turn does, turns smoothly (no step between 400 samples more
+    /// than 2.5 times its mean over the turn; the shortest, 2 times), and half way lies nearer
+    /// the via than the shortest turn's half-way orientation; each of
+    /// `via_rotations` for a quarter turn about the vertical with a tilt
+    /// is a proper rotation, and the first one turns about the vertical only.
+    #[test]
+    fn a_bent_turn_keeps_its_ends_and_bends_toward_the_via() {
+        let mut tr = Trajectory::reach(&spec());
+        tr.start_rotation = Quat::from_rotation_x(-1.2);
+        tr.end_rotation = Quat::from_rotation_y(1.5) * Quat::from_rotation_x(-0.9);
+        let shortest = tr.clone();
+        let vias = via_rotations(tr.start_rotation, tr.end_rotation);
+        assert_eq!(vias.len(), 5);
+        let yaw_only = vias[0] * tr.start_rotation.inverse();
+        assert!(yaw_only.x.abs() < 1e-5 && yaw_only.z.abs() < 1e-5, "{yaw_only:?}");
+        let n = 400;
+        let steps = |t: &Trajectory| {
+            let steps: Vec<f32> = (1..=n)
+                .map(|i| {
+                    let (a, b) = ((i - 1) as f32 / n as f32, i as f32 / n as f32);
+                    t.pose_at_s(a).rotation.angle_between(t.pose_at_s(b).rotation)
+                })
+                .collect();
+            let turning = (n as f32 * t.rotation_done_s).ceil();
+            (
+                steps.iter().fold(0.0f32, |m, &x| m.max(x)),
+                steps.iter().sum::<f32>() / turning,
+            )
+        };
+        let (largest, mean) = steps(&shortest);
+        assert!(largest <= 2.0 * mean, "the shortest turn: {largest} vs mean {mean}");
+        let half = tr.rotation_done_s * 0.5;
+        for via in vias {
+            assert!((via.length() - 1.0).abs() < 1e-5);
+            tr.via_rotation = Some(via);
+            assert!(tr.pose_at_s(0.0).rotation.angle_between(tr.start_rotation) < 1e-3);
+            assert!(tr.pose_at_s(1.0).rotation.angle_between(tr.end_rotation) < 1e-3);
+            let (largest, mean) = steps(&tr);
+            assert!(largest <= 2.5 * mean, "{via:?}: step {largest} against mean {mean}");
+            let bent = tr.pose_at_s(half).rotation.angle_between(via);
+            let straight = shortest.pose_at_s(half).rotation.angle_between(via);
+            assert!(bent < straight, "{via:?}: {bent} vs {straight}");
         }
     }
 

@@ -218,12 +218,15 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
 /// The reach path to the grasp `found`: the parabola, timed for the arm,
 /// or the scene's edited path.
 fn reach_path(req: &PlanRequest, reach: &ReachCheck, found: &setting::Found) -> Trajectory {
-    let spec = reach.spec(&found.wrist, -found.face_normal, found.approach_m);
+    let (end, dir) = (&found.wrist, -found.face_normal);
     if req.path.is_empty() {
-        let path = Trajectory::reach(&spec);
-        reach.timed_for_the_arm(&path, &found.wrist, &found.preshape)
+        // The search checked this path; the shortest turn as a fallback.
+        let path = reach
+            .default_path(end, dir, found.approach_m, Some(&found.preshape), true)
+            .unwrap_or_else(|_| Trajectory::reach(&reach.spec(end, dir, found.approach_m)));
+        reach.timed_for_the_arm(&path, end, &found.preshape)
     } else {
-        Trajectory::edited(&spec, req.path, req.timing.tick_s)
+        Trajectory::edited(&reach.spec(end, dir, found.approach_m), req.path, req.timing.tick_s)
     }
 }
 

@@ -248,7 +248,7 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 pub(crate) fn search_palm_grasp(
     input: &SearchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
-    mut arm_follows: impl FnMut(&Pose, Vec3) -> Result<(), Refusal>,
+    mut arm_follows: impl FnMut(&Pose, Vec3, bool) -> Result<(), Refusal>,
     mut arm_can_reach: impl FnMut(&PalmGrasp) -> Result<(), Refusal>,
 ) -> Result<PalmGrasp, SearchFailure> {
     let mut tally = Tally::default();
@@ -269,20 +269,38 @@ pub(crate) fn search_palm_grasp(
         .collect();
     comfortable.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
     let mut checked = 0;
+    // Those whose reach path the arm follows with the shortest turn first;
+    // then those whose turn must bend, while full checks are left.
+    let mut bent = Vec::new();
     for c in &comfortable {
         if checked == MAX_CHECKED {
             break;
         }
-        let c = &PalmGrasp {
+        let c = PalmGrasp {
             wrist: palm_touch(input, &c.pair, c.face_normal, c.wrist),
             ..*c
         };
-        let verdict = arm_follows(&c.wrist, -c.face_normal).and_then(|()| {
+        match arm_follows(&c.wrist, -c.face_normal, false) {
+            Err(why) if why.is_arm_turn() => bent.push(c),
+            followed => match followed.and_then(|()| {
+                checked += 1;
+                arm_can_reach(&c)
+            }) {
+                Ok(()) => return Ok(c),
+                Err(why) => tally.refuse(&c.pair, why),
+            },
+        }
+    }
+    for c in bent {
+        if checked == MAX_CHECKED {
+            break;
+        }
+        let verdict = arm_follows(&c.wrist, -c.face_normal, true).and_then(|()| {
             checked += 1;
-            arm_can_reach(c)
+            arm_can_reach(&c)
         });
         match verdict {
-            Ok(()) => return Ok(*c),
+            Ok(()) => return Ok(c),
             Err(why) => tally.refuse(&c.pair, why),
         }
     }
@@ -480,7 +498,7 @@ pub(crate) fn plan_palm(
     };
     let comfort = |wrist: &Pose| reach.arm_comfort(wrist);
     let unfitted_approach = approach_distance(m, &preshaped);
-    let follows = |wrist: &Pose, dir: Vec3| reach.arm_follows_default(wrist, dir, unfitted_approach);
+    let follows = |wrist: &Pose, dir: Vec3, bend: bool| reach.arm_follows_default(wrist, dir, unfitted_approach, bend);
     let g = search_palm_grasp(&input, comfort, follows, filter)?;
     let (preshape, wrist) = fitted.expect("the accepted candidate was fitted");
     Ok(Found {
@@ -744,7 +762,7 @@ mod tests {
         let g = search_palm_grasp(
             &input,
             comfort,
-            |_, _| Ok(()),
+            |_, _, _| Ok(()),
             |c| match &refuse {
                 Some(why) => Err(why.clone()),
                 None => solver

@@ -11,7 +11,7 @@ use crate::knowledge::FacePreference;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, Tracked};
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
-use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory};
+use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory, via_rotations};
 use crate::plan::output::{PinchPlan, SwivelPlan};
 use glam::Vec3;
 
@@ -173,6 +173,15 @@ pub(crate) enum Refusal {
     /// object.
     #[error("the grasp would not hold: {0}")]
     NotHeld(String),
+}
+
+impl Refusal {
+    /// Whether the arm, on its way, cannot hold the orientations the
+    /// reach path turns the hand through (a limit or a swing), which
+    /// another turn may mend.
+    pub(crate) fn is_arm_turn(&self) -> bool {
+        matches!(self, Refusal::ArmPath(ArmMiss::Limits { .. } | ArmMiss::Swing { .. }))
+    }
 }
 
 /// How far below the table top planning lets a segment go on the reach path,
@@ -369,26 +378,64 @@ impl ReachCheck<'_> {
                 .setting
                 .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape);
         }
-        let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
-        self.tick_checks(&path, target, &to_shoulder, preshape)
+        self.default_path(target, approach_dir, approach_distance, Some(preshape), true)
+            .map(|_| ())
     }
 
-    /// Whether the arm follows the default reach path to `target`: the
-    /// arm's part of [`ReachCheck::check`]'s path checks alone, a cheap
-    /// first test of a candidate.
+    /// The default reach path to `target` that the arm follows and, given
+    /// the `preshape`, that carries the shaping hand clear: the parabola
+    /// with the shortest turn or, where the arm cannot hold the
+    /// orientations that turn passes through (a limit or a swing on the
+    /// way) and `bend`, the first turn bent toward one of
+    /// [`via_rotations`] that passes; else why the shortest turn fails.
+    pub(crate) fn default_path(
+        &self,
+        target: &Pose,
+        approach_dir: Vec3,
+        approach_distance: f32,
+        preshape: Option<&[PreshapeDof]>,
+        bend: bool,
+    ) -> Result<Trajectory, Refusal> {
+        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
+        let passes = |path: &Trajectory| {
+            self.arm_follows(path, target, &to_shoulder)?;
+            preshape.map_or(Ok(()), |p| {
+                let tick = self.timing.tick_s;
+                (self.setting).reach_clearance(path, tick, self.shaped_before_approach, self.start_state, p)
+            })
+        };
+        let mut path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
+        match passes(&path) {
+            Err(why) if bend && why.is_arm_turn() => {
+                for via in via_rotations(path.start_rotation, path.end_rotation) {
+                    path.via_rotation = Some(via);
+                    if passes(&path).is_ok() {
+                        return Ok(path);
+                    }
+                }
+                Err(why)
+            }
+            passed => passed.map(|()| path),
+        }
+    }
+
+    /// Whether the arm follows the default reach path to `target` (its
+    /// turn bent where it must, when `bend`): the arm's part of
+    /// [`ReachCheck::check`]'s path checks alone, a cheap first test of a
+    /// candidate.
     pub(crate) fn arm_follows_default(
         &self,
         target: &Pose,
         approach_dir: Vec3,
         approach_distance: f32,
+        bend: bool,
     ) -> Result<(), Refusal> {
         if !self.path.is_empty() {
             // An edited path's arm is taken as given.
             return Ok(());
         }
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
-        let path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
-        self.arm_follows(&path, target, &to_shoulder)
+        self.default_path(target, approach_dir, approach_distance, None, bend)
+            .map(|_| ())
     }
 
     /// The default reach `path` (ending at `end`) timed for the arm: for
