@@ -9,8 +9,11 @@ use crate::ecs::components::{
     GlobalPose, GraspObject, GraspPlan, Hand, HandState, Phase, SimClock, Skeleton, WrapState,
 };
 use crate::ecs::tiles::{HandTiles, load_state, store_state};
+use crate::geometry::pose::Pose;
 use crate::io::report::FailureKind;
-use crate::motion::wrap::{DigitWrap, WrapScene, close_step, close_tick, opposition_held};
+use crate::motion::wrap::{
+    CONTACT_REPORT_M, DigitWrap, WrapScene, close_step, close_tick, member_gap, opposition_held,
+};
 use bevy_ecs::prelude::*;
 
 pub fn wrap_contact(
@@ -38,7 +41,11 @@ pub fn wrap_contact(
             close_tick(&scene, q, &mut wrap.digits, step);
             store_state(&mut state, q);
             if wrap.digits.iter().all(DigitWrap::done) {
-                *phase = match opposition_held(&wrap.digits, plan.pinch.is_some()) {
+                let m = &skel.model;
+                let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+                m.hand_poses_from_wrist(&scene.wrist, q, &mut poses);
+                let touches = |d| member_gap(m, &poses, Some(d), &object.shape, &opose.0) <= CONTACT_REPORT_M;
+                *phase = match opposition_held(&wrap.digits, plan.pinch.is_some(), touches) {
                     Ok(()) => Phase::Holding,
                     Err(reason) => Phase::Failed {
                         kind: FailureKind::NotHeld,

@@ -176,3 +176,34 @@ fn keys_lying_flat_are_pinched_at_their_edges() {
     let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
     assert_eq!(sides.len(), 2, "both sides: {sides:?}");
 }
+
+/// Bars lying on the table taken from above in a power grasp whose
+/// fingertips meet the table behind the bar (thin hammer handles, steel
+/// bars, a drinking glass on its side; before: the fingers stopped on the
+/// table 3-10 mm short of the bar, `blocked`, or reached it and were judged
+/// not to oppose it because the table, not the bar, stopped them): the hand
+/// is moved back along the palm until the fingers come down on the bar, and
+/// a finger stopped by the table while touching the bar holds. Each is
+/// grasped, palm, thumb and every finger within 1 mm, at most 0.5 mm into
+/// the bar or the table; on each a finger stopped on the table.
+#[test]
+fn bars_lying_flat_are_wrapped_with_the_fingertips_on_the_table() {
+    let ids = [33, 42, 79, 226, 252];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Palm), "hand_{id}");
+        let on_table = r
+            .digits
+            .iter()
+            .filter(|d| d.stopped_by.is_some_and(|c| c.to_string() == "table"))
+            .count();
+        assert!(on_table >= 1, "hand_{id}: {:?}", r.digits);
+        assert!(
+            r.min_table_clearance_m >= -0.0005,
+            "hand_{id}: {}",
+            r.min_table_clearance_m
+        );
+    }
+    let scene = coverage(1000).scene(&ids).unwrap();
+    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
+    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+}

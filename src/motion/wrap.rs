@@ -443,9 +443,20 @@ pub(crate) fn dry_run_ticks(step: f32) -> usize {
 
 /// Whether the stopped digits `wraps` hold the object in opposition: a VF2
 /// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
-/// too. Else, in words, what each digit stopped on.
-pub(crate) fn opposition_held(wraps: &[DigitWrap], thumb_opposes: bool) -> Result<(), String> {
-    let on = |d: &DigitWrap| d.stopped_by == Some(StopCause::Object);
+/// too. A digit is on it when the object stopped it, or the table did with
+/// the digit touching the object too (`touches`: the fingertips of a palm
+/// grasp from above meet the table behind a bar lying there). Else, in
+/// words, what each digit stopped on.
+pub(crate) fn opposition_held(
+    wraps: &[DigitWrap],
+    thumb_opposes: bool,
+    touches: impl Fn(Digit) -> bool,
+) -> Result<(), String> {
+    let on = |d: &DigitWrap| match d.stopped_by {
+        Some(StopCause::Object) => true,
+        Some(StopCause::Table) => touches(d.digit),
+        _ => false,
+    };
     let vf2 = wraps.iter().any(|d| d.digit != Digit::Thumb && on(d));
     let thumb = !thumb_opposes || wraps.iter().any(|d| d.digit == Digit::Thumb && on(d));
     if vf2 && thumb {
@@ -470,6 +481,35 @@ mod tests {
     use crate::model::hand::typical_adult;
     use crate::model::skeleton::Side;
     use glam::Vec3;
+
+    /// Opposition: a finger the object stopped holds; one the table
+    /// stopped holds only while it touches the object too; one a limit
+    /// stopped never does; pad and side grasps need the thumb on it as well.
+    #[test]
+    fn a_finger_on_the_table_holds_only_touching_the_object() {
+        let stopped = |digit, cause| DigitWrap {
+            stopped_by: Some(cause),
+            ..DigitWrap::new(digit, WrapMode::Finger)
+        };
+        let palm = [
+            stopped(Digit::Index, StopCause::Table),
+            stopped(Digit::Thumb, StopCause::Object),
+        ];
+        assert!(opposition_held(&palm, false, |d| d == Digit::Index).is_ok());
+        let off = opposition_held(&palm, false, |_| false).unwrap_err();
+        assert!(off.contains("index by table, thumb by object"), "{off}");
+        let limit = [
+            stopped(Digit::Index, StopCause::Limit),
+            stopped(Digit::Thumb, StopCause::Object),
+        ];
+        assert!(opposition_held(&limit, false, |_| true).is_err());
+        let pinch = [
+            stopped(Digit::Thumb, StopCause::Table),
+            stopped(Digit::Index, StopCause::Object),
+        ];
+        assert!(opposition_held(&pinch, true, |_| false).is_err());
+        assert!(opposition_held(&pinch, true, |d| d == Digit::Thumb).is_ok());
+    }
 
     /// A flat hand resting palm down on the table closes its index with nothing
     /// to hold: the finger stops on the table, 0.25 to 0.35 mm above its top.

@@ -227,6 +227,11 @@ struct ThumbReach {
 /// The object's centre sits this fraction of its depth along the fingers
 /// short of the MCP row: its far side just inside the row.
 const MCP_ROW_INSET: f32 = 0.9;
+/// Where a candidate's fingers stop on the table short of the object (a
+/// bar lying there, taken from above), the hand is tried again moved back
+/// along the palm by these, metres, so they come down on it.
+const FINGERS_SHORT_SHIFTS_M: [f32; 3] = [0.0, 0.005, 0.010];
+
 /// Most slides of the palm onto a face (a flat face needs one).
 const PALM_SLIDES: usize = 3;
 /// A face along which "up" has at least this component is one the hand
@@ -476,22 +481,36 @@ pub(crate) fn plan_palm(
     // under the palm needs on the way in, the curled one sweeping through it.
     let open: Vec<(usize, f32)> = preshape.iter().map(|&(i, _)| (i, q[i])).collect();
     let filter = |c: &PalmGrasp| {
-        let (wrist, dir) = (&c.wrist, -c.face_normal);
+        let dir = -c.face_normal;
         let mut verdict = Err(Refusal::PathThroughObject);
         let shapes = if c.open { &[&open][..] } else { &[&preshape, &open][..] };
-        for &shape in shapes {
-            let fit = fit_preshape(m, q, shape.clone(), *wrist, -dir, s.shape, &s.pose);
-            let approach = approach_distance(m, &shaped_to(&fit.0));
-            verdict = reach
-                .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
-            match verdict {
-                Ok(()) => {
-                    fitted = Some(fit);
-                    break;
+        let fingers = c.wrist.rotation * Vec3::X;
+        let back = -(fingers - c.face_normal * fingers.dot(c.face_normal)).normalize_or_zero();
+        for shift in FINGERS_SHORT_SHIFTS_M {
+            let wrist = &if shift == 0.0 {
+                c.wrist
+            } else {
+                let moved = Pose::new(c.wrist.translation + back * shift, c.wrist.rotation);
+                palm_touch(&input, &c.pair, c.face_normal, moved)
+            };
+            for &shape in shapes {
+                let fit = fit_preshape(m, q, shape.clone(), *wrist, -dir, s.shape, &s.pose);
+                let approach = approach_distance(m, &shaped_to(&fit.0));
+                verdict = reach
+                    .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+                    .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
+                match verdict {
+                    Ok(()) => {
+                        fitted = Some(fit);
+                        break;
+                    }
+                    Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
+                    Err(_) => break,
                 }
-                Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
-                Err(_) => break,
+            }
+            match &verdict {
+                Err(Refusal::NotHeld(why)) if why.contains("on table") => continue,
+                _ => break,
             }
         }
         verdict
