@@ -94,6 +94,13 @@ fn lying_objects_are_taken_from_the_continuum() {
     }
 }
 
+/// Coverage hands `ids` are of both sides.
+fn assert_both_sides(ids: &[u32]) {
+    let scene = coverage(1000).scene(ids).unwrap();
+    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
+    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+}
+
 /// Coverage hands `ids` run together, each asserted grasped with the
 /// thumb, every VF2 finger and for a palm grasp the palm within 1 mm of
 /// the object, at most 0.5 mm into it or the table, no joint past its
@@ -143,9 +150,7 @@ fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
         );
         assert_eq!(r.posture, format!("prismatic_{}", r.vf2.len() + 1), "hand_{id}");
     }
-    let scene = coverage(1000).scene(&ids).unwrap();
-    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
-    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+    assert_both_sides(&ids);
 }
 
 /// Keys lying flat on the table (25-75 mm long, 1.5-4.5 mm thick), whose
@@ -172,9 +177,7 @@ fn keys_lying_flat_are_pinched_at_their_edges() {
         pairs.insert(format!("{:?}", r.opposition_pair));
     }
     assert_eq!(pairs.len(), 2, "across the length and the width: {pairs:?}");
-    let scene = coverage(1000).scene(&ids).unwrap();
-    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
-    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+    assert_both_sides(&ids);
 }
 
 /// Bars lying on the table taken from above in a power grasp whose
@@ -203,7 +206,21 @@ fn bars_lying_flat_are_wrapped_with_the_fingertips_on_the_table() {
             r.min_table_clearance_m
         );
     }
-    let scene = coverage(1000).scene(&ids).unwrap();
-    let sides: BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
-    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
+    assert_both_sides(&ids);
+}
+
+/// Drinking glasses 5-8 cm tall, standing or on their side, which no rule
+/// took before (`no_rule`: appendix A's palm rule needs 8 cm): the rules
+/// take them with the finger pads round them, and each is grasped, the
+/// thumb and every VF2 finger within 1 mm, at most 0.5 mm into the glass
+/// or the table; both sides.
+#[test]
+fn short_glasses_are_taken_with_the_pads() {
+    let ids = [140, 406, 757, 824, 860];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.rule, "short_cylinder_low_precision_pad", "hand_{id}");
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+        assert!(r.goal == "drink_from_glass", "hand_{id}: {}", r.goal);
+    }
+    assert_both_sides(&ids);
 }

@@ -753,6 +753,35 @@ mod tests {
         );
     }
 
+    /// A drinking glass (precision Low) shorter than appendix A's "dimensions
+    /// large" (8 cm), which no rule took before, is taken with the finger
+    /// pads round it, VF2 by palm-width quarters; a tall one still in the palm.
+    #[test]
+    fn a_short_glass_at_low_precision_is_taken_with_the_pads() {
+        let kb = KnowledgeBase::default_base();
+        let glass = |height_m| {
+            ObjectFacts::of(
+                &ShapeSpec::Cylinder {
+                    radius_m: 0.025,
+                    height_m,
+                },
+                Some(0.2),
+                Some("glass".into()),
+            )
+        };
+        let drink = query(Level::Medium, Level::Low);
+        let short = kb.infer(&glass(0.06), &drink, 0.085).unwrap();
+        assert_eq!(short.rule, "short_cylinder_low_precision_pad");
+        assert_eq!(
+            (short.decision.opposition, short.posture.as_str()),
+            (Opposition::Pad, "prismatic_4")
+        );
+        assert_eq!(short.vf2, [Digit::Index, Digit::Middle, Digit::Ring]);
+        let tall = kb.infer(&glass(0.12), &drink, 0.085).unwrap();
+        assert_eq!(tall.rule, "cylinder_precision_small_dimensions_large_palm");
+        assert_eq!(tall.decision.opposition, Opposition::Palm);
+    }
+
     #[test]
     fn rules_run_by_priority_then_specificity() {
         let kb = KnowledgeBase::default_base();
