@@ -14,12 +14,30 @@ fn coverage(count: u32) -> BatchSpec {
     batch_spec("coverage.batch.ron", count)
 }
 
-/// 300 hands: every goal of the knowledge base is drawn; each goal's
-/// outcome counts add up to its hands, its valid rate is its grasped share
-/// (to 1e-12), and the goals' hands add up to the batch's.
+/// Each goal's valid-grasp rate on the study's first 650 hands (51 to 82 a
+/// goal) is at least this: the rates of 2026-12-19 less 5 points, a floor
+/// against regressions on the way to the target of 98% for every
+/// goal, which is not yet met (README: The coverage study).
+const RATE_FLOORS: [(&str, f64); 10] = [
+    ("drink_from_glass", 0.83),
+    ("hold_hammer", 0.73),
+    ("lift_heavy_box", 0.70),
+    ("lift_large_glass", 0.65),
+    ("lift_steel_cylinder", 0.71),
+    ("move_glass", 0.78),
+    ("pick_up_coin", 0.66),
+    ("pick_up_pencil", 0.39),
+    ("pick_up_small_cube", 0.59),
+    ("turn_key", 0.76),
+];
+
+/// 650 hands: every goal of the knowledge base is drawn, each at least 50
+/// times; each goal's outcome counts add up to its hands, its valid rate is
+/// its grasped share (to 1e-12) and at least its floor ([`RATE_FLOORS`]),
+/// and the goals' hands add up to the batch's.
 #[test]
 fn the_summary_counts_every_goal() {
-    let (hands, summary) = run(&coverage(300), Shard::ALL, 2).unwrap();
+    let (hands, summary) = run(&coverage(650), Shard::ALL, 2).unwrap();
     let kb = grasp::knowledge::KnowledgeBase::default_base();
     let goals: BTreeSet<&String> = summary.goals.keys().collect();
     let known: BTreeSet<&String> = kb.tasks.keys().collect();
@@ -34,6 +52,14 @@ fn the_summary_counts_every_goal() {
             .filter(|h| h.report.outcome == grasp::io::Outcome::Grasped)
             .count();
         assert!((g.valid_rate - grasped as f64 / g.hands as f64).abs() < 1e-12, "{goal}");
+        assert!(g.hands >= 50, "{goal}: {} hands", g.hands);
+        let floor = RATE_FLOORS.iter().find(|(n, _)| n == goal).unwrap().1;
+        assert!(
+            g.valid_rate >= floor,
+            "{goal}: valid {:.3} < {floor}: {:?}",
+            g.valid_rate,
+            g.outcomes
+        );
         total += g.hands;
     }
     assert_eq!(total, summary.hands);
