@@ -53,7 +53,11 @@ fn the_summary_counts_every_goal() {
             .count();
         assert!((g.valid_rate - grasped as f64 / g.hands as f64).abs() < 1e-12, "{goal}");
         assert!(g.hands >= 50, "{goal}: {} hands", g.hands);
-        let floor = RATE_FLOORS.iter().find(|(n, _)| n == goal).unwrap().1;
+        let floor = RATE_FLOORS
+            .iter()
+            .find(|(n, _)| n == goal)
+            .unwrap_or_else(|| panic!("{goal} has no floor in RATE_FLOORS"))
+            .1;
         assert!(
             g.valid_rate >= floor,
             "{goal}: valid {:.3} < {floor}: {:?}",
@@ -166,7 +170,9 @@ fn held(ids: &[u32]) -> Vec<(u32, grasp::io::HandReport)> {
 #[test]
 fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
     let ids = [0, 68, 144, 322, 716];
+    let mut narrowed = BTreeSet::new();
     for (id, r) in held(&ids) {
+        narrowed.insert((r.vf2_of_rule.len(), r.vf2.len()));
         assert_eq!(r.rule, "cylinder_precision_large_pad", "hand_{id}");
         assert!(
             !r.vf2.is_empty() && r.vf2.len() < r.vf2_of_rule.len() && r.vf2_of_rule.starts_with(&r.vf2),
@@ -175,6 +181,9 @@ fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
             r.vf2_of_rule
         );
         assert_eq!(r.posture, format!("prismatic_{}", r.vf2.len() + 1), "hand_{id}");
+    }
+    for step in [(2, 1), (3, 2), (4, 3)] {
+        assert!(narrowed.contains(&step), "{step:?} among {narrowed:?}");
     }
     assert_both_sides(&ids);
 }
@@ -249,4 +258,11 @@ fn short_glasses_are_taken_with_the_pads() {
         assert!(r.goal == "drink_from_glass", "hand_{id}: {}", r.goal);
     }
     assert_both_sides(&ids);
+    let scene = coverage(1000).scene(&ids).unwrap();
+    let lying = scene
+        .objects
+        .iter()
+        .filter(|o| (o.pose.rotation * glam::Vec3::Y).y.abs() < 0.5)
+        .count();
+    assert!(lying >= 1 && lying < ids.len(), "{lying} of {} lying", ids.len());
 }

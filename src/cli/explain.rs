@@ -9,6 +9,25 @@ use crate::knowledge::ObjectFacts;
 use crate::model::hand::{build_skeleton, start_pose};
 use crate::model::skeleton::Digit;
 
+/// An object's name and what the rules know of it.
+fn object_facts(name: &str, facts: &ObjectFacts) -> String {
+    let flat = if facts.lies_flat {
+        ", lying flat on the table"
+    } else {
+        ""
+    };
+    format!(
+        "{} ({:?} {:.4} x {:.4} x {:.4} m, mass {}, material {}{flat})",
+        Printable(name),
+        facts.shape,
+        facts.thickness_m,
+        facts.width_m,
+        facts.length_m,
+        facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
+        Printable(facts.material.as_deref().unwrap_or("not given")),
+    )
+}
+
 /// The rule engine's account of every hand of a scene, as text.
 pub fn explain(scene: &Scene) -> String {
     let mut out = String::new();
@@ -16,17 +35,7 @@ pub fn explain(scene: &Scene) -> String {
         let o = &scene.objects[h.object];
         let model = build_skeleton(&h.hand, &h.arm, h.side);
         let facts: &ObjectFacts = &o.facts;
-        out += &format!(
-            "hand {} -> object {} ({:?} {:.4} x {:.4} x {:.4} m, mass {}, material {})\n",
-            h.name,
-            Printable(&o.name),
-            facts.shape,
-            facts.thickness_m,
-            facts.width_m,
-            facts.length_m,
-            facts.mass_kg.map_or("not given".into(), |m| format!("{m} kg")),
-            Printable(facts.material.as_deref().unwrap_or("not given")),
-        );
+        out += &format!("hand {} -> object {}\n", h.name, object_facts(&o.name, facts));
         // The pairs the opposition search sees: the object where it stands,
         // a cylinder's round side facing the hand's start.
         let start = start_pose(&model, h.start_xz, h.start_yaw);

@@ -34,6 +34,10 @@ pub enum ShapeSpec {
     Cuboid { size_m: (f32, f32, f32) },
 }
 
+/// An object whose lowest point is less than this above the table rests
+/// on it, metres.
+pub(crate) const RESTING_HEIGHT_M: f32 = 0.001;
+
 impl ShapeSpec {
     pub fn kind(&self) -> ShapeKind {
         match self {
@@ -93,14 +97,13 @@ impl ShapeSpec {
     /// it is shorter than it is across). A key or a coin lying on the table
     /// does; a pencil, whose thinnest dimension is across it, does not.
     pub fn lies_flat(&self, rotation: Quat, bottom_m: f32) -> bool {
-        const RESTING_M: f32 = 0.001;
         let axes: &[(Vec3, f32)] = match *self {
             ShapeSpec::Cylinder { radius_m, height_m } if height_m < 2.0 * radius_m => &[(Vec3::Y, height_m)],
             ShapeSpec::Cylinder { .. } => &[],
             ShapeSpec::Cuboid { size_m: (x, y, z) } => &[(Vec3::X, x), (Vec3::Y, y), (Vec3::Z, z)],
         };
         let thinnest = axes.iter().map(|a| a.1).fold(f32::INFINITY, f32::min);
-        bottom_m < RESTING_M
+        bottom_m < RESTING_HEIGHT_M
             && axes.iter().any(|&(a, size)| {
                 size <= thinnest * (1.0 + 1e-4) && (rotation * a).y.abs() > std::f32::consts::FRAC_1_SQRT_2
             })

@@ -200,7 +200,7 @@ pub struct Inference {
     pub vf2: Vec<Digit>,
     /// The library posture chosen.
     pub posture: String,
-    /// With VF2 by palm-width quarters: the narrower VF2s, one finger fewer
+    /// With VF2 by palm-width quarters in pad opposition: the narrower VF2s, one finger fewer
     /// each, and the posture the rule names for each, for the plan to fall
     /// back on when the outer fingers do not reach the object (thesis 4.1:
     /// as many fingers as the object allows, nearest the thumb).
@@ -613,7 +613,7 @@ impl KnowledgeBase {
                     let vf2 = vf2_fingers(rule.then.vf2, obj.thickness_m, palm_width);
                     let by_count = rule.then.postures.len() == 4;
                     let posture_for = |n: usize| rule.then.postures[if by_count { n - 1 } else { 0 }].clone();
-                    let fewer_fingers = if by_count {
+                    let fewer_fingers = if by_count && rule.then.opposition == Opposition::Pad {
                         (1..vf2.len())
                             .rev()
                             .map(|n| FewerFingers {

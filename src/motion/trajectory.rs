@@ -135,8 +135,9 @@ pub struct Trajectory {
     pub end_rotation: Quat,
     /// Orientation reaches `end_rotation` at this s (the approach keeps it).
     pub rotation_done_s: f32,
-    /// An orientation the turn bends toward half way (a spherical quadratic
-    /// Bezier through it as control), for a path whose shortest turn takes
+    /// An orientation the turn bends toward half way (the control point of
+    /// a spherical quadratic Bezier from the start to the end rotation,
+    /// which it does not pass through), for a path whose shortest turn takes
     /// the hand through orientations the arm cannot hold; None: the
     /// shortest turn.
     #[serde(default)]
@@ -388,8 +389,8 @@ const VIA_YAW_DEG: f32 = 45.0;
 /// (its [`Trajectory::via_rotation`]) when the arm cannot hold the shortest
 /// turn's: the turn about the vertical done first, the rest first, the long
 /// way round, and the half-way orientation turned [`VIA_YAW_DEG`] about the
-/// vertical either way. Each is where the hand might be half way; the
-/// arm's tracking decides.
+/// vertical either way. Each is a control the turn bends toward (it
+/// passes through none exactly); the arm's tracking decides.
 pub(crate) fn via_rotations(start: Quat, end: Quat) -> Vec<Quat> {
     let turn = slerp_near(start, end, 1.0) * start.inverse();
     let mut vias = Vec::with_capacity(5);

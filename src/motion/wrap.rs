@@ -441,6 +441,16 @@ pub(crate) fn dry_run_ticks(step: f32) -> usize {
     (DRY_RUN_TRAVEL_RAD / step).ceil().clamp(1.0, 1.0e6) as usize
 }
 
+/// Whether stopped digit `d` is on the object: the object stopped it, or
+/// the table did while it touches the object too (`touches`).
+pub(crate) fn on_the_object(d: &DigitWrap, touches: impl Fn(Digit) -> bool) -> bool {
+    match d.stopped_by {
+        Some(StopCause::Object) => true,
+        Some(StopCause::Table) => touches(d.digit),
+        _ => false,
+    }
+}
+
 /// Whether the stopped digits `wraps` hold the object in opposition: a VF2
 /// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
 /// too. A digit is on it when the object stopped it, or the table did with
@@ -452,11 +462,7 @@ pub(crate) fn opposition_held(
     thumb_opposes: bool,
     touches: impl Fn(Digit) -> bool,
 ) -> Result<(), String> {
-    let on = |d: &DigitWrap| match d.stopped_by {
-        Some(StopCause::Object) => true,
-        Some(StopCause::Table) => touches(d.digit),
-        _ => false,
-    };
+    let on = |d: &DigitWrap| on_the_object(d, &touches);
     let vf2 = wraps.iter().any(|d| d.digit != Digit::Thumb && on(d));
     let thumb = !thumb_opposes || wraps.iter().any(|d| d.digit == Digit::Thumb && on(d));
     if vf2 && thumb {

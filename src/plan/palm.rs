@@ -12,8 +12,8 @@ use crate::geometry::shapes::{OpposablePair, PairId, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::wrap::{
-    CONTACT_GAP_M, CONTACT_REPORT_M, DigitWrap, WrapScene, close_until_stopped, digit_clear_of, dry_run_ticks,
-    member_gap,
+    CONTACT_GAP_M, CONTACT_REPORT_M, DigitWrap, StopCause, WrapScene, close_until_stopped, digit_clear_of,
+    dry_run_ticks, member_gap,
 };
 use crate::plan::setting::{
     COMFORT_COST_M, Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure,
@@ -227,11 +227,6 @@ struct ThumbReach {
 /// The object's centre sits this fraction of its depth along the fingers
 /// short of the MCP row: its far side just inside the row.
 const MCP_ROW_INSET: f32 = 0.9;
-/// Where a candidate's fingers stop on the table short of the object (a
-/// bar lying there, taken from above), the hand is tried again moved back
-/// along the palm by these, metres, so they come down on it.
-const FINGERS_SHORT_SHIFTS_M: [f32; 3] = [0.0, 0.005, 0.010];
-
 /// Most slides of the palm onto a face (a flat face needs one).
 const PALM_SLIDES: usize = 3;
 /// A face along which "up" has at least this component is one the hand
@@ -247,9 +242,11 @@ const PALM_SLIDE_TOL_M: f32 = 1e-5;
 /// margin, or why no posture meets the pose: a cheap test that passes over
 /// most of the continuum). `arm_follows` tests whether the arm follows a
 /// reach path to a candidate (with the direction of the approach that leads
-/// to it), `arm_can_reach` the best [`MAX_CHECKED`] of those that pass, as
-/// they will run; a candidate either refuses is skipped, its reason noted
-/// in the failure.
+/// to it; its turn bent where it must when asked), `arm_can_reach` the best
+/// [`MAX_CHECKED`] of those that pass, as they will run: first those whose
+/// shortest turn the arm follows, then, while full checks are left, those
+/// whose turn must bend; a candidate either refuses is skipped, its reason
+/// noted in the failure.
 pub(crate) fn search_palm_grasp(
     input: &SearchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
@@ -296,7 +293,7 @@ pub(crate) fn search_palm_grasp(
             },
         }
     }
-    for c in bent {
+    for c in bent.into_iter().take(MAX_BENT_TRIED) {
         if checked == MAX_CHECKED {
             break;
         }
@@ -315,6 +312,9 @@ pub(crate) fn search_palm_grasp(
 /// Candidates of a palm grasp that get the full test (the reach path, the
 /// dry-run closing), best first.
 pub(crate) const MAX_CHECKED: usize = 8;
+/// Candidates whose reach turn must bend that are tried at most (each
+/// tracks up to six turns), best first.
+const MAX_BENT_TRIED: usize = 8;
 /// Turns of a round face's palm normal about the cylinder's axis from each
 /// of its pairs' four normals: together the whole turn in 22.5-degree steps.
 const ROUND_AZIMUTHS_DEG: [f32; 4] = [0.0, 22.5, -22.5, 45.0];
@@ -447,11 +447,11 @@ fn palm_candidates(input: &SearchInput, tally: &mut Tally) -> (Vec<PalmGrasp>, u
 
 /// The palm-opposition plan: the power preshape of the closing digits
 /// (VF2's fingers, VF3's thumb), the search over the faces with each
-/// candidate tested as it will run (its preshape fitted at the grasp pose
-/// and the wrist backed off as [`fit_preshape`] does, the reach path and
-/// the approach from there, then the digits `wraps` closed from the fitted
-/// shape as WrapContact will close them: every one must stop on the object,
-/// with the palm on it), and the accepted candidate's fitted shape.
+/// candidate tested as it will run ([`PalmCheck`]: its preshape fitted at
+/// the grasp pose, the reach path and the approach from there, the digits
+/// closed in a dry run; a hand whose fingers stop on the table short of a
+/// bar lying there tried again moved back along the palm), and the
+/// accepted candidate's fitted shape.
 pub(crate) fn plan_palm(
     reach: &ReachCheck,
     posture: &Posture,
@@ -463,57 +463,39 @@ pub(crate) fn plan_palm(
     let (m, q) = (s.model, reach.start_state);
     let moving: Vec<Digit> = vf2.iter().chain(vf3).copied().collect();
     let preshape = power_preshape(m, posture, &moving);
-    let shaped_to = |goals: &[(usize, f32)]| {
-        let mut shaped = q.to_vec();
-        for &(i, v) in goals {
-            shaped[i] = v;
-        }
-        shaped
+    // The digits at their start angles: the open hand a thin object lying
+    // under the palm needs on the way in, the curled one sweeping through it.
+    let open: Vec<(usize, f32)> = preshape.iter().map(|&(i, _)| (i, q[i])).collect();
+    let check = PalmCheck {
+        reach,
+        preshape,
+        open,
+        wraps,
     };
-    let preshaped = shaped_to(&preshape);
+    let preshaped = check.shaped_to(&check.preshape);
     let input = SearchInput {
         setting: *s,
         preshape: &preshaped,
         start_state: q,
     };
     let mut fitted = None;
-    // The digits at their start angles: the open hand a thin object lying
-    // under the palm needs on the way in, the curled one sweeping through it.
-    let open: Vec<(usize, f32)> = preshape.iter().map(|&(i, _)| (i, q[i])).collect();
     let filter = |c: &PalmGrasp| {
-        let dir = -c.face_normal;
-        let mut verdict = Err(Refusal::PathThroughObject);
-        let shapes = if c.open { &[&open][..] } else { &[&preshape, &open][..] };
         let fingers = c.wrist.rotation * Vec3::X;
         let back = -(fingers - c.face_normal * fingers.dot(c.face_normal)).normalize_or_zero();
-        for shift in FINGERS_SHORT_SHIFTS_M {
-            let wrist = &if shift == 0.0 {
-                c.wrist
-            } else {
+        let mut verdict = check.at(c, c.wrist);
+        // Fingers short of the object on the table: moved back along the
+        // palm, the palm onto the face again; else the first verdict stands.
+        if matches!(verdict, Err(Refusal::NotHeld { on_table: true, .. })) && back != Vec3::ZERO {
+            for shift in FINGERS_SHORT_SHIFTS_M {
                 let moved = Pose::new(c.wrist.translation + back * shift, c.wrist.rotation);
-                palm_touch(&input, &c.pair, c.face_normal, moved)
-            };
-            for &shape in shapes {
-                let fit = fit_preshape(m, q, shape.clone(), *wrist, -dir, s.shape, &s.pose);
-                let approach = approach_distance(m, &shaped_to(&fit.0));
-                verdict = reach
-                    .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                    .and_then(|()| closes_on_the_object(s, &fit.1, &shaped_to(&fit.0), wraps));
-                match verdict {
-                    Ok(()) => {
-                        fitted = Some(fit);
-                        break;
-                    }
-                    Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
-                    Err(_) => break,
+                let retried = check.at(c, palm_touch(&input, &c.pair, c.face_normal, moved));
+                if retried.is_ok() {
+                    verdict = retried;
+                    break;
                 }
             }
-            match &verdict {
-                Err(Refusal::NotHeld(why)) if why.contains("on table") => continue,
-                _ => break,
-            }
         }
-        verdict
+        verdict.map(|fit| fitted = Some(fit))
     };
     let comfort = |wrist: &Pose| reach.arm_comfort(wrist);
     let unfitted_approach = approach_distance(m, &preshaped);
@@ -525,11 +507,66 @@ pub(crate) fn plan_palm(
         face_normal: g.face_normal,
         preferred: g.preferred,
         wrist,
-        approach_m: approach_distance(m, &shaped_to(&preshape)),
+        approach_m: approach_distance(m, &check.shaped_to(&preshape)),
         preshape: preshape_from(q, preshape),
         all_touch: true,
         pinch: None,
     })
+}
+
+/// Where the moved-back retries of a palm candidate whose fingers stop on
+/// the table short of the object go, metres back along the palm.
+const FINGERS_SHORT_SHIFTS_M: [f32; 2] = [0.005, 0.010];
+
+/// One palm candidate's test as it will run, at a given wrist pose.
+struct PalmCheck<'a> {
+    reach: &'a ReachCheck<'a>,
+    /// The power preshape, and the digits open at their start angles.
+    preshape: Vec<(usize, f32)>,
+    open: Vec<(usize, f32)>,
+    wraps: &'a [DigitWrap],
+}
+
+impl PalmCheck<'_> {
+    /// The start state with the digits of `goals` at their angles.
+    fn shaped_to(&self, goals: &[(usize, f32)]) -> Vec<f32> {
+        let mut shaped = self.reach.start_state.to_vec();
+        for &(i, v) in goals {
+            shaped[i] = v;
+        }
+        shaped
+    }
+
+    /// Candidate `c` with its wrist at `wrist`: the preshape (or, where the
+    /// curled one sweeps through the object or the table on the way in, or
+    /// for an `open` candidate, the open hand) fitted there, the reach path
+    /// and the approach checked, the digits closed in a dry run; the fitted
+    /// shape and wrist, or why not.
+    fn at(&self, c: &PalmGrasp, wrist: Pose) -> Result<(Vec<(usize, f32)>, Pose), Refusal> {
+        let (s, q) = (&self.reach.setting, self.reach.start_state);
+        let dir = -c.face_normal;
+        let shapes = if c.open {
+            &[&self.open][..]
+        } else {
+            &[&self.preshape, &self.open][..]
+        };
+        let mut verdict = Err(Refusal::PathThroughObject);
+        for &shape in shapes {
+            let fit = fit_preshape(s.model, q, shape.clone(), wrist, -dir, s.shape, &s.pose);
+            let shaped = self.shaped_to(&fit.0);
+            let approach = approach_distance(s.model, &shaped);
+            verdict = self
+                .reach
+                .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+                .and_then(|()| closes_on_the_object(s, &fit.1, &shaped, self.wraps))
+                .map(|()| fit);
+            match verdict {
+                Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
+                _ => break,
+            }
+        }
+        verdict
+    }
 }
 
 /// Whether the digits `wraps`, closed from `shaped` at the grasp pose
@@ -542,10 +579,10 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     m.hand_poses_from_wrist(wrist, shaped, &mut poses);
     let palm_gap = member_gap(m, &poses, None, s.shape, &s.pose);
     if palm_gap.is_nan() || palm_gap > CONTACT_REPORT_M {
-        return Err(Refusal::NotHeld(format!(
-            "the palm {:.1} mm from the object",
-            palm_gap * 1e3
-        )));
+        return Err(Refusal::NotHeld {
+            reason: format!("the palm {:.1} mm from the object", palm_gap * 1e3),
+            on_table: false,
+        });
     }
     let scene = WrapScene {
         model: m,
@@ -558,21 +595,28 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     let mut wraps = wraps.to_vec();
     close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, dry_run_ticks(s.close_step));
     m.hand_poses_from_wrist(wrist, &q, &mut poses);
-    let off: Vec<String> = wraps
+    let off: Vec<&DigitWrap> = wraps
         .iter()
-        .filter_map(|w| {
+        .filter(|w| {
             let gap = member_gap(m, &poses, Some(w.digit), s.shape, &s.pose);
-            (gap.is_nan() || gap > CONTACT_REPORT_M).then(|| {
-                let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
-                format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
-            })
+            gap.is_nan() || gap > CONTACT_REPORT_M
         })
         .collect();
     if off.is_empty() {
-        Ok(())
-    } else {
-        Err(Refusal::NotHeld(off.join(", ")))
+        return Ok(());
     }
+    let reason: Vec<String> = off
+        .iter()
+        .map(|w| {
+            let gap = member_gap(m, &poses, Some(w.digit), s.shape, &s.pose);
+            let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
+            format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
+        })
+        .collect();
+    Err(Refusal::NotHeld {
+        reason: reason.join(", "),
+        on_table: off.iter().any(|w| w.stopped_by == Some(StopCause::Table)),
+    })
 }
 
 /// Halvings of a digit's preshape when it would enter the object.

@@ -6,7 +6,7 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, farther_than, height_above_table};
 use crate::geometry::pose::Pose;
-use crate::geometry::shapes::{OpposablePair, opposable_pairs};
+use crate::geometry::shapes::{OpposablePair, RESTING_HEIGHT_M, opposable_pairs};
 use crate::knowledge::FacePreference;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, Tracked};
 use crate::model::skeleton::SkeletonModel;
@@ -21,9 +21,6 @@ pub(crate) const ROTATION_COST_M_PER_RAD: f32 = 0.1;
 /// (comfort 1: every arm DOF mid-range; 0: one at a limit).
 pub(crate) const COMFORT_COST_M: f32 = 0.1;
 
-/// An object whose lowest point is less than this above the table rests on
-/// it, metres.
-const RESTING_HEIGHT_M: f32 = 0.001;
 /// A direction with at most this horizontal component is up or down: a hand
 /// whose back faces so comes from above (or below), not round a side.
 const FROM_ABOVE_XZ: f32 = 0.5;
@@ -87,7 +84,7 @@ impl Tally {
         self.refused += 1;
         self.hand_refused += usize::from(matches!(
             why,
-            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld(_)
+            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld { .. }
         ));
         self.note(format!("{}: {why}", pair.id));
     }
@@ -171,8 +168,12 @@ pub(crate) enum Refusal {
     PathThroughTable,
     /// Closed at the grasp pose, not every digit (or the palm) ends on the
     /// object.
-    #[error("the grasp would not hold: {0}")]
-    NotHeld(String),
+    #[error("the grasp would not hold: {reason}")]
+    NotHeld {
+        reason: String,
+        /// A digit short of the object stopped on the table.
+        on_table: bool,
+    },
 }
 
 impl Refusal {
@@ -387,7 +388,8 @@ impl ReachCheck<'_> {
     /// with the shortest turn or, where the arm cannot hold the
     /// orientations that turn passes through (a limit or a swing on the
     /// way) and `bend`, the first turn bent toward one of
-    /// [`via_rotations`] that passes; else why the shortest turn fails.
+    /// [`via_rotations`] that passes; else why the first bent turn the arm
+    /// follows fails (its hand's path), or why the shortest does.
     pub(crate) fn default_path(
         &self,
         target: &Pose,
@@ -407,13 +409,17 @@ impl ReachCheck<'_> {
         let mut path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
         match passes(&path) {
             Err(why) if bend && why.is_arm_turn() => {
+                // Why the first bent turn the arm follows fails, else the shortest's.
+                let mut refused = None;
                 for via in via_rotations(path.start_rotation, path.end_rotation) {
                     path.via_rotation = Some(via);
-                    if passes(&path).is_ok() {
-                        return Ok(path);
+                    match passes(&path) {
+                        Ok(()) => return Ok(path),
+                        Err(e) if !e.is_arm_turn() => refused = refused.or(Some(e)),
+                        Err(_) => {}
                     }
                 }
-                Err(why)
+                Err(refused.unwrap_or(why))
             }
             passed => passed.map(|()| path),
         }

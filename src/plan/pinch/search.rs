@@ -15,7 +15,9 @@ use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
 use crate::model::skeleton::Digit;
-use crate::motion::wrap::{DigitWrap, StopCause, TARGET_GAP_M, WrapScene, close_until_stopped, dry_run_ticks};
+use crate::motion::wrap::{
+    CONTACT_REPORT_M, DigitWrap, TARGET_GAP_M, WrapScene, close_until_stopped, dry_run_ticks, member_gap, on_the_object,
+};
 use crate::plan::setting::{RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, Tally};
 use glam::{Quat, Vec3};
 
@@ -402,7 +404,8 @@ impl<'a> PinchSearch<'a> {
 
     /// Closes the digits from `open` at the grasp pose as WrapContact does
     /// (the same step, [`close_until_stopped`]); the closed state and
-    /// whether every digit stopped on the object.
+    /// whether every digit ended on the object (stopped by it, or by the
+    /// table while touching it: [`on_the_object`], as WrapContact judges).
     fn dry_run(&self, wrist: &Pose, open: &[f32]) -> (Vec<f32>, bool) {
         let input = self.input;
         let scene = WrapScene {
@@ -425,7 +428,12 @@ impl<'a> PinchSearch<'a> {
             input.setting.close_step,
             dry_run_ticks(input.setting.close_step),
         );
-        let all = wraps.iter().all(|w| w.stopped_by == Some(StopCause::Object));
+        let m = input.setting.model;
+        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+        m.hand_poses_from_wrist(wrist, &q, &mut poses);
+        let (shape, pose) = (input.setting.shape, &input.setting.pose);
+        let touches = |d| member_gap(m, &poses, Some(d), shape, pose) <= CONTACT_REPORT_M;
+        let all = wraps.iter().all(|w| on_the_object(w, touches));
         (q, all)
     }
 }
