@@ -359,3 +359,33 @@ fn a_scene_may_name_its_own_knowledge_base_and_posture_library() {
         "{err}"
     );
 }
+
+/// `grasp explain` says when the object lies flat, the fact that steers a
+/// key on the table to a tip pinch at its edges; the shipped key, upright in
+/// its lock, does not lie flat and takes the lateral pinch.
+#[test]
+fn explain_says_when_an_object_lies_flat() {
+    let text = std::fs::read_to_string(scene("turn_key.ron")).unwrap();
+    let flat = text
+        .replacen("position_m: (0.36, 0.12, 0.10)", "position_m: (0.36, 0.0015, 0.10)", 1)
+        .replacen("rotation_deg: (0.0, 0.0, 0.0)", "rotation_deg: (90.0, 0.0, 0.0)", 1);
+    assert_ne!(flat, text, "fixture edit applies");
+    let (code, out, err) = grasp_bin(&["explain", &write_tmp("flat_key.ron", &flat)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("material brass, lying flat on the table)"), "{out}");
+    assert!(
+        out.contains("fired: thin_flat_object_lying_tip_pinch -> pad opposition"),
+        "{out}"
+    );
+    let (code, out, err) = grasp_bin(&["explain", &scene("turn_key.ron")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("lying flat"), "{out}");
+    assert!(
+        out.contains("did not fire: thin_flat_object_lying_tip_pinch: does not lie flat"),
+        "{out}"
+    );
+    assert!(
+        out.contains("fired: thin_flat_object_lateral_pinch -> side opposition"),
+        "{out}"
+    );
+}
