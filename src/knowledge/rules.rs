@@ -662,6 +662,18 @@ mod tests {
         )
     }
 
+    /// A glass cylinder of radius 25 mm, 0.2 kg, `height_m` tall.
+    fn glass(height_m: f32) -> ObjectFacts {
+        ObjectFacts::of(
+            &ShapeSpec::Cylinder {
+                radius_m: 0.025,
+                height_m,
+            },
+            Some(0.2),
+            Some("glass".into()),
+        )
+    }
+
     fn query(force: Level, precision: Level) -> TaskQuery {
         TaskQuery {
             force: Some(force),
@@ -687,15 +699,7 @@ mod tests {
     #[test]
     fn palm_width_quarters_offer_the_narrower_vf2s_nearest_the_thumb() {
         let kb = KnowledgeBase::default_base();
-        let glass = ObjectFacts::of(
-            &ShapeSpec::Cylinder {
-                radius_m: 0.025,
-                height_m: 0.10,
-            },
-            Some(0.3),
-            Some("glass".into()),
-        );
-        let inf = kb.infer(&glass, &query(Level::Low, Level::High), 0.085).unwrap();
+        let inf = kb.infer(&glass(0.10), &query(Level::Low, Level::High), 0.085).unwrap();
         assert_eq!(inf.rule, "cylinder_precision_large_pad");
         assert_eq!(inf.vf2, [Digit::Index, Digit::Middle, Digit::Ring]);
         assert_eq!(inf.posture, "prismatic_4");
@@ -759,16 +763,6 @@ mod tests {
     #[test]
     fn a_short_glass_at_low_precision_is_taken_with_the_pads() {
         let kb = KnowledgeBase::default_base();
-        let glass = |height_m| {
-            ObjectFacts::of(
-                &ShapeSpec::Cylinder {
-                    radius_m: 0.025,
-                    height_m,
-                },
-                Some(0.2),
-                Some("glass".into()),
-            )
-        };
         let drink = query(Level::Medium, Level::Low);
         let short = kb.infer(&glass(0.06), &drink, 0.085).unwrap();
         assert_eq!(short.rule, "short_cylinder_low_precision_pad");

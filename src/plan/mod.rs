@@ -215,18 +215,13 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
     Ok((planned, found.all_touch))
 }
 
-/// The reach path to the grasp `found`: the parabola, timed for the arm,
-/// or the scene's edited path.
+/// The reach path to the grasp `found`: the default path the search
+/// checked, timed for the arm, or the scene's edited path.
 fn reach_path(req: &PlanRequest, reach: &ReachCheck, found: &setting::Found) -> Trajectory {
     let (end, dir) = (&found.wrist, -found.face_normal);
-    if req.path.is_empty() {
-        // The search checked this path; the shortest turn as a fallback.
-        let path = reach
-            .default_path(end, dir, found.approach_m, Some(&found.preshape), true)
-            .unwrap_or_else(|_| Trajectory::reach(&reach.spec(end, dir, found.approach_m)));
-        reach.timed_for_the_arm(&path, end, &found.preshape)
-    } else {
-        Trajectory::edited(&reach.spec(end, dir, found.approach_m), req.path, req.timing.tick_s)
+    match &found.path {
+        Some(path) if req.path.is_empty() => reach.timed_for_the_arm(path, end, &found.preshape),
+        _ => Trajectory::edited(&reach.spec(end, dir, found.approach_m), req.path, req.timing.tick_s),
     }
 }
 

@@ -11,6 +11,7 @@ use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, PairId, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::{
     CONTACT_GAP_M, CONTACT_REPORT_M, DigitWrap, StopCause, WrapScene, close_until_stopped, digit_clear_of,
     dry_run_ticks, member_gap,
@@ -501,7 +502,7 @@ pub(crate) fn plan_palm(
     let unfitted_approach = approach_distance(m, &preshaped);
     let follows = |wrist: &Pose, dir: Vec3, bend: bool| reach.arm_follows_default(wrist, dir, unfitted_approach, bend);
     let g = search_palm_grasp(&input, comfort, follows, filter)?;
-    let (preshape, wrist) = fitted.expect("the accepted candidate was fitted");
+    let ((preshape, wrist), path) = fitted.expect("the accepted candidate was fitted");
     Ok(Found {
         pair: g.pair,
         face_normal: g.face_normal,
@@ -510,6 +511,7 @@ pub(crate) fn plan_palm(
         approach_m: approach_distance(m, &check.shaped_to(&preshape)),
         preshape: preshape_from(q, preshape),
         all_touch: true,
+        path,
         pinch: None,
     })
 }
@@ -517,6 +519,9 @@ pub(crate) fn plan_palm(
 /// Where the moved-back retries of a palm candidate whose fingers stop on
 /// the table short of the object go, metres back along the palm.
 const FINGERS_SHORT_SHIFTS_M: [f32; 2] = [0.005, 0.010];
+
+/// A preshape fitted at the grasp pose, and the wrist it fits.
+type Fitted = (Vec<(usize, f32)>, Pose);
 
 /// One palm candidate's test as it will run, at a given wrist pose.
 struct PalmCheck<'a> {
@@ -541,8 +546,8 @@ impl PalmCheck<'_> {
     /// curled one sweeps through the object or the table on the way in, or
     /// for an `open` candidate, the open hand) fitted there, the reach path
     /// and the approach checked, the digits closed in a dry run; the fitted
-    /// shape and wrist, or why not.
-    fn at(&self, c: &PalmGrasp, wrist: Pose) -> Result<(Vec<(usize, f32)>, Pose), Refusal> {
+    /// shape and wrist with the reach path checked, or why not.
+    fn at(&self, c: &PalmGrasp, wrist: Pose) -> Result<(Fitted, Option<Trajectory>), Refusal> {
         let (s, q) = (&self.reach.setting, self.reach.start_state);
         let dir = -c.face_normal;
         let shapes = if c.open {
@@ -558,8 +563,7 @@ impl PalmCheck<'_> {
             verdict = self
                 .reach
                 .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                .and_then(|()| closes_on_the_object(s, &fit.1, &shaped, self.wraps))
-                .map(|()| fit);
+                .and_then(|path| closes_on_the_object(s, &fit.1, &shaped, self.wraps).map(|()| (fit, path)));
             match verdict {
                 Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
                 _ => break,
@@ -595,27 +599,24 @@ fn closes_on_the_object(s: &GraspSetting, wrist: &Pose, shaped: &[f32], wraps: &
     let mut wraps = wraps.to_vec();
     close_until_stopped(&scene, &mut q, &mut wraps, s.close_step, dry_run_ticks(s.close_step));
     m.hand_poses_from_wrist(wrist, &q, &mut poses);
-    let off: Vec<&DigitWrap> = wraps
+    let off: Vec<(&DigitWrap, f32)> = wraps
         .iter()
-        .filter(|w| {
-            let gap = member_gap(m, &poses, Some(w.digit), s.shape, &s.pose);
-            gap.is_nan() || gap > CONTACT_REPORT_M
-        })
+        .map(|w| (w, member_gap(m, &poses, Some(w.digit), s.shape, &s.pose)))
+        .filter(|&(_, gap)| gap.is_nan() || gap > CONTACT_REPORT_M)
         .collect();
     if off.is_empty() {
         return Ok(());
     }
     let reason: Vec<String> = off
         .iter()
-        .map(|w| {
-            let gap = member_gap(m, &poses, Some(w.digit), s.shape, &s.pose);
+        .map(|(w, gap)| {
             let by = w.stopped_by.map_or("nothing".into(), |c| c.to_string());
             format!("the {} stops on {by} {:.1} mm from the object", w.digit, gap * 1e3)
         })
         .collect();
     Err(Refusal::NotHeld {
         reason: reason.join(", "),
-        on_table: off.iter().any(|w| w.stopped_by == Some(StopCause::Table)),
+        on_table: off.iter().any(|(w, _)| w.stopped_by == Some(StopCause::Table)),
     })
 }
 

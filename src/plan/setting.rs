@@ -356,14 +356,15 @@ impl ReachCheck<'_> {
 
     /// Whether a candidate wrist pose `target`, approached along
     /// `approach_dir` over `approach_distance`, with the hand shaping into
-    /// `preshape`, is reached cleanly; else why not.
+    /// `preshape`, is reached cleanly, with the default reach path that
+    /// does it (None for an edited path, the scene's own); else why not.
     pub(crate) fn check(
         &self,
         preshape: &[PreshapeDof],
         target: &Pose,
         approach_dir: Vec3,
         approach_distance: f32,
-    ) -> Result<(), Refusal> {
+    ) -> Result<Option<Trajectory>, Refusal> {
         let s = &self.setting;
         let to_shoulder = self.solver.shoulder_frame(&s.base).inverse();
         self.solver
@@ -371,16 +372,17 @@ impl ReachCheck<'_> {
             .map_err(Refusal::NoArmPosture)?;
         if !self.path.is_empty() {
             if !self.clear_edited_path {
-                return Ok(());
+                return Ok(None);
             }
             let tick = self.timing.tick_s;
             let path = Trajectory::edited(&self.spec(target, approach_dir, approach_distance), self.path, tick);
             return self
                 .setting
-                .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape);
+                .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape)
+                .map(|()| None);
         }
         self.default_path(target, approach_dir, approach_distance, Some(preshape), true)
-            .map(|_| ())
+            .map(Some)
     }
 
     /// The default reach path to `target` that the arm follows and, given
@@ -590,6 +592,8 @@ pub(crate) struct Found {
     /// Whether every closing digit stopped on the object in the search's
     /// dry run (a palm grasp is accepted only so).
     pub all_touch: bool,
+    /// The default reach path the check passed (None for an edited path).
+    pub path: Option<Trajectory>,
     pub pinch: Option<PinchPlan>,
 }
 

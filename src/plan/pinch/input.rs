@@ -73,6 +73,8 @@ pub(crate) struct PinchGrasp {
     pub approach_m: f32,
     /// Whether every digit stopped on the object in the dry run.
     pub all_touch: bool,
+    /// The default reach path the arm's check passed (None for an edited path).
+    pub path: Option<crate::motion::trajectory::Trajectory>,
 }
 /// How a digit of a pad or side grasp closes: all move toward the posture,
 /// except the index of a lateral pinch, which holds still as the anvil.

@@ -16,6 +16,7 @@ mod table;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::Digit;
+use crate::motion::trajectory::Trajectory;
 use crate::plan::output::PinchPlan;
 use crate::plan::setting::{COMFORT_COST_M, Found, ReachCheck, Refusal, SearchFailure, Tally, preshape_from};
 use clearance::pinch_approach_distance;
@@ -38,7 +39,7 @@ pub(crate) use input::closing_mode;
 pub(crate) fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(), Refusal>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<Option<Trajectory>, Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
     let search = PinchSearch::new(input);
     let m = input.setting.model;
@@ -72,10 +73,13 @@ pub(crate) fn search_pinch_grasp(
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
-        if let Err(why) = arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
-            tally.refuse(&c.pair, why);
-            continue;
-        }
+        let path = match arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
+            Ok(path) => path,
+            Err(why) => {
+                tally.refuse(&c.pair, why);
+                continue;
+            }
+        };
         let grasp = PinchGrasp {
             pair: c.pair,
             axis: c.axis,
@@ -88,6 +92,7 @@ pub(crate) fn search_pinch_grasp(
             depth_m: c.depth,
             approach_m: approach,
             all_touch,
+            path,
         };
         if quality == 2 {
             return Ok(grasp);
@@ -170,6 +175,7 @@ pub(crate) fn plan_pinch(
         preshape: opening(&g.open_state),
         approach_m: g.approach_m,
         all_touch: g.all_touch,
+        path: g.path,
         pinch: Some(PinchPlan {
             geometry: PinchGeometry::new(m, thumb, vf2, site),
             axis: g.axis,

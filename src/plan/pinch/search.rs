@@ -428,11 +428,18 @@ impl<'a> PinchSearch<'a> {
             input.setting.close_step,
             dry_run_ticks(input.setting.close_step),
         );
+        // The hand's poses only for a digit the table stopped (rare).
         let m = input.setting.model;
-        let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-        m.hand_poses_from_wrist(wrist, &q, &mut poses);
         let (shape, pose) = (input.setting.shape, &input.setting.pose);
-        let touches = |d| member_gap(m, &poses, Some(d), shape, pose) <= CONTACT_REPORT_M;
+        let poses = std::cell::OnceCell::new();
+        let touches = |d| {
+            let poses = poses.get_or_init(|| {
+                let mut p = vec![Pose::IDENTITY; m.joints.len()];
+                m.hand_poses_from_wrist(wrist, &q, &mut p);
+                p
+            });
+            member_gap(m, poses, Some(d), shape, pose) <= CONTACT_REPORT_M
+        };
         let all = wraps.iter().all(|w| on_the_object(w, touches));
         (q, all)
     }
