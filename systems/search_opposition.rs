@@ -133,6 +133,7 @@ fn failure_kind(error: &PlanError) -> FailureKind {
     match error {
         PlanError::StartPose(_) | PlanError::Arm(_) => FailureKind::Unreachable,
         PlanError::NoPosture(_) | PlanError::Vf1NotOneDigit(_) => FailureKind::NoRule,
+        PlanError::StartsInObject { .. } => FailureKind::Blocked,
         PlanError::Search(s) => match s {
             SearchFailure::TooWide(_) => FailureKind::TooWide,
             SearchFailure::TooNarrow(_) => FailureKind::TooNarrow,

@@ -7,7 +7,8 @@
 mod common;
 use common::batch_spec;
 use grasp::batch::{BatchSpec, Shard, run};
-use grasp::geometry::{ShapeSpec, height_above_table};
+use grasp::geometry::{Pose, ShapeSpec, height_above_table, signed_distance};
+use grasp::model::{ArmDimensions, HandDimensions, build_skeleton, hand_depth_in, start_pose};
 use std::collections::BTreeSet;
 
 fn coverage(count: u32) -> BatchSpec {
@@ -106,6 +107,46 @@ fn lying_objects_rest_on_their_side() {
         let low = height_above_table(&o.shape, &o.pose);
         assert!(low.abs() < 1e-6, "{}: lowest point {low} m", o.name);
     }
+}
+
+/// No one lays a hand on an object: no hand of the study's first 1,000
+/// rests in its object at the start (a placement under the resting hand is
+/// drawn again), yet objects still lie next to it: at least 20 within 20 mm
+/// of the resting hand and 5 within 5 mm (measured: 62 and 16).
+#[test]
+fn no_hand_starts_inside_its_object() {
+    let spec = coverage(1000);
+    let (mut near, mut touching) = (0, 0);
+    for id in 0..1000 {
+        let (h, o) = spec.draw(id);
+        let model = build_skeleton(
+            &HandDimensions {
+                length: h.hand_length_m,
+                breadth: h.hand_breadth_m,
+            },
+            &ArmDimensions {
+                upper_arm: h.upper_arm_m,
+                forearm: h.forearm_m,
+            },
+            h.side,
+        );
+        let wrist = start_pose(&model, h.start_m, h.start_yaw_deg.to_radians());
+        let q = model.neutral_state();
+        let (shape, pose) = (o.shape.contact_shape(), o.pose());
+        let depth = hand_depth_in(&model, &wrist, &q, &shape, &pose);
+        assert!(depth <= 1e-5, "hand {id} starts {depth} m inside its object");
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        model.hand_poses_from_wrist(&wrist, &q, &mut poses);
+        let gap = (0..model.segments.len())
+            .map(|s| signed_distance(&model.segments[s].shape, &model.segment_pose(s, &poses), &shape, &pose))
+            .fold(f32::MAX, f32::min);
+        near += usize::from(gap < 0.02);
+        touching += usize::from(gap < 0.005);
+    }
+    assert!(
+        near >= 20 && touching >= 5,
+        "{near} within 20 mm of the resting hand, {touching} within 5 mm"
+    );
 }
 
 /// Power grasps of objects lying on the table that the palm search's twelve

@@ -27,7 +27,11 @@ fn two_hands_grasp_while_a_third_is_unreachable() {
 #[test]
 fn too_wide_object_fails_with_its_reason() {
     let text = std::fs::read_to_string(scene_path("lift_heavy_box.ron")).unwrap();
-    let scene = load_text(&text.replace("size_m: (0.05, 0.16, 0.05)", "size_m: (0.30, 0.16, 0.30)"));
+    // The hand rests farther out, clear of the 30 cm box.
+    let wide = text
+        .replace("size_m: (0.05, 0.16, 0.05)", "size_m: (0.30, 0.16, 0.30)")
+        .replace("start_m: (0.28, 0.22)", "start_m: (0.22, 0.30)");
+    let scene = load_text(&wide);
     let (_, report) = run(&scene);
     let h = hand(&report, "right");
     assert_eq!(h.outcome, Outcome::Failed(FailureKind::TooWide));

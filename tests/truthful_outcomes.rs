@@ -176,3 +176,46 @@ fn a_palm_grasp_that_would_not_hold_is_refused() {
         r.reason
     );
 }
+
+/// A hammer lying across the resting hand's fingers, and a second hand
+/// resting clear of its own: the first is `blocked` and says that it starts
+/// inside the object (21.8 mm, measured), before any search; the second
+/// grasps as before, one failing hand stopping nothing.
+#[test]
+fn a_hand_that_starts_inside_its_object_says_so() {
+    let hammer = |name: &str, z: f32| {
+        format!(
+            "(name: {name:?}, shape: Cylinder(radius_m: 0.021, height_m: 0.197),
+              position_m: (0.2633, 0.021, {z}), rotation_deg: (90.0, 22.16, 0.0), material: Some(\"wood\"))"
+        )
+    };
+    let resting = |name: &str, side: &str, object: &str, z: f32| {
+        format!(
+            "(name: {name:?}, side: {side}, hand_length_m: 0.175, hand_breadth_m: 0.082,
+              upper_arm_m: 0.313, forearm_m: 0.251, shoulder_m: (0.0, 0.4, {}), start_m: (0.15, {z}),
+              object: {object:?}, task: Goal(\"hold_hammer\"))",
+            z.signum() * 0.18
+        )
+    };
+    let text = format!(
+        "(name: \"starts_inside\", duration_s: 2.0, reach_fraction: 0.6, tick_rate_hz: 60, keyframe_rate_hz: 30,
+          apex_height_m: 0.25, objects: [{}, {}], hands: [{}, {}])",
+        hammer("under", -0.29),
+        hammer("clear", 0.20),
+        resting("resting_on_it", "Left", "under", -0.4),
+        resting("beside_it", "Right", "clear", 0.4),
+    );
+    let (_, report) = common::run(&common::load_text(&text));
+    let r = hand(&report, "resting_on_it");
+    assert_eq!(r.outcome, Outcome::Failed(common::FailureKind::Blocked), "{}", r.reason);
+    let depth_mm: f32 = r.reason["the hand starts ".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(r.reason.starts_with("the hand starts ") && r.reason.contains("mm inside the object"));
+    assert!((20.0..=23.0).contains(&depth_mm), "{}", r.reason);
+    let r = hand(&report, "beside_it");
+    assert_eq!(r.outcome, Outcome::Grasped, "{}", r.reason);
+}

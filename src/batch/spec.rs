@@ -6,7 +6,9 @@ use crate::geometry::shapes::ShapeDraw;
 use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec, tick_count};
 use crate::knowledge::KnowledgeBase;
 use crate::knowledge::postures::PostureLibrary;
+use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton, hand_depth_in, start_pose};
 use crate::model::skeleton::Side;
+use crate::plan::START_DEPTH_TOLERANCE_M;
 use serde::{Deserialize, Serialize};
 
 /// Batch spec format version this build reads.
@@ -23,6 +25,35 @@ pub use crate::io::scene::MAX_TICKS;
 /// `timing.keyframe_rate_hz` + 1): a sub-world of 100 hands then holds at
 /// most 2,000,000 keyframes, about 300 MB.
 pub const MAX_HAND_KEYFRAMES: u64 = 20_000;
+
+/// Most draws of an object's placement for one hand while the drawn one
+/// lies under the hand at rest.
+const MAX_PLACEMENT_DRAWS: usize = 16;
+
+/// Whether the hand at rest at its start (a scene's fields, unchecked)
+/// lies in the object.
+fn rests_in(hand: &HandSpec, object: &ObjectSpec) -> bool {
+    let model = build_skeleton(
+        &HandDimensions {
+            length: hand.hand_length_m,
+            breadth: hand.hand_breadth_m,
+        },
+        &ArmDimensions {
+            upper_arm: hand.upper_arm_m,
+            forearm: hand.forearm_m,
+        },
+        hand.side,
+    );
+    let wrist = start_pose(&model, hand.start_m, hand.start_yaw_deg.to_radians());
+    let depth = hand_depth_in(
+        &model,
+        &wrist,
+        &model.neutral_state(),
+        &object.shape.contact_shape(),
+        &object.pose(),
+    );
+    depth > START_DEPTH_TOLERANCE_M
+}
 
 /// A number drawn per hand: fixed, uniform in a range, or one of a list.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -377,24 +408,28 @@ impl BatchSpec {
         let population = rng.below(self.objects.len());
         let o = &self.objects[population];
         let shape = o.shape.draw(|d| d.draw(&mut rng));
-        let (x, z, yaw) = (o.x_m.draw(&mut rng), o.z_m.draw(&mut rng), o.yaw_deg.draw(&mut rng));
-        // A single pose draws nothing (the stream of a spec without poses
-        // is what it was before they existed).
-        let resting = if o.poses.len() > 1 {
-            o.poses[rng.below(o.poses.len())]
-        } else {
-            o.poses.first().copied().unwrap_or(Resting::Standing)
+        let place = |rng: &mut SplitMix64| {
+            let (x, z, yaw) = (o.x_m.draw(rng), o.z_m.draw(rng), o.yaw_deg.draw(rng));
+            // A single pose draws nothing (the stream of a spec without poses
+            // is what it was before they existed).
+            let resting = if o.poses.len() > 1 {
+                o.poses[rng.below(o.poses.len())]
+            } else {
+                o.poses.first().copied().unwrap_or(Resting::Standing)
+            };
+            let (half_height, tilt) = match resting {
+                Resting::Standing => (shape.standing_half_height_m(), 0.0),
+                Resting::Lying => (shape.lying_half_height_m(), 90.0),
+            };
+            ((x, half_height, mirror * z), (tilt, mirror * yaw, 0.0))
         };
-        let (half_height, tilt) = match resting {
-            Resting::Standing => (shape.standing_half_height_m(), 0.0),
-            Resting::Lying => (shape.lying_half_height_m(), 90.0),
-        };
+        let (position_m, rotation_deg) = place(&mut rng);
         let task = o.tasks[rng.below(o.tasks.len())].clone();
-        let object = ObjectSpec {
+        let mut object = ObjectSpec {
             name: format!("object_{id}"),
             shape,
-            position_m: (x, half_height, mirror * z),
-            rotation_deg: (tilt, mirror * yaw, 0.0),
+            position_m,
+            rotation_deg,
             mass_kg: None,
             material: o.material.clone(),
         };
@@ -414,6 +449,14 @@ impl BatchSpec {
             object: object.name.clone(),
             task: TaskSpec::Goal(task),
         };
+        // No one lays a hand on an object: a placement under the resting
+        // hand is drawn again (a few times; the last stands).
+        for _ in 0..MAX_PLACEMENT_DRAWS {
+            if !rests_in(&hand, &object) {
+                break;
+            }
+            (object.position_m, object.rotation_deg) = place(&mut rng);
+        }
         (hand, object, population)
     }
 

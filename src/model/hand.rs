@@ -3,7 +3,7 @@
 //! (wrist joint): +x distal along metacarpal III, +y dorsal, palm normal -y,
 //! radial side -z for a right hand (+z for a left), origin at the distal wrist crease.
 
-use crate::geometry::contact::ContactShape;
+use crate::geometry::contact::{ContactShape, signed_distance};
 use crate::geometry::pose::Pose;
 use crate::model::anthropometry::{self as anth, limits_deg as lim};
 use crate::model::skeleton::{Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
@@ -353,6 +353,20 @@ pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
     model.hand_poses_from_wrist(&wrist, &q, &mut poses);
     let lowest = -model.reach_along(&poses, 0..model.segments.len(), -Vec3::Y);
     Pose::new(Vec3::new(xz.0, START_CLEARANCE_M - lowest, xz.1), rotation)
+}
+
+/// How far the hand at `wrist`, its digits at `q`, lies inside `shape` at
+/// `pose`: the deepest segment's penetration, metres (0 when every segment
+/// is clear of it or touches it).
+pub fn hand_depth_in(model: &SkeletonModel, wrist: &Pose, q: &[f32], shape: &ContactShape, pose: &Pose) -> f32 {
+    let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+    model.hand_poses_from_wrist(wrist, q, &mut poses);
+    let reach = shape.bounding_radius();
+    (0..model.segments.len())
+        .map(|s| (&model.segments[s].shape, model.segment_pose(s, &poses)))
+        .filter(|(seg, at)| at.translation.distance(pose.translation) <= seg.bounding_radius() + reach)
+        .map(|(seg, at)| -signed_distance(seg, &at, shape, pose))
+        .fold(0.0, f32::max)
 }
 
 #[cfg(test)]

@@ -21,7 +21,9 @@ pub use arm_solver::{
     ARM_DOF_NAMES, ArmChain, ArmMiss, ArmPosture, ArmSolver, MAX_TRACKING_SWING_DEG, NATURAL_ELBOW_OUT_DEG,
     NATURAL_ELBOW_WEIGHT, NotSrs, SwivelIntervals,
 };
-pub use hand::{ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, start_pose, typical_adult};
+pub use hand::{
+    ArmDimensions, HandDimensions, START_CLEARANCE_M, build_skeleton, hand_depth_in, start_pose, typical_adult,
+};
 pub use skeleton::{
     ArmDof, Digit, DigitChain, Dof, JointDef, MAX_ANGLE_RAD, MAX_COORDINATE_M, MAX_DIMENSION_M, MAX_JOINT_DOFS,
     MAX_JOINTS, SegmentDef, SegmentKind, Side, SkeletonModel, UNIT_TOLERANCE,

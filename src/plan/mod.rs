@@ -25,6 +25,7 @@ use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{FacePreference, FewerFingers, GraspKind, Opposition, ThumbPosture};
 use crate::model::arm_ik::IkResidual;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, NotSrs};
+use crate::model::hand::hand_depth_in;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::{DigitWrap, WrapMode};
@@ -94,6 +95,13 @@ pub enum PlanError {
     NoPosture(String),
     #[error("pad and side opposition need one digit in VF1, got {0:?}")]
     Vf1NotOneDigit(Vec<Digit>),
+    /// The hand at rest, where it starts, lies in its object: no reach
+    /// begins there.
+    #[error(
+        "the hand starts {:.1} mm inside the object: its start_m must leave the resting hand clear of it",
+        depth_m * 1000.0
+    )]
+    StartsInObject { depth_m: f32 },
     /// No candidate of the search was accepted.
     #[error("{0}")]
     Search(SearchFailure),
@@ -136,6 +144,10 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     first.map(|(planned, _)| planned)
 }
 
+/// How far the resting hand may lie in its object at the start (rounding
+/// of a hand laid against it), metres.
+pub const START_DEPTH_TOLERANCE_M: f32 = 1e-5;
+
 /// [`plan`] with the rules' virtual fingers as given, and whether every
 /// closing digit stopped on the object in the search's dry run.
 fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
@@ -147,6 +159,10 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
         error,
         start_residual: Some(start_residual),
     };
+    let depth_m = hand_depth_in(req.model, &req.start, &start_state, req.object, &req.object_pose);
+    if depth_m > START_DEPTH_TOLERANCE_M {
+        return Err(fail(PlanError::StartsInObject { depth_m }));
+    }
     let posture = req
         .postures
         .get(req.posture)

@@ -39,6 +39,18 @@ pub struct ObjectSpec {
     pub material: Option<String>,
 }
 
+impl ObjectSpec {
+    /// Its pose, world: `position_m`, `rotation_deg` as X, Y, Z Euler
+    /// angles applied in that order (unchecked: the scene's validation
+    /// checks them).
+    pub fn pose(&self) -> Pose {
+        let (px, py, pz) = self.position_m;
+        let (rx, ry, rz) = self.rotation_deg;
+        let rotation = glam::Quat::from_euler(glam::EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
+        Pose::new(Vec3::new(px, py, pz), rotation)
+    }
+}
+
 /// A hand's task: a named goal from the knowledge base or explicit attributes
 /// (either of which may be left out and is then inferred).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -14,7 +14,7 @@ use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::MAX_DIMENSION_M;
 use crate::model::hand::{ArmDimensions, HandDimensions};
 use crate::model::skeleton::Checker;
-use glam::{EulerRot, Quat, Vec3};
+use glam::{Quat, Vec3};
 use std::collections::{HashMap, HashSet};
 
 /// How far an object may reach below the table top (rounding), metres.
@@ -167,8 +167,8 @@ impl Check<'_> {
         if let Some(m) = o.mass_kg {
             self.positive(&f("mass_kg"), m, "kilograms")?;
         }
-        let rotation = Quat::from_euler(EulerRot::ZYX, rz.to_radians(), ry.to_radians(), rx.to_radians());
-        let pose = Pose::new(Vec3::new(px, py, pz), rotation);
+        let pose = o.pose();
+        let rotation = pose.rotation;
         let bottom = height_above_table(&shape, &pose);
         if bottom < -SINK_TOLERANCE_M {
             return Err(self.broken(
