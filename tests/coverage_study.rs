@@ -16,19 +16,19 @@ fn coverage(count: u32) -> BatchSpec {
 }
 
 /// Each goal's valid-grasp rate on the study's first 650 hands (51 to 82 a
-/// goal) is at least this: the rates of 2026-12-19 less 5 points, a floor
+/// goal) is at least this: the rates of 2026-12-20 less 5 points, a floor
 /// against regressions on the way to the target of 98% for every
 /// goal, which is not yet met (README: The coverage study).
 const RATE_FLOORS: [(&str, f64); 10] = [
     ("drink_from_glass", 0.83),
-    ("hold_hammer", 0.73),
-    ("lift_heavy_box", 0.70),
-    ("lift_large_glass", 0.65),
-    ("lift_steel_cylinder", 0.71),
-    ("move_glass", 0.78),
-    ("pick_up_coin", 0.66),
-    ("pick_up_pencil", 0.39),
-    ("pick_up_small_cube", 0.59),
+    ("hold_hammer", 0.83),
+    ("lift_heavy_box", 0.76),
+    ("lift_large_glass", 0.93),
+    ("lift_steel_cylinder", 0.75),
+    ("move_glass", 0.93),
+    ("pick_up_coin", 0.74),
+    ("pick_up_pencil", 0.53),
+    ("pick_up_small_cube", 0.64),
     ("turn_key", 0.76),
 ];
 
@@ -210,7 +210,7 @@ fn held(ids: &[u32]) -> Vec<(u32, grasp::io::HandReport)> {
 /// Both sides, 2-to-1, 3-to-2 and 4-to-3 fingers.
 #[test]
 fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
-    let ids = [0, 68, 144, 322, 716];
+    let ids = [0, 68, 144, 730, 367];
     let mut narrowed = BTreeSet::new();
     for (id, r) in held(&ids) {
         narrowed.insert((r.vf2_of_rule.len(), r.vf2.len()));
@@ -306,4 +306,38 @@ fn short_glasses_are_taken_with_the_pads() {
         .filter(|o| (o.pose.rotation * glam::Vec3::Y).y.abs() < 0.5)
         .count();
     assert!(lying >= 1 && lying < ids.len(), "{lying} of {} lying", ids.len());
+}
+
+/// Round objects pinched along a diameter that neither fixed one (toward
+/// the hand, across) offered (before: coins `not_held` or `blocked`, glasses
+/// `too_wide` or `unreachable`): the pinch search turns a round pair's
+/// opposition vector about the object's axis in 22.5-degree steps, any
+/// diameter being one. Coins flat, glasses standing and on their side,
+/// both sides: each grasped, the thumb and every VF2 finger within 1 mm, at
+/// most 0.5 mm into the object or the table, the pinch line within 5
+/// degrees of its opposition vector.
+#[test]
+fn round_objects_are_pinched_along_any_diameter() {
+    let ids = [225, 440, 551, 835, 951, 108, 212];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+        let off = r.pinch_alignment_deg.unwrap();
+        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+    }
+    assert_both_sides(&ids);
+}
+
+/// Pad grasps whose thumb, still opening as the hand came in along its
+/// final approach, swept 0.6-7.4 mm into the near side of a glass or a
+/// pencil (before: `penetrated`; planning checked the object only short of
+/// that approach): planning now checks it over the whole path, and each is
+/// grasped, every member within 1 mm and no segment more than 0.5 mm into
+/// anything at any tick.
+#[test]
+fn a_pad_grasp_comes_in_clear_of_the_object() {
+    let ids = [121, 265, 376, 577, 788];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+    }
+    assert_both_sides(&ids);
 }

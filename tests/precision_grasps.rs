@@ -353,11 +353,15 @@ fn a_small_cube_is_picked_off_the_table_by_a_tripod() {
 
 #[test]
 fn a_glass_wider_than_the_pinch_can_open_fails_too_wide_and_says_why() {
-    // 100 mm across: the rules still choose a pad grasp (precision, under
-    // 0.10 m), but no posture's pinch path opens that wide.
+    // 100 mm across in a child's hand (HL 0.13 m): the rules still choose a
+    // pad grasp (precision, under 0.10 m), but no posture's pinch path opens
+    // that wide, not even with the index alone (an adult's index and thumb
+    // span it: a hand of HL 0.15 m takes it so).
     let text = std::fs::read_to_string(common::scene_path("move_glass.ron"))
         .unwrap()
-        .replace("radius_m: 0.021", "radius_m: 0.05");
+        .replace("radius_m: 0.021", "radius_m: 0.05")
+        .replace("hand_length_m: 0.19", "hand_length_m: 0.13")
+        .replace("hand_breadth_m: 0.085", "hand_breadth_m: 0.059");
     let (_, report) = run(&load_text(&text));
     let h = hand(&report, "right");
     assert_eq!(h.opposition, Some(Opposition::Pad));
@@ -366,5 +370,17 @@ fn a_glass_wider_than_the_pinch_can_open_fails_too_wide_and_says_why() {
     assert!(
         h.contacts.iter().all(|c| c.distance_m > TOUCH_M),
         "nothing closed on it"
+    );
+    let adult = text
+        .replace("hand_length_m: 0.13", "hand_length_m: 0.15")
+        .replace("hand_breadth_m: 0.059", "hand_breadth_m: 0.068");
+    let (_, report) = run(&load_text(&adult));
+    let h = hand(&report, "right");
+    assert_eq!(h.outcome, Outcome::Grasped, "{}", h.reason);
+    assert_eq!(h.vf2, [VfMember::Digit(Digit::Index)]);
+    assert!(
+        digit_touches(h, "thumb") && digit_touches(h, "index"),
+        "{:?}",
+        h.contacts
     );
 }

@@ -189,6 +189,34 @@ pub struct OpposablePair {
     pub curved: bool,
 }
 
+/// Turns of a round pair's axis about the cylinder's axis: from the facing
+/// and the across pair together, every diameter in 22.5-degree steps.
+pub(crate) const ROUND_AZIMUTHS_DEG: [f32; 4] = [0.0, 22.5, -22.5, 45.0];
+
+impl OpposablePair {
+    /// A round pair turned `deg` about the cylinder's axis (another
+    /// diameter, as wide); a flat pair as it is.
+    pub(crate) fn turned(&self, deg: f32) -> OpposablePair {
+        if !self.curved {
+            return *self;
+        }
+        let turn = Quat::from_axis_angle(self.along[0], deg.to_radians());
+        OpposablePair {
+            axis: turn * self.axis,
+            along: [self.along[0], turn * self.along[1]],
+            ..*self
+        }
+    }
+
+    /// The pair at each of [`ROUND_AZIMUTHS_DEG`] when round; a flat pair alone.
+    pub(crate) fn azimuths(&self) -> Vec<OpposablePair> {
+        if !self.curved {
+            return vec![*self];
+        }
+        ROUND_AZIMUTHS_DEG.iter().map(|&a| self.turned(a)).collect()
+    }
+}
+
 /// Half extent of the object along a world direction, metres.
 pub(crate) fn half_extent(shape: &ContactShape, pose: &Pose, dir: Vec3) -> f32 {
     (shape.support_point(pose, dir) - pose.translation).dot(dir)
@@ -257,6 +285,35 @@ pub fn opposable_pairs(shape: &ContactShape, pose: &Pose, toward: Vec3) -> Vec<O
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A round pair's azimuths are diameters: as wide, across the axis, and
+    /// with the other round pair's the whole half turn in 22.5-degree steps;
+    /// a flat pair has one.
+    #[test]
+    fn round_pairs_turn_to_every_diameter() {
+        let pose = Pose::new(Vec3::new(0.3, 0.05, 0.1), Quat::from_rotation_z(0.4));
+        let glass = ContactShape::Cylinder {
+            radius: 0.03,
+            half_height: 0.05,
+        };
+        let pairs = opposable_pairs(&glass, &pose, Vec3::new(0.0, 0.1, 0.3));
+        let axis = pairs[0].axis;
+        let mut angles = Vec::new();
+        for p in &pairs[1..] {
+            for t in p.azimuths() {
+                assert!((t.width - p.width).abs() < 1e-5, "{} against {}", t.width, p.width);
+                assert!(t.axis.dot(axis).abs() < 1e-5 && t.along[1].dot(t.axis).abs() < 1e-5);
+                assert!((2.0 * half_extent(&glass, &pose, t.axis) - t.width).abs() < 1e-5);
+                let a = t.axis.dot(pairs[1].axis).clamp(-1.0, 1.0).acos().to_degrees();
+                let s = t.axis.dot(pairs[1].along[1]).signum();
+                // Tenths of a degree, a half turn being none.
+                angles.push((10.0 * (s * a).rem_euclid(180.0)).round() as i32 % 1800);
+            }
+        }
+        angles.sort();
+        assert_eq!(angles, [0, 225, 450, 675, 900, 1125, 1350, 1575]);
+        assert_eq!(pairs[0].azimuths(), vec![pairs[0]]);
+    }
 
     /// A key lying on the table (its 3 mm axis turned upright) lies flat;
     /// standing on its edge, or held 12 cm up in a lock, it does not; a coin

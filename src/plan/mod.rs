@@ -125,7 +125,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     let first = plan_with(req);
     let retry = match &first {
         Ok((_, all_touch)) => !all_touch,
-        Err(f) => matches!(f.error, PlanError::Search(SearchFailure::Blocked(_))),
+        Err(f) => matches!(f.error, PlanError::Search(_)),
     };
     if retry {
         for fewer in req.fewer_fingers {

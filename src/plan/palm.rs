@@ -8,7 +8,7 @@
 
 use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, penetration_depth};
 use crate::geometry::pose::{Pose, rotation_angle_between};
-use crate::geometry::shapes::{OpposablePair, PairId, half_extent};
+use crate::geometry::shapes::{OpposablePair, PairId, ROUND_AZIMUTHS_DEG, half_extent};
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::trajectory::Trajectory;
@@ -316,9 +316,6 @@ pub(crate) const MAX_CHECKED: usize = 8;
 /// Candidates whose reach turn must bend that are tried at most (each
 /// tracks up to six turns), best first.
 const MAX_BENT_TRIED: usize = 8;
-/// Turns of a round face's palm normal about the cylinder's axis from each
-/// of its pairs' four normals: together the whole turn in 22.5-degree steps.
-const ROUND_AZIMUTHS_DEG: [f32; 4] = [0.0, 22.5, -22.5, 45.0];
 /// Rolls of the hand about the palm normal from the finger row along a
 /// straight direction of the face: on a flat face, with the row along
 /// either axis, the whole turn in 30-degree steps; on a round face an
@@ -326,7 +323,8 @@ const ROUND_AZIMUTHS_DEG: [f32; 4] = [0.0, 22.5, -22.5, 45.0];
 const HAND_ROLLS_DEG: [f32; 3] = [0.0, 30.0, -30.0];
 
 /// The palm's faces of one pair with outward normal `n`: a flat face as
-/// it is, a round one at every [`ROUND_AZIMUTHS_DEG`] about its axis.
+/// it is, a round one at every [`ROUND_AZIMUTHS_DEG`] about its axis
+/// (with the other pair's, the whole turn in 22.5-degree steps).
 fn palm_faces(pair: &OpposablePair, n: Vec3) -> Vec<Vec3> {
     if !pair.curved {
         return vec![n];

@@ -185,9 +185,10 @@ impl Refusal {
     }
 }
 
-/// How far below the table top planning lets a segment go on the reach path,
-/// metres: a touch, well inside the 0.5 mm a `grasped` hand may reach.
-pub(crate) const TABLE_PLAN_TOLERANCE_M: f32 = 2e-4;
+/// How far below the table top planning lets a segment go on the reach
+/// path, and into the object on the final approach, metres: a touch, well
+/// inside the 0.5 mm a `grasped` hand may reach.
+pub(crate) const PLAN_TOLERANCE_M: f32 = 2e-4;
 
 impl GraspSetting<'_> {
     /// Whether the hand stays out of the object and above the table along
@@ -199,16 +200,19 @@ impl GraspSetting<'_> {
     /// over the path before the approach, in
     /// shape a tick early), and the hand must be clear as each tick shows it.
     ///
-    /// The object, short of the final straight approach (which ends at the
-    /// object by design): Preshape refuses steps that would take a digit in,
-    /// and so does this check (it keeps the last shape for the tick, where
-    /// Preshape refuses digit by digit); the path fails where the wrist's
-    /// move takes the hand, in its last shape, into the object. Ticks where
+    /// The object, over the whole path: Preshape refuses steps that would
+    /// take a digit in, and so does this check (it keeps the last shape for
+    /// the tick, where Preshape refuses digit by digit); the path fails
+    /// where the wrist's move takes the hand, in its last shape, into the
+    /// object (on the final straight approach, which ends at the object,
+    /// more than [`PLAN_TOLERANCE_M`] into it: a pad grasp's thumb, still
+    /// opening as the hand comes in, would otherwise sweep into a glass's
+    /// near side). Ticks where
     /// the whole hand is out of the object's bounding sphere cost one
     /// distance; segments out of it, one each.
     ///
     /// The table, over the whole path, approach included: no segment more
-    /// than [`TABLE_PLAN_TOLERANCE_M`] below the top (an opening hand that
+    /// than [`PLAN_TOLERANCE_M`] below the top (an opening hand that
     /// descends onto a low object would sweep its fingertips through it).
     /// Ticks where the wrist is higher than the hand reaches cost nothing.
     pub(crate) fn reach_clearance(
@@ -241,8 +245,13 @@ impl GraspSetting<'_> {
                 };
             }
             let wrist = path.pose_at(t);
-            let near_object =
-                path.s_at(t) < path.approach_s && wrist.translation.distance(self.pose.translation) <= clear_above;
+            let near_object = wrist.translation.distance(self.pose.translation) <= clear_above;
+            // The final approach ends at the object: there a touch is no step in.
+            let gap = if path.s_at(t) < path.approach_s {
+                0.0
+            } else {
+                -PLAN_TOLERANCE_M
+            };
             let near_table = wrist.translation.y <= reach;
             // One pass over the segments at one forward kinematics: the
             // object first (its refusal wins), then the table.
@@ -257,11 +266,11 @@ impl GraspSetting<'_> {
                     let shape = &m.segments[s].shape;
                     if near_object
                         && pose.translation.distance(self.pose.translation) <= radius + object_radius
-                        && !farther_than(shape, &pose, self.shape, &self.pose, 0.0, axis)
+                        && !farther_than(shape, &pose, self.shape, &self.pose, gap, axis)
                     {
                         return Err(Refusal::PathThroughObject);
                     }
-                    below |= near_table && height_above_table(shape, &pose) < -TABLE_PLAN_TOLERANCE_M;
+                    below |= near_table && height_above_table(shape, &pose) < -PLAN_TOLERANCE_M;
                 }
                 if below { Err(Refusal::PathThroughTable) } else { Ok(()) }
             };
@@ -617,8 +626,10 @@ mod tests {
     use glam::Quat;
 
     /// The reach-path check: a 4 cm cube on the path, where the hand passes
-    /// mid-reach, makes it fail; the same cube 40 cm aside, or on the
-    /// final approach (which ends at the object by design), does not.
+    /// mid-reach, makes it fail; the same cube 40 cm aside does not; on the
+    /// final approach (which ends at the object by design) a cube whose top
+    /// lies 0.1 mm under the hand's lowest point at the end does not, one
+    /// 0.4 mm into the hand there does.
     #[test]
     fn a_reach_path_through_the_object_is_refused() {
         use crate::motion::trajectory::{ReachSpec, Trajectory};
@@ -660,9 +671,16 @@ mod tests {
                 .reach_clearance(&path, dt, false, &q, &[])
                 .is_ok()
         );
-        let on_approach = path.pose_at(1.2 - dt).translation;
-        assert!(path.s_at(1.2 - dt) > path.approach_s);
-        assert!(setting(on_approach).reach_clearance(&path, dt, false, &q, &[]).is_ok());
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        model.hand_poses_from_wrist(&path.pose_at(1.2), &q, &mut poses);
+        let lowest = (0..model.segments.len())
+            .map(|s| (model.segments[s].shape).support_point(&model.segment_pose(s, &poses), -Vec3::Y))
+            .min_by(|a, b| a.y.total_cmp(&b.y))
+            .unwrap();
+        let under = lowest - Vec3::Y * (0.02 + 1e-4);
+        assert!(setting(under).reach_clearance(&path, dt, false, &q, &[]).is_ok());
+        let into = setting(under + Vec3::Y * 5e-4).reach_clearance(&path, dt, false, &q, &[]);
+        assert_eq!(into, Err(Refusal::PathThroughObject));
         // The digits follow Preshape's schedule: a cube where the curled index
         // tip passes at mid-reach blocks a hand that is curled from the start,
         // not one that curls over the reach (half way at mid-reach).
@@ -715,7 +733,7 @@ mod tests {
                 })
                 .fold(f32::INFINITY, f32::min)
         };
-        assert!(lowest(&low) < -TABLE_PLAN_TOLERANCE_M, "the low reach enters the table");
+        assert!(lowest(&low) < -PLAN_TOLERANCE_M, "the low reach enters the table");
         let planned = lowest(&path);
         assert!(planned >= 0.0, "the reach as planned clears it: {planned}");
     }

@@ -47,10 +47,9 @@ pub(crate) fn search_pinch_grasp(
     let mut tally = Tally::default();
     let mut candidates = search.candidates(&mut tally);
     let found = candidates.len();
-    keep_comfortable(input, &mut candidates, &mut tally, &mut arm_comfort);
-    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    rank_comfortable(input, &mut candidates, &mut tally, &mut arm_comfort);
     let mut fallback: Option<(u8, PinchGrasp)> = None;
-    for c in &candidates {
+    for c in candidates.iter().take(MAX_TRIED) {
         let contact_state = search.table.state(m, c.s_contact);
         let Some((wrist, s_open)) = search.place(c, &contact_state) else {
             tally.blocked += 1;
@@ -112,13 +111,19 @@ pub(crate) fn search_pinch_grasp(
     Err(tally.failure(if candidates.is_empty() { found } else { candidates.len() }))
 }
 
+/// Candidates of a pinch that are placed and closed in a dry run at most,
+/// best first (on the coverage study, trying them all takes no more hands
+/// and costs about a seventh more time).
+const MAX_TRIED: usize = 32;
+
 /// The candidates the arm can take where the pinch lies on the object
 /// (before the hand is lifted clear of it, a few millimetres at most for
 /// most), their cost less their comfort there: a pose no arm posture meets
 /// is passed over before its dry runs, noted in `tally` (on the coverage
 /// study 2 of 1,000 hands lose a grasp this way, and the study runs 60%
-/// faster).
-fn keep_comfortable(
+/// faster); ranked by the faces the task prefers, then cost, those beyond
+/// the best [`MAX_TRIED`] noted.
+fn rank_comfortable(
     input: &PinchInput,
     candidates: &mut Vec<Candidate>,
     tally: &mut Tally,
@@ -137,6 +142,13 @@ fn keep_comfortable(
             }
         }
     });
+    candidates.sort_by(|a, b| b.preferred.cmp(&a.preferred).then(a.cost.total_cmp(&b.cost)));
+    if candidates.len() > MAX_TRIED {
+        tally.note(format!(
+            "{} hand orientations beyond the best {MAX_TRIED} not tried",
+            candidates.len() - MAX_TRIED
+        ));
+    }
 }
 
 /// The pad- or side-opposition plan: the pinch path from the posture's

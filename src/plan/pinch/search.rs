@@ -10,7 +10,7 @@ use super::input::{
     ALIGN_ITERATIONS, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS, PinchInput,
     ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
 };
-use super::table::{CLOSED_MARGIN_M, table_rolls};
+use super::table::{CLOSED_MARGIN_M, LEVEL_AXIS_Y, table_ups};
 use crate::geometry::contact::height_above_table;
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, half_extent};
@@ -181,28 +181,41 @@ impl<'a> PinchSearch<'a> {
         }
         // For the table-top rolls: the contact shape, the least open one and
         // one a little narrower than the object, so the tips stay low all the way.
-        let shapes: Vec<Vec<Pose>> = if self.input.setting.resting() {
-            [s_contact, s_open[s_open.len() - 1], s_closed]
+        let ups = if self.input.setting.resting() {
+            let shapes: Vec<Vec<Pose>> = [s_contact, s_open[s_open.len() - 1], s_closed]
                 .iter()
                 .map(|&s| {
                     let mut p = vec![Pose::IDENTITY; m.joints.len()];
                     m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(m, s), &mut p);
                     p
                 })
-                .collect()
+                .collect();
+            let half = half_extent(self.input.setting.shape, &self.input.setting.pose, Vec3::Y);
+            // Each way along the axis, the scan from the roll the pinch line's
+            // shortest turn onto it leaves.
+            [1.0, -1.0].map(|sign: f32| {
+                let from = Quat::from_rotation_arc(pinch.dir, pair.axis * sign).conjugate() * Vec3::Y;
+                table_ups(m, &self.geom, &shapes, pinch.centre, half, pinch.dir, from)
+            })
         } else {
-            Vec::new()
+            [Vec::new(), Vec::new()]
         };
-        let shape = PairShape {
-            pair,
-            s_contact,
-            s_open,
-            pinch,
-            depth,
-            shapes,
-        };
-        for sign in [1.0, -1.0] {
-            self.orientations(&shape, pair.axis * sign, out);
+        // A round pair at every diameter: any is an opposition vector.
+        for pair in pair.azimuths() {
+            if self.input.setting.resting() && pair.axis.y.abs() > RESTING_FACE_Y {
+                continue;
+            }
+            let shape = PairShape {
+                pair,
+                s_contact,
+                s_open: s_open.clone(),
+                pinch,
+                depth,
+                ups: ups.clone(),
+            };
+            for (sign, ups) in [1.0, -1.0].into_iter().zip(&shape.ups) {
+                self.orientations(&shape, pair.axis * sign, ups, out);
+            }
         }
     }
 
@@ -210,7 +223,7 @@ impl<'a> PinchSearch<'a> {
     /// object on the table the best table-top rolls first, then the finger
     /// row (hand z) along each of the face's directions, then rolls in
     /// [`ROLL_STEPS`] steps; each that comes from the side or above, with its cost.
-    fn orientations(&self, shape: &PairShape, axis: Vec3, out: &mut Vec<Candidate>) {
+    fn orientations(&self, shape: &PairShape, axis: Vec3, ups: &[Vec3], out: &mut Vec<Candidate>) {
         let setting = &self.input.setting;
         let start = setting.start_wrist;
         let pinch = &shape.pinch;
@@ -222,17 +235,11 @@ impl<'a> PinchSearch<'a> {
         let along_faces = face_axes(&shape.pair)
             .into_iter()
             .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
-        let low = if setting.resting() {
-            let resting_half = half_extent(setting.shape, &setting.pose, Vec3::Y);
-            table_rolls(
-                setting.model,
-                &self.geom,
-                &shape.shapes,
-                pinch.centre,
-                resting_half,
-                align,
-                axis,
-            )
+        // Table-top rolls: each of the scan's "up"s turned to the world's.
+        let low: Vec<Quat> = if setting.resting() && axis.y.abs() <= LEVEL_AXIS_Y {
+            ups.iter()
+                .map(|&u| frame_rotation(pinch.dir, u, axis, Vec3::Y))
+                .collect()
         } else {
             Vec::new()
         };
@@ -453,6 +460,7 @@ struct PairShape {
     /// The pinch line at contact, hand frame.
     pinch: Pinch,
     depth: f32,
-    /// Hand-frame joint poses of the shapes the table-top rolls test.
-    shapes: Vec<Vec<Pose>>,
+    /// The table-top rolls' "up" directions, hand frame, best first, for
+    /// the pinch line along the axis and against it.
+    ups: [Vec<Vec3>; 2],
 }

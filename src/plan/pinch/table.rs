@@ -7,7 +7,7 @@ use super::input::{TABLE_CLEARANCE_M, lift_overlap};
 use crate::geometry::pose::Pose;
 use crate::model::skeleton::SkeletonModel;
 use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
-use glam::{Quat, Vec3};
+use glam::Vec3;
 
 /// Roll steps of the scan for table-top pinches.
 pub(crate) const TABLE_ROLL_STEPS: usize = 360;
@@ -24,33 +24,37 @@ pub(crate) const TABLE_ROLLS_KEPT: usize = 3;
 /// points the pinch was planned for).
 pub(crate) const TABLE_LIFT_WEIGHT: f32 = 0.3;
 
-/// For an object resting on the table, `half` its half height: the rolls of
-/// the hand about the (horizontal) opposition `axis`, applied after `align`,
-/// best first, for a hand in `shapes` (hand-frame poses) whose pinch centre is
+/// For an object resting on the table, `half` its half height: the
+/// directions of "up" in the hand frame (perpendicular to the pinch line
+/// `dir`, a roll of the hand about a level opposition axis each), best
+/// first, for a hand in `shapes` (hand-frame poses) whose pinch centre is
 /// `centre` (hand frame). A roll is good when, lifted just enough for every
 /// segment to clear the table, the contact segments still reach past the
 /// object's top and the other segments stay above it; least lift first.
 /// Picking a thin object off the table needs the tips to be the only part of
-/// the hand that gets that low.
-pub(super) fn table_rolls(
+/// the hand that gets that low. The scan turns from `from` (the roll that
+/// the pinch line's shortest turn onto the axis leaves) as a roll about the
+/// axis turns the hand; it is the hand's own, so it serves every level axis
+/// (each diameter of a round pair).
+pub(super) fn table_ups(
     m: &SkeletonModel,
     geom: &PinchGeometry,
     shapes: &[Vec<Pose>],
     centre: Vec3,
     half: f32,
-    align: Quat,
-    axis: Vec3,
-) -> Vec<Quat> {
-    if axis.y.abs() > LEVEL_AXIS_Y {
-        return Vec::new();
-    }
+    dir: Vec3,
+    from: Vec3,
+) -> Vec<Vec3> {
     let overlap = lift_overlap(half);
     let contact = |s: usize| s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
-    let mut scored: Vec<(f32, Quat)> = (0..TABLE_ROLL_STEPS)
+    let e1 = (from - dir * from.dot(dir))
+        .try_normalize()
+        .unwrap_or(dir.any_orthonormal_vector());
+    let e2 = e1.cross(dir);
+    let mut scored: Vec<(f32, Vec3)> = (0..TABLE_ROLL_STEPS)
         .map(|k| {
-            let a = k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32;
-            let rotation = (Quat::from_axis_angle(axis, a) * align).normalize();
-            let up = rotation.conjugate() * Vec3::Y;
+            let (sin, cos) = (k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32).sin_cos();
+            let up = e1 * cos + e2 * sin;
             // Heights above the pinch centre, which sits at the object's centre.
             let (mut reach, mut lowest, mut others) = (f32::NEG_INFINITY, f32::INFINITY, f32::INFINITY);
             for (s, seg) in m.segments.iter().enumerate() {
@@ -68,9 +72,9 @@ pub(super) fn table_rolls(
             let score = (reach + lift - (half - overlap)).max(0.0)
                 + (half + NON_CONTACT_CLEARANCE_M - others - lift).max(0.0)
                 + TABLE_LIFT_WEIGHT * lift;
-            (score, rotation)
+            (score, up)
         })
         .collect();
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
-    scored.into_iter().take(TABLE_ROLLS_KEPT).map(|(_, r)| r).collect()
+    scored.into_iter().take(TABLE_ROLLS_KEPT).map(|(_, u)| u).collect()
 }
