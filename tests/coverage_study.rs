@@ -341,3 +341,20 @@ fn a_pad_grasp_comes_in_clear_of_the_object() {
     }
     assert_both_sides(&ids);
 }
+
+/// Pencils 3.5-7.6 mm across, standing and lying (before: `too_narrow`,
+/// the tip pinch's library angles leaving the thumb and index tips 4.6-9.4
+/// mm apart on these hands): the tip pinch is fitted to the hand, the thumb
+/// brought onto the index tip, and each is grasped, both tips within 1 mm,
+/// at most 0.5 mm into the pencil or the table, the pinch line within 5
+/// degrees of its opposition vector; both sides.
+#[test]
+fn thin_pencils_are_pinched_with_the_tips_fitted_to_the_hand() {
+    let ids = [2, 91, 193, 325, 352, 18, 785];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.posture, "tip_pinch", "hand_{id}");
+        let off = r.pinch_alignment_deg.unwrap();
+        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+    }
+    assert_both_sides(&ids);
+}

@@ -8,7 +8,7 @@ use crate::geometry::pose::Pose;
 use crate::knowledge::Opposition;
 use crate::knowledge::postures::PadContact;
 use crate::model::skeleton::{Digit, SkeletonModel};
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 
 /// Samples in the array of pinch-line lengths (thesis: "an array of pinch line magnitudes").
 pub(crate) const PINCH_SAMPLES: usize = 65;
@@ -165,6 +165,62 @@ impl PinchGeometry {
             length: b - a,
             centre: mid + dir * (0.5 * (a + b) - mid.dot(dir)),
         }
+    }
+}
+
+/// Damped Gauss-Newton steps of a tip pinch's fit to the hand ([`PinchGeometry::fitted_posture`]).
+const TIP_FIT_ITERATIONS: usize = 10;
+/// The fit stops once the tips' points are this close, metres.
+const TIP_FIT_TOL_M: f32 = 1e-4;
+/// Finite-difference step of the fit's Jacobian, radians.
+const TIP_FIT_STEP_RAD: f32 = 1e-3;
+/// Damping of the fit's least squares, metres.
+const TIP_FIT_DAMPING_M: f32 = 2e-3;
+
+impl PinchGeometry {
+    /// The library posture fitted to this hand: for a tip pinch, the thumb's
+    /// joints moved, within their limits, until its tip point meets VF2's
+    /// (the library's angles bring them to the same place only on the hand
+    /// they were drawn for: on the coverage study's hands the tips pass 4.6
+    /// to 9.4 mm apart, and a pencil thinner than that cannot be pinched);
+    /// any other site as given.
+    pub(crate) fn fitted_posture(&self, model: &SkeletonModel, posture: &[f32]) -> Vec<f32> {
+        let mut q = posture.to_vec();
+        if self.site != ContactSite::Tip {
+            return q;
+        }
+        let dofs: Vec<usize> = model.digit_dofs(self.vf1.digit).collect();
+        let mut poses = vec![Pose::IDENTITY; model.joints.len()];
+        let mut gap = |q: &[f32]| {
+            let p = self.measure(model, &Pose::IDENTITY, q, &mut poses);
+            p.vf2 - p.vf1
+        };
+        for _ in 0..TIP_FIT_ITERATIONS {
+            let r = gap(&q);
+            if r.length() < TIP_FIT_TOL_M {
+                break;
+            }
+            // Columns: how each thumb DOF moves the gap.
+            let columns: Vec<Vec3> = dofs
+                .iter()
+                .map(|&i| {
+                    let mut moved = q.clone();
+                    moved[i] += TIP_FIT_STEP_RAD;
+                    (gap(&moved) - r) / TIP_FIT_STEP_RAD
+                })
+                .collect();
+            // dq = J^T (J J^T + d^2 I)^-1 (-r): the least move closing the gap.
+            let jjt = columns
+                .iter()
+                .fold(Mat3::from_diagonal(Vec3::splat(TIP_FIT_DAMPING_M.powi(2))), |m, c| {
+                    m + Mat3::from_cols(*c * c.x, *c * c.y, *c * c.z)
+                });
+            let y = jjt.inverse() * -r;
+            for (&i, c) in dofs.iter().zip(&columns) {
+                q[i] = model.dof(i).clamp(q[i] + c.dot(y));
+            }
+        }
+        q
     }
 }
 
@@ -342,6 +398,45 @@ mod tests {
                         "{}",
                         p.name
                     );
+                }
+            }
+        }
+    }
+
+    /// The tip pinch fitted to hands from the 5th percentile female to the
+    /// 95th percentile male, both sides: the library posture leaves the tip
+    /// points 3-10 mm apart; fitted, they meet within 0.5 mm, every thumb
+    /// angle within its limits and only the thumb moved; the path to the
+    /// fitted posture pinches 2 mm (the thinnest pencil is 3.5 mm). Other
+    /// postures are as the library has them.
+    #[test]
+    fn a_tip_pinch_is_fitted_so_the_tips_meet() {
+        let lib = PostureLibrary::default_library();
+        let tip = lib.get("tip_pinch").unwrap();
+        for (length, breadth) in [(0.165, 0.071), (0.185, 0.084), (0.205, 0.097)] {
+            for side in [Side::Right, Side::Left] {
+                let m = model(side, HandDimensions { length, breadth });
+                let q0 = m.neutral_state();
+                let geom = PinchGeometry::new(&m, Digit::Thumb, &tip.vf2, ContactSite::Tip);
+                let library = tip.state(&m, &q0);
+                let fitted = geom.fitted_posture(&m, &library);
+                let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+                let before = geom.measure(&m, &Pose::IDENTITY, &library, &mut poses).length;
+                let after = geom.measure(&m, &Pose::IDENTITY, &fitted, &mut poses).length;
+                assert!((0.003..=0.010).contains(&before), "HL {length} {side:?}: {before}");
+                assert!(after <= 0.0005, "HL {length} {side:?}: {after}");
+                for i in m.digit_dof_range() {
+                    let d = m.dof(i);
+                    assert!(fitted[i] >= d.min && fitted[i] <= d.max, "{}", d.name);
+                    if !m.digit_dofs(Digit::Thumb).contains(&i) {
+                        assert_eq!(fitted[i], library[i], "{} moved", d.name);
+                    }
+                }
+                let table = PinchTable::build(&m, &geom, &tip.open_state(&m, &q0), &fitted);
+                assert!(table.find(&m, &geom, 0.002).is_ok(), "HL {length} {side:?}");
+                for p in lib.postures.values().filter(|p| p.contact != PadContact::Tip) {
+                    let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, ContactSite::of(p.opposition, p.contact));
+                    assert_eq!(geom.fitted_posture(&m, &p.state(&m, &q0)), p.state(&m, &q0));
                 }
             }
         }

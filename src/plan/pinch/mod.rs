@@ -154,7 +154,10 @@ fn rank_comfortable(
 /// The pad- or side-opposition plan: the pinch path from the posture's
 /// open form to the library posture, the search with each candidate tested
 /// as it will run (the arm's IK, the reach path with the hand opening from
-/// the start state), and the accepted pinch.
+/// the start state), and the accepted pinch. An object narrower than the
+/// library posture pinches is tried again with the posture fitted to the
+/// hand ([`PinchGeometry::fitted_posture`]: a tip pinch's thumb brought
+/// onto the index tip), whose pinch closes to nothing.
 pub(crate) fn plan_pinch(
     reach: &ReachCheck,
     posture: &Posture,
@@ -163,15 +166,39 @@ pub(crate) fn plan_pinch(
     site: ContactSite,
 ) -> Result<Found, SearchFailure> {
     let (m, q) = (reach.setting.model, reach.start_state);
-    let posture_state = posture.state(m, q);
+    let geometry = PinchGeometry::new(m, thumb, vf2, site);
+    let library = posture.state(m, q);
     let open_state = posture.open_state(m, q);
+    let pinch_to = |posture_state: Vec<f32>| pinch_with(reach, &geometry, posture_state, &open_state);
+    match pinch_to(library.clone()) {
+        Err(SearchFailure::TooNarrow(why)) => {
+            let fitted = geometry.fitted_posture(m, &library);
+            if fitted == library {
+                Err(SearchFailure::TooNarrow(why))
+            } else {
+                pinch_to(fitted)
+            }
+        }
+        planned => planned,
+    }
+}
+
+/// [`plan_pinch`] closing toward `posture_state` from `open_state`.
+fn pinch_with(
+    reach: &ReachCheck,
+    geometry: &PinchGeometry,
+    posture_state: Vec<f32>,
+    open_state: &[f32],
+) -> Result<Found, SearchFailure> {
+    let (m, q) = (reach.setting.model, reach.start_state);
+    let vf2: Vec<Digit> = geometry.vf2.iter().map(|c| c.digit).collect();
     let input = PinchInput {
         setting: reach.setting,
-        start_state: &open_state,
+        start_state: open_state,
         posture_state: &posture_state,
-        vf1: thumb,
-        vf2,
-        site,
+        vf1: geometry.vf1.digit,
+        vf2: &vf2,
+        site: geometry.site,
     };
     let opening = |open: &[f32]| preshape_from(q, m.digit_dof_range().map(|i| (i, open[i])));
     let g = search_pinch_grasp(
@@ -189,7 +216,7 @@ pub(crate) fn plan_pinch(
         all_touch: g.all_touch,
         path: g.path,
         pinch: Some(PinchPlan {
-            geometry: PinchGeometry::new(m, thumb, vf2, site),
+            geometry: geometry.clone(),
             axis: g.axis,
             s_contact: g.s_contact,
             s_open: g.s_open,
