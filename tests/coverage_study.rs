@@ -27,7 +27,7 @@ const RATE_FLOORS: [(&str, f64); 10] = [
     ("lift_steel_cylinder", 0.75),
     ("move_glass", 0.93),
     ("pick_up_coin", 0.74),
-    ("pick_up_pencil", 0.53),
+    ("pick_up_pencil", 0.74),
     ("pick_up_small_cube", 0.64),
     ("turn_key", 0.76),
 ];
@@ -353,6 +353,21 @@ fn thin_pencils_are_pinched_with_the_tips_fitted_to_the_hand() {
     let ids = [2, 91, 193, 325, 352, 18, 785];
     for (id, r) in held(&ids) {
         assert_eq!(r.posture, "tip_pinch", "hand_{id}");
+        let off = r.pinch_alignment_deg.unwrap();
+        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+    }
+    assert_both_sides(&ids);
+}
+
+/// Round objects whose closed pinch line lay level across them but off the
+/// diameter the search had picked (before: reported 5.1-21.3 degrees off):
+/// a round face's pinch is measured against, and turned toward, the
+/// nearest of its diameters, any of which is an opposition vector; each is
+/// grasped, every member within 1 mm, within 5 degrees; both sides.
+#[test]
+fn a_round_pinch_is_aligned_with_its_nearest_diameter() {
+    let ids = [49, 428, 553, 588, 755, 840];
+    for (id, r) in held(&ids) {
         let off = r.pinch_alignment_deg.unwrap();
         assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
     }

@@ -296,7 +296,7 @@ fn pinch_figures(w: &World, e: Entity, plan: Option<&GraspPlan>) -> Option<(f32,
     let wrist = w
         .get::<GlobalPose>(skel.joints()[skel.model.wrist])
         .map_or(Pose::IDENTITY, |g| g.0);
-    let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, q, pinch.axis);
+    let align = pinch_alignment_deg(&skel.model, &pinch.geometry, &wrist, q, &pinch.line);
     Some((align, pinch.depth_m, pinch.s_contact))
 }
 

@@ -16,7 +16,7 @@ pub(crate) mod pinch;
 pub(crate) mod setting;
 
 pub use output::{GraspPlan, PinchPlan, SwivelPlan};
-pub use pinch::{ContactSite, ContactSurface, PinchGeometry};
+pub use pinch::{ContactSite, ContactSurface, OppositionLine, PinchGeometry};
 pub use setting::{PlanTiming, SearchFailure};
 
 use crate::geometry::contact::ContactShape;

@@ -6,7 +6,7 @@ use crate::geometry::shapes::OpposablePair;
 use crate::model::skeleton::Digit;
 use crate::motion::preshape::PreshapeDof;
 use crate::motion::trajectory::Trajectory;
-use crate::plan::pinch::geometry::{ContactSite, PinchGeometry};
+use crate::plan::pinch::geometry::{ContactSite, OppositionLine, PinchGeometry};
 use bevy_ecs::component::Component;
 use glam::Vec3;
 
@@ -81,6 +81,9 @@ pub struct PinchPlan {
     pub geometry: PinchGeometry,
     /// Opposition vector's unit direction, VF1 toward VF2, world.
     pub axis: Vec3,
+    /// What the closed pinch line is measured against (a round face: any
+    /// diameter).
+    pub line: OppositionLine,
     /// Fraction of the posture path whose pinch length is the object's width.
     pub s_contact: f32,
     /// Fraction shaped to while reaching (the hand opens wider than the object).

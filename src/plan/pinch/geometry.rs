@@ -5,6 +5,7 @@
 
 use crate::geometry::contact::ContactShape;
 use crate::geometry::pose::Pose;
+use crate::geometry::shapes::OpposablePair;
 use crate::knowledge::Opposition;
 use crate::knowledge::postures::PadContact;
 use crate::model::skeleton::{Digit, SkeletonModel};
@@ -325,17 +326,61 @@ pub(crate) fn hand_depth(model: &SkeletonModel) -> f32 {
         .sum::<f32>()
         + chain.tip.length()
 }
-/// Angle between the pinch line of state `q` and the opposition vector `axis`, degrees.
+/// What a pinch line is measured against: a flat pair's opposition vector,
+/// or a round face's diameters, any of which is one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OppositionLine {
+    /// The unit opposition vector, VF1 toward VF2, world.
+    Along(Vec3),
+    /// A cylinder's round side: its unit axis, world.
+    Round { axis: Vec3 },
+}
+
+impl OppositionLine {
+    /// The line of a candidate of `pair` whose pinch runs along `axis`.
+    pub(crate) fn of(pair: &OpposablePair, axis: Vec3) -> OppositionLine {
+        if pair.curved {
+            OppositionLine::Round { axis: pair.along[0] }
+        } else {
+            OppositionLine::Along(axis)
+        }
+    }
+
+    /// How far a pinch line along unit `dir` is from this, radians: its
+    /// angle to the opposition vector; on a round face, to the nearest
+    /// diameter's direction (its tilt out of the cross-section). Where on
+    /// the face the line runs (a chord off the axis meets the surface
+    /// normals obliquely) is not this measure's: the grasp's wrench-space
+    /// quality judges it.
+    pub(crate) fn misalignment(&self, dir: Vec3) -> f32 {
+        match *self {
+            OppositionLine::Along(axis) => dir.angle_between(axis),
+            OppositionLine::Round { axis, .. } => dir.dot(axis).abs().min(1.0).asin(),
+        }
+    }
+
+    /// Where a pinch line along `dir` is turned to: the opposition vector;
+    /// on a round face the diameter nearest `dir`.
+    pub(crate) fn target(&self, dir: Vec3) -> Vec3 {
+        match *self {
+            OppositionLine::Along(axis) => axis,
+            OppositionLine::Round { axis } => (dir - axis * dir.dot(axis)).normalize_or(dir),
+        }
+    }
+}
+
+/// How far the pinch line of state `q` is from `line`, degrees
+/// ([`OppositionLine::misalignment`]).
 pub(crate) fn pinch_alignment_deg(
     model: &SkeletonModel,
     geom: &PinchGeometry,
     wrist: &Pose,
     q: &[f32],
-    axis: Vec3,
+    line: &OppositionLine,
 ) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     let p = geom.measure(model, wrist, q, &mut poses);
-    p.dir.angle_between(axis).to_degrees()
+    line.misalignment(p.dir).to_degrees()
 }
 
 #[cfg(test)]
@@ -440,6 +485,27 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A round face's pinch line is measured against its nearest diameter:
+    /// any level line across an upright glass is aligned, either way; one
+    /// tilted 10 degrees is 10 off, and turned to its diameter it is level.
+    /// A flat pair's line is measured against its own vector, directed.
+    #[test]
+    fn a_round_face_is_pinched_along_its_nearest_diameter() {
+        let round = OppositionLine::Round { axis: Vec3::Y };
+        for yaw in [0.0f32, 0.4, 1.3, 2.9, -2.0] {
+            let level = Vec3::new(yaw.cos(), 0.0, yaw.sin());
+            assert!(round.misalignment(level) < 1e-5 && round.misalignment(-level) < 1e-5);
+            let tilted = (level * 10f32.to_radians().cos() + Vec3::Y * 10f32.to_radians().sin()).normalize();
+            assert!((round.misalignment(tilted).to_degrees() - 10.0).abs() < 1e-3);
+            assert!(round.target(tilted).angle_between(level) < 1e-5);
+        }
+        let flat = OppositionLine::Along(Vec3::X);
+        let off = Vec3::new(1.0, 0.0, 0.1).normalize();
+        assert!((flat.misalignment(off) - 0.1f32.atan()).abs() < 1e-5);
+        assert!((flat.misalignment(-Vec3::X).to_degrees() - 180.0).abs() < 1e-3);
+        assert_eq!(flat.target(off), Vec3::X);
     }
 
     #[test]

@@ -58,6 +58,8 @@ pub(crate) struct PinchGrasp {
     pub pair: OpposablePair,
     /// Opposition vector's unit direction (VF1 toward VF2), world.
     pub axis: Vec3,
+    /// What the closed pinch line is measured against.
+    pub line: super::geometry::OppositionLine,
     /// Dorsal direction of the hand at the grasp (the hand approaches along its opposite), world.
     pub dorsal: Vec3,
     pub preferred: bool,

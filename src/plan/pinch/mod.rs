@@ -25,7 +25,7 @@ use input::{ALIGNMENT_GOAL_DEG, PinchGrasp, PinchInput};
 use search::{Candidate, PinchSearch};
 
 pub(crate) use geometry::pinch_alignment_deg;
-pub use geometry::{ContactSite, ContactSurface, PinchGeometry};
+pub use geometry::{ContactSite, ContactSurface, OppositionLine, PinchGeometry};
 pub(crate) use input::closing_mode;
 
 /// Finds the pinch posture for the best opposable pair and the wrist pose that
@@ -66,7 +66,7 @@ pub(crate) fn search_pinch_grasp(
         }
         tally.reaches = true;
         let (wrist, closed, all_touch) = search.align_closed(c, wrist, &contact_state, &open_state);
-        let aligned = pinch_alignment_deg(m, &search.geom, &wrist, &closed, c.axis) <= ALIGNMENT_GOAL_DEG;
+        let aligned = pinch_alignment_deg(m, &search.geom, &wrist, &closed, &c.line) <= ALIGNMENT_GOAL_DEG;
         let quality = u8::from(all_touch) + u8::from(all_touch && aligned);
         if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
             continue;
@@ -82,6 +82,7 @@ pub(crate) fn search_pinch_grasp(
         let grasp = PinchGrasp {
             pair: c.pair,
             axis: c.axis,
+            line: c.line,
             dorsal: wrist.rotation * Vec3::Y,
             preferred: c.preferred,
             wrist,
@@ -218,6 +219,7 @@ fn pinch_with(
         pinch: Some(PinchPlan {
             geometry: geometry.clone(),
             axis: g.axis,
+            line: g.line,
             s_contact: g.s_contact,
             s_open: g.s_open,
             depth_m: g.depth_m,

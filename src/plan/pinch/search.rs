@@ -5,7 +5,7 @@
 
 use super::clearance::{approach_is_clear, is_clear};
 use super::geometry::ContactSite;
-use super::geometry::{Pinch, PinchFailure, PinchGeometry, PinchTable, hand_depth};
+use super::geometry::{OppositionLine, Pinch, PinchFailure, PinchGeometry, PinchTable, hand_depth};
 use super::input::{
     ALIGN_ITERATIONS, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS, PinchInput,
     ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
@@ -57,6 +57,8 @@ const TURN_FRACTIONS: [f32; 2] = [1.0, 0.5];
 pub(super) struct Candidate {
     pub(super) pair: OpposablePair,
     pub(super) axis: Vec3,
+    /// What its closed pinch line is measured against.
+    pub(super) line: OppositionLine,
     pub(super) rotation: Quat,
     pub(super) s_contact: f32,
     pub(super) s_open: Vec<f32>,
@@ -256,6 +258,7 @@ impl<'a> PinchSearch<'a> {
             out.push(Candidate {
                 pair: shape.pair,
                 axis,
+                line: OppositionLine::of(&shape.pair, axis),
                 rotation,
                 s_contact: shape.s_contact,
                 s_open: shape.s_open.clone(),
@@ -377,11 +380,11 @@ impl<'a> PinchSearch<'a> {
         let (mut wrist, mut closed, mut all_touch) = (wrist, closed, all_touch);
         for _ in 0..ALIGN_ITERATIONS {
             let p = self.geom.measure(m, &wrist, &closed, &mut poses);
-            let off = p.dir.angle_between(c.axis);
+            let off = c.line.misalignment(p.dir);
             if off < ALIGNED_DEG.to_radians() {
                 break;
             }
-            let full = Quat::from_rotation_arc(p.dir, c.axis);
+            let full = Quat::from_rotation_arc(p.dir, c.line.target(p.dir));
             let pivot = input.setting.pose.translation;
             let step = TURN_FRACTIONS.iter().find_map(|&f| {
                 let turn = Quat::IDENTITY.slerp(full, f);
@@ -398,7 +401,7 @@ impl<'a> PinchSearch<'a> {
                     return None;
                 }
                 let (q, t) = self.dry_run(&turned, open_state);
-                let better = self.geom.measure(m, &turned, &q, &mut poses).dir.angle_between(c.axis) < off;
+                let better = c.line.misalignment(self.geom.measure(m, &turned, &q, &mut poses).dir) < off;
                 (better && (t || !all_touch)).then_some((turned, q, t))
             });
             match step {
