@@ -134,7 +134,10 @@ fn no_hand_starts_inside_its_object() {
         let q = model.neutral_state();
         let (shape, pose) = (o.shape.contact_shape(), o.pose());
         let depth = hand_depth_in(&model, &wrist, &q, &shape, &pose);
-        assert!(depth <= 1e-5, "hand {id} starts {depth} m inside its object");
+        assert!(
+            depth <= grasp::plan::START_DEPTH_TOLERANCE_M,
+            "hand {id} starts {depth} m inside its object"
+        );
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];
         model.hand_poses_from_wrist(&wrist, &q, &mut poses);
         let gap = (0..model.segments.len())
@@ -371,5 +374,44 @@ fn a_round_pinch_is_aligned_with_its_nearest_diameter() {
         let off = r.pinch_alignment_deg.unwrap();
         assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
     }
+    assert_both_sides(&ids);
+}
+
+/// Hands that start beside their object (a steel bar lying past the
+/// fingertips, a box at the hand's side; before: refused, the reach
+/// sweeping the hand through the object or the table in its first ticks):
+/// the wrist lifts straight off first, rising at least three times as far
+/// as it moves across over the first 0.2 s, and each is grasped, every
+/// member within 1 mm, at most 0.5 mm into anything; both sides.
+#[test]
+fn a_hand_beside_its_object_lifts_off_first() {
+    use grasp::ecs::components::{GlobalPose, Skeleton};
+    let ids = [470, 769];
+    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
+    let wrists = |sim: &grasp::Simulation| -> Vec<glam::Vec3> {
+        (sim.hands.iter())
+            .map(|&e| {
+                let skel = sim.world.get::<Skeleton>(e).unwrap();
+                sim.world
+                    .get::<GlobalPose>(skel.joints()[skel.model.wrist])
+                    .unwrap()
+                    .0
+                    .translation
+            })
+            .collect()
+    };
+    sim.step();
+    let start = wrists(&sim);
+    for _ in 0..12 {
+        sim.step();
+    }
+    for ((id, a), b) in ids.iter().zip(&start).zip(wrists(&sim)) {
+        let (rise, across) = (b.y - a.y, (b - a).with_y(0.0).length());
+        assert!(
+            rise > 0.005 && rise >= 3.0 * across,
+            "hand_{id}: rose {rise} m, moved {across} m across"
+        );
+    }
+    held(&ids);
     assert_both_sides(&ids);
 }

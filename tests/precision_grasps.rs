@@ -355,8 +355,9 @@ fn a_small_cube_is_picked_off_the_table_by_a_tripod() {
 fn a_glass_wider_than_the_pinch_can_open_fails_too_wide_and_says_why() {
     // 100 mm across in a child's hand (HL 0.13 m): the rules still choose a
     // pad grasp (precision, under 0.10 m), but no posture's pinch path opens
-    // that wide, not even with the index alone (an adult's index and thumb
-    // span it: a hand of HL 0.15 m takes it so).
+    // that wide, not even with the index alone (a larger hand's index and
+    // thumb span it: one of HL 0.15 m, below the 5th percentile woman's
+    // 0.165, takes it so).
     let text = std::fs::read_to_string(common::scene_path("move_glass.ron"))
         .unwrap()
         .replace("radius_m: 0.021", "radius_m: 0.05")

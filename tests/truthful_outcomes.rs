@@ -208,13 +208,16 @@ fn a_hand_that_starts_inside_its_object_says_so() {
     let (_, report) = common::run(&common::load_text(&text));
     let r = hand(&report, "resting_on_it");
     assert_eq!(r.outcome, Outcome::Failed(common::FailureKind::Blocked), "{}", r.reason);
+    assert!(
+        r.reason.starts_with("the hand starts ") && r.reason.contains("mm inside the object"),
+        "{}",
+        r.reason
+    );
     let depth_mm: f32 = r.reason["the hand starts ".len()..]
         .split(' ')
         .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!(r.reason.starts_with("the hand starts ") && r.reason.contains("mm inside the object"));
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(f32::NAN);
     assert!((20.0..=23.0).contains(&depth_mm), "{}", r.reason);
     let r = hand(&report, "beside_it");
     assert_eq!(r.outcome, Outcome::Grasped, "{}", r.reason);

@@ -125,6 +125,11 @@ pub struct ReachSpec {
     pub approach_dir: Vec3,
     /// Movement time, seconds.
     pub duration: f32,
+    /// Whether the wrist lifts straight off at the start (its horizontal
+    /// progress eased in: `u^2 (2 - u)` of the way at parameter `u`, so it
+    /// leaves the start vertically and joins the plain parabola's pace at
+    /// its end), for a hand that starts beside the object.
+    pub lift_off: bool,
 }
 
 /// A timed wrist path: position spline plus orientation keyed on s.
@@ -220,9 +225,18 @@ impl Trajectory {
         // split in proportion to path length so the speed stays continuous-ish.
         let para_len = horiz.length() + 2.0 * (h - p0.y) + (h - p1.y).max(0.0);
         let s_p = para_len / (para_len + spec.approach_distance);
+        // Horizontal progress and its rate at u.
+        let progress = |u: f32| {
+            if spec.lift_off {
+                (u * u * (2.0 - u), u * (4.0 - 3.0 * u))
+            } else {
+                (u, 1.0)
+            }
+        };
         let at = |u: f32| -> Knot {
-            let pos = Vec3::new(p0.x, 0.0, p0.z) + horiz * u + Vec3::Y * (h - k * (u - u_star).powi(2));
-            let d_du = horiz + Vec3::Y * (-2.0 * k * (u - u_star));
+            let (g, dg) = progress(u);
+            let pos = Vec3::new(p0.x, 0.0, p0.z) + horiz * g + Vec3::Y * (h - k * (u - u_star).powi(2));
+            let d_du = horiz * dg + Vec3::Y * (-2.0 * k * (u - u_star));
             Knot {
                 s: u * s_p,
                 position: pos,
@@ -429,6 +443,55 @@ mod tests {
             approach_distance: 0.04,
             approach_dir: -Vec3::Z,
             duration: 1.2,
+            lift_off: false,
+        }
+    }
+
+    /// A lifted-off reach starts and ends where the plain one does, with the
+    /// same apex; over its first 5% it rises at least 5 times as far as it
+    /// moves across (the plain one: under 5 times), and it never runs
+    /// back toward its start.
+    #[test]
+    fn a_lifted_off_reach_leaves_the_start_straight_up() {
+        let plain = Trajectory::reach(&spec());
+        let lifted = Trajectory::reach(&ReachSpec {
+            lift_off: true,
+            ..spec()
+        });
+        for s in [0.0, 1.0] {
+            assert!(plain.pose_at_s(s).translation.distance(lifted.pose_at_s(s).translation) < 1e-5);
+        }
+        let top = |t: &Trajectory| {
+            (0..=200)
+                .map(|i| t.pose_at_s(i as f32 / 200.0).translation.y)
+                .fold(f32::MIN, f32::max)
+        };
+        assert!(
+            (top(&plain) - top(&lifted)).abs() < 2e-3,
+            "{} {}",
+            top(&plain),
+            top(&lifted)
+        );
+        let ratio = |t: &Trajectory| {
+            let (a, b) = (t.pose_at_s(0.0).translation, t.pose_at_s(0.05).translation);
+            (b.y - a.y) / (b - a).with_y(0.0).length()
+        };
+        assert!(
+            ratio(&lifted) >= 5.0 && ratio(&plain) < 5.0,
+            "{} {}",
+            ratio(&lifted),
+            ratio(&plain)
+        );
+        let start = lifted.pose_at_s(0.0).translation.with_y(0.0);
+        let mut far = 0.0;
+        for i in 1..=200 {
+            let d = lifted
+                .pose_at_s(i as f32 / 200.0)
+                .translation
+                .with_y(0.0)
+                .distance(start);
+            assert!(d >= far - 1e-4, "back toward the start at s = {}", i as f32 / 200.0);
+            far = d.max(far);
         }
     }
 

@@ -116,8 +116,8 @@ pub struct PlanFailure {
 
 /// Plans one hand's grasp: the start posture, the search for the rules'
 /// opposition, the reach path and the closing digits. A pinch whose search
-/// finds no pose where every digit stops on the object (it is blocked, or
-/// its best leaves a finger off) is planned again with each narrower VF2 of
+/// finds no pose where every digit stops on the object (it fails, or its
+/// best leaves a finger off) is planned again with each narrower VF2 of
 /// [`PlanRequest::fewer_fingers`] in turn, the first whose every digit
 /// stops on the object taken (thesis 4.1: as many fingers as the object
 /// allows); else the rules' own result stands.
@@ -146,7 +146,7 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
 
 /// How far the resting hand may lie in its object at the start (rounding
 /// of a hand laid against it), metres.
-pub const START_DEPTH_TOLERANCE_M: f32 = 1e-5;
+pub const START_DEPTH_TOLERANCE_M: f32 = 1e-4;
 
 /// [`plan`] with the rules' virtual fingers as given, and whether every
 /// closing digit stopped on the object in the search's dry run.

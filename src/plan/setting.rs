@@ -360,6 +360,7 @@ impl ReachCheck<'_> {
             approach_distance,
             approach_dir,
             duration: self.timing.reach_s,
+            lift_off: false,
         }
     }
 
@@ -417,8 +418,15 @@ impl ReachCheck<'_> {
                 (self.setting).reach_clearance(path, tick, self.shaped_before_approach, self.start_state, p)
             })
         };
-        let mut path = Trajectory::reach(&self.spec(target, approach_dir, approach_distance));
+        let spec = self.spec(target, approach_dir, approach_distance);
+        let mut path = Trajectory::reach(&spec);
         match passes(&path) {
+            // A hand that starts beside the object or low on the table: it
+            // lifts straight off first.
+            Err(why @ (Refusal::PathThroughObject | Refusal::PathThroughTable)) => {
+                let lifted = Trajectory::reach(&ReachSpec { lift_off: true, ..spec });
+                passes(&lifted).map(|()| lifted).map_err(|_| why)
+            }
             Err(why) if bend && why.is_arm_turn() => {
                 // Why the first bent turn the arm follows fails, else the shortest's.
                 let mut refused = None;
@@ -628,8 +636,8 @@ mod tests {
     /// The reach-path check: a 4 cm cube on the path, where the hand passes
     /// mid-reach, makes it fail; the same cube 40 cm aside does not; on the
     /// final approach (which ends at the object by design) a cube whose top
-    /// lies 0.1 mm under the hand's lowest point at the end does not, one
-    /// 0.4 mm into the hand there does.
+    /// lies 0.1 mm under the hand's lowest point at the end does not, nor
+    /// one 0.1 mm into it (a touch), one 0.4 mm into the hand there does.
     #[test]
     fn a_reach_path_through_the_object_is_refused() {
         use crate::motion::trajectory::{ReachSpec, Trajectory};
@@ -645,6 +653,7 @@ mod tests {
             approach_distance: 0.05,
             approach_dir: -Vec3::Y,
             duration: 1.2,
+            lift_off: false,
         };
         let path = Trajectory::reach(&spec);
         let shape = ContactShape::Cuboid {
@@ -679,6 +688,9 @@ mod tests {
             .unwrap();
         let under = lowest - Vec3::Y * (0.02 + 1e-4);
         assert!(setting(under).reach_clearance(&path, dt, false, &q, &[]).is_ok());
+        // A touch 0.1 mm in is within the approach's tolerance (0.2 mm).
+        let touch = setting(under + Vec3::Y * 2e-4).reach_clearance(&path, dt, false, &q, &[]);
+        assert!(touch.is_ok(), "{touch:?}");
         let into = setting(under + Vec3::Y * 5e-4).reach_clearance(&path, dt, false, &q, &[]);
         assert_eq!(into, Err(Refusal::PathThroughObject));
         // The digits follow Preshape's schedule: a cube where the curled index

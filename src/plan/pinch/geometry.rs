@@ -183,8 +183,10 @@ impl PinchGeometry {
     /// joints moved, within their limits, until its tip point meets VF2's
     /// (the library's angles bring them to the same place only on the hand
     /// they were drawn for: on the coverage study's hands the tips pass 4.6
-    /// to 9.4 mm apart, and a pencil thinner than that cannot be pinched);
-    /// any other site as given.
+    /// to 9.4 mm apart, and a pencil thinner than that cannot be pinched),
+    /// the joints held at a limit the step would push past left out of it;
+    /// the state with the least gap is kept, the library's unless the fit
+    /// narrows it. Any other site as given.
     pub(crate) fn fitted_posture(&self, model: &SkeletonModel, posture: &[f32]) -> Vec<f32> {
         let mut q = posture.to_vec();
         if self.site != ContactSite::Tip {
@@ -196,32 +198,50 @@ impl PinchGeometry {
             let p = self.measure(model, &Pose::IDENTITY, q, &mut poses);
             p.vf2 - p.vf1
         };
+        let mut best = (gap(&q).length(), q.clone());
         for _ in 0..TIP_FIT_ITERATIONS {
             let r = gap(&q);
+            if r.length() < best.0 {
+                best = (r.length(), q.clone());
+            }
             if r.length() < TIP_FIT_TOL_M {
                 break;
             }
             // Columns: how each thumb DOF moves the gap.
-            let columns: Vec<Vec3> = dofs
+            let mut columns: Vec<(usize, Vec3)> = dofs
                 .iter()
                 .map(|&i| {
                     let mut moved = q.clone();
                     moved[i] += TIP_FIT_STEP_RAD;
-                    (gap(&moved) - r) / TIP_FIT_STEP_RAD
+                    (i, (gap(&moved) - r) / TIP_FIT_STEP_RAD)
                 })
                 .collect();
-            // dq = J^T (J J^T + d^2 I)^-1 (-r): the least move closing the gap.
-            let jjt = columns
-                .iter()
-                .fold(Mat3::from_diagonal(Vec3::splat(TIP_FIT_DAMPING_M.powi(2))), |m, c| {
-                    m + Mat3::from_cols(*c * c.x, *c * c.y, *c * c.z)
-                });
-            let y = jjt.inverse() * -r;
-            for (&i, c) in dofs.iter().zip(&columns) {
-                q[i] = model.dof(i).clamp(q[i] + c.dot(y));
+            // dq = J^T (J J^T + d^2 I)^-1 (-r), the least move closing the
+            // gap, over the DOFs not held at a limit the move pushes past.
+            let step = loop {
+                let jjt = (columns.iter()).fold(
+                    Mat3::from_diagonal(Vec3::splat(TIP_FIT_DAMPING_M.powi(2))),
+                    |m, (_, c)| m + Mat3::from_cols(*c * c.x, *c * c.y, *c * c.z),
+                );
+                let y = jjt.inverse() * -r;
+                let held = |&(i, c): &(usize, Vec3)| {
+                    let (d, v) = (model.dof(i), c.dot(y));
+                    (q[i] >= d.max && v > 0.0) || (q[i] <= d.min && v < 0.0)
+                };
+                let before = columns.len();
+                columns.retain(|c| !held(c));
+                if columns.len() == before {
+                    break y;
+                }
+            };
+            for (i, c) in &columns {
+                q[*i] = model.dof(*i).clamp(q[*i] + c.dot(step));
             }
         }
-        q
+        if gap(&q).length() < best.0 {
+            best.1 = q;
+        }
+        best.1
     }
 }
 
@@ -453,7 +473,8 @@ mod tests {
     /// points 3-10 mm apart; fitted, they meet within 0.5 mm, every thumb
     /// angle within its limits and only the thumb moved; the path to the
     /// fitted posture pinches 2 mm (the thinnest pencil is 3.5 mm). Other
-    /// postures are as the library has them.
+    /// postures are as the library has them. On a child's hand (HL 0.13) and
+    /// a very large one (HL 0.23) the fit brings the tips within 2 mm.
     #[test]
     fn a_tip_pinch_is_fitted_so_the_tips_meet() {
         let lib = PostureLibrary::default_library();
@@ -484,6 +505,18 @@ mod tests {
                     assert_eq!(geom.fitted_posture(&m, &p.state(&m, &q0)), p.state(&m, &q0));
                 }
             }
+        }
+        // Hands outside the study's range: the fit never widens the gap.
+        for (length, breadth) in [(0.13, 0.059), (0.23, 0.11)] {
+            let m = model(Side::Right, HandDimensions { length, breadth });
+            let q0 = m.neutral_state();
+            let geom = PinchGeometry::new(&m, Digit::Thumb, &tip.vf2, ContactSite::Tip);
+            let library = tip.state(&m, &q0);
+            let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+            let before = geom.measure(&m, &Pose::IDENTITY, &library, &mut poses).length;
+            let fitted = geom.fitted_posture(&m, &library);
+            let after = geom.measure(&m, &Pose::IDENTITY, &fitted, &mut poses).length;
+            assert!(after <= before && after <= 0.002, "HL {length}: {before} -> {after}");
         }
     }
 

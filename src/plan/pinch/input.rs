@@ -44,7 +44,8 @@ pub(crate) struct PinchInput<'a> {
     pub setting: GraspSetting<'a>,
     /// Full state where the pinch path starts (the posture's open form).
     pub start_state: &'a [f32],
-    /// Full state with the library posture's digit angles.
+    /// Full state with the library posture's digit angles (or those of
+    /// the posture fitted to the hand: `PinchGeometry::fitted_posture`).
     pub posture_state: &'a [f32],
     /// VF1's digit (the thumb) and VF2's fingers.
     pub vf1: Digit,

@@ -108,8 +108,13 @@ pub(crate) fn search_pinch_grasp(
             tally.blocked
         ));
     }
-    // Counted among the candidates the arm can take, unless it takes none.
-    Err(tally.failure(if candidates.is_empty() { found } else { candidates.len() }))
+    // Counted among the candidates tried of those the arm can take, unless
+    // it takes none.
+    Err(tally.failure(if candidates.is_empty() {
+        found
+    } else {
+        candidates.len().min(MAX_TRIED)
+    }))
 }
 
 /// Candidates of a pinch that are placed and closed in a dry run at most,

@@ -146,7 +146,8 @@ impl<'a> PinchSearch<'a> {
     /// tried while reaching, widest first, and a little narrower than the
     /// object) if the posture spans it within the hand's depth, then each
     /// hand orientation that lays the pinch line along either direction of
-    /// the pair's axis.
+    /// the pair's axis, a round pair's turned to each of its azimuths
+    /// ([`OpposablePair::azimuths`]) that does not face the table.
     fn pair_candidates(&self, pair: OpposablePair, tally: &mut Tally, out: &mut Vec<Candidate>) {
         let m = self.input.setting.model;
         let table = &self.table;
