@@ -194,14 +194,13 @@ impl<'a> PinchSearch<'a> {
                 })
                 .collect();
             let half = half_extent(self.input.setting.shape, &self.input.setting.pose, Vec3::Y);
-            // Each way along the axis, the scan from the roll the pinch line's
-            // shortest turn onto it leaves.
-            [1.0, -1.0].map(|sign: f32| {
-                let from = Quat::from_rotation_arc(pinch.dir, pair.axis * sign).conjugate() * Vec3::Y;
-                table_ups(m, &self.geom, &shapes, pinch.centre, half, pinch.dir, from)
-            })
+            // One scan serves either way along every level axis (its score is
+            // the hand's own); it starts from the roll the pinch line's
+            // shortest turn onto the pair's axis leaves.
+            let from = Quat::from_rotation_arc(pinch.dir, pair.axis).conjugate() * Vec3::Y;
+            table_ups(m, &self.geom, &shapes, pinch.centre, half, pinch.dir, from)
         } else {
-            [Vec::new(), Vec::new()]
+            Vec::new()
         };
         // A round pair at every diameter: any is an opposition vector.
         for pair in pair.azimuths() {
@@ -216,8 +215,8 @@ impl<'a> PinchSearch<'a> {
                 depth,
                 ups: ups.clone(),
             };
-            for (sign, ups) in [1.0, -1.0].into_iter().zip(&shape.ups) {
-                self.orientations(&shape, pair.axis * sign, ups, out);
+            for sign in [1.0, -1.0] {
+                self.orientations(&shape, pair.axis * sign, out);
             }
         }
     }
@@ -226,7 +225,7 @@ impl<'a> PinchSearch<'a> {
     /// object on the table the best table-top rolls first, then the finger
     /// row (hand z) along each of the face's directions, then rolls in
     /// [`ROLL_STEPS`] steps; each that comes from the side or above, with its cost.
-    fn orientations(&self, shape: &PairShape, axis: Vec3, ups: &[Vec3], out: &mut Vec<Candidate>) {
+    fn orientations(&self, shape: &PairShape, axis: Vec3, out: &mut Vec<Candidate>) {
         let setting = &self.input.setting;
         let start = setting.start_wrist;
         let pinch = &shape.pinch;
@@ -240,7 +239,7 @@ impl<'a> PinchSearch<'a> {
             .map(|z| frame_rotation(pinch.dir, Vec3::Z, axis, z));
         // Table-top rolls: each of the scan's "up"s turned to the world's.
         let low: Vec<Quat> = if setting.resting() && axis.y.abs() <= LEVEL_AXIS_Y {
-            ups.iter()
+            (shape.ups.iter())
                 .map(|&u| frame_rotation(pinch.dir, u, axis, Vec3::Y))
                 .collect()
         } else {
@@ -464,7 +463,6 @@ struct PairShape {
     /// The pinch line at contact, hand frame.
     pinch: Pinch,
     depth: f32,
-    /// The table-top rolls' "up" directions, hand frame, best first, for
-    /// the pinch line along the axis and against it.
-    ups: [Vec<Vec3>; 2],
+    /// The table-top rolls' "up" directions, hand frame, best first.
+    ups: Vec<Vec3>,
 }
