@@ -8,7 +8,7 @@ mod common;
 use common::batch_spec;
 use grasp::batch::{BatchSpec, Shard, run};
 use grasp::geometry::{Pose, ShapeSpec, height_above_table, signed_distance};
-use grasp::model::{ArmDimensions, HandDimensions, build_skeleton, hand_depth_in, start_pose};
+use grasp::model::hand_depth_in;
 use std::collections::BTreeSet;
 
 fn coverage(count: u32) -> BatchSpec {
@@ -119,18 +119,7 @@ fn no_hand_starts_inside_its_object() {
     let (mut near, mut touching) = (0, 0);
     for id in 0..1000 {
         let (h, o) = spec.draw(id);
-        let model = build_skeleton(
-            &HandDimensions {
-                length: h.hand_length_m,
-                breadth: h.hand_breadth_m,
-            },
-            &ArmDimensions {
-                upper_arm: h.upper_arm_m,
-                forearm: h.forearm_m,
-            },
-            h.side,
-        );
-        let wrist = start_pose(&model, h.start_m, h.start_yaw_deg.to_radians());
+        let (model, wrist) = h.model_at_start();
         let q = model.neutral_state();
         let (shape, pose) = (o.shape.contact_shape(), o.pose());
         let depth = hand_depth_in(&model, &wrist, &q, &shape, &pose);

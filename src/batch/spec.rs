@@ -6,7 +6,7 @@ use crate::geometry::shapes::ShapeDraw;
 use crate::io::scene::{HandSpec, ObjectSpec, Scene, SceneSpec, TaskSpec, tick_count};
 use crate::knowledge::KnowledgeBase;
 use crate::knowledge::postures::PostureLibrary;
-use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton, hand_depth_in, start_pose};
+use crate::model::hand::hand_depth_in;
 use crate::model::skeleton::Side;
 use crate::plan::START_DEPTH_TOLERANCE_M;
 use serde::{Deserialize, Serialize};
@@ -33,26 +33,9 @@ const MAX_PLACEMENT_DRAWS: usize = 16;
 /// Whether the hand at rest at its start (a scene's fields, unchecked)
 /// lies in the object.
 fn rests_in(hand: &HandSpec, object: &ObjectSpec) -> bool {
-    let model = build_skeleton(
-        &HandDimensions {
-            length: hand.hand_length_m,
-            breadth: hand.hand_breadth_m,
-        },
-        &ArmDimensions {
-            upper_arm: hand.upper_arm_m,
-            forearm: hand.forearm_m,
-        },
-        hand.side,
-    );
-    let wrist = start_pose(&model, hand.start_m, hand.start_yaw_deg.to_radians());
-    let depth = hand_depth_in(
-        &model,
-        &wrist,
-        &model.neutral_state(),
-        &object.shape.contact_shape(),
-        &object.pose(),
-    );
-    depth > START_DEPTH_TOLERANCE_M
+    let (model, wrist) = hand.model_at_start();
+    let (shape, pose) = (object.shape.contact_shape(), object.pose());
+    hand_depth_in(&model, &wrist, &model.neutral_state(), &shape, &pose) > START_DEPTH_TOLERANCE_M
 }
 
 /// A number drawn per hand: fixed, uniform in a range, or one of a list.

@@ -10,8 +10,9 @@ use crate::geometry::shapes::ShapeSpec;
 use crate::io::files::{read, read_named};
 use crate::knowledge::postures::PostureLibrary;
 use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
-use crate::model::hand::{ArmDimensions, HandDimensions};
+use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton, start_pose};
 use crate::model::skeleton::Side;
+use crate::model::skeleton::SkeletonModel;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -37,6 +38,24 @@ pub struct ObjectSpec {
     pub mass_kg: Option<f32>,
     #[serde(default)]
     pub material: Option<String>,
+}
+
+impl HandSpec {
+    /// Its skeleton and its wrist's start pose, from its fields as given
+    /// (unchecked: the scene's validation checks them).
+    pub fn model_at_start(&self) -> (SkeletonModel, Pose) {
+        let hand = HandDimensions {
+            length: self.hand_length_m,
+            breadth: self.hand_breadth_m,
+        };
+        let arm = ArmDimensions {
+            upper_arm: self.upper_arm_m,
+            forearm: self.forearm_m,
+        };
+        let model = build_skeleton(&hand, &arm, self.side);
+        let wrist = start_pose(&model, self.start_m, self.start_yaw_deg.to_radians());
+        (model, wrist)
+    }
 }
 
 impl ObjectSpec {

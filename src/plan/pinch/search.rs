@@ -100,7 +100,6 @@ impl<'a> PinchSearch<'a> {
     pub(super) fn candidates(&self, tally: &mut Tally) -> Vec<Candidate> {
         let setting = &self.input.setting;
         let pairs = setting.pairs();
-        let resting = setting.resting();
         let mut candidates = Vec::new();
         // Side opposition holds a flat object by its broad faces: the thinnest pair only.
         let thinnest = pairs.iter().map(|p| p.width).fold(f32::INFINITY, f32::min);
@@ -108,13 +107,19 @@ impl<'a> PinchSearch<'a> {
             if self.input.site == ContactSite::Side && pair.width > thinnest + SAME_WIDTH_M {
                 continue;
             }
-            if resting && pair.axis.y.abs() > RESTING_FACE_Y {
+            if self.faces_the_table(&pair) {
                 tally.note(format!("{}: one of its faces rests on the table", pair.id));
                 continue;
             }
             self.pair_candidates(pair, tally, &mut candidates);
         }
         candidates
+    }
+
+    /// Whether one of `pair`'s faces is on the table (the object resting
+    /// there): no pinch across it.
+    fn faces_the_table(&self, pair: &OpposablePair) -> bool {
+        self.input.setting.resting() && pair.axis.y.abs() > RESTING_FACE_Y
     }
 
     /// Where along the posture path the pinch matches `pair`'s width (plus
@@ -204,7 +209,7 @@ impl<'a> PinchSearch<'a> {
         };
         // A round pair at every diameter: any is an opposition vector.
         for pair in pair.azimuths() {
-            if self.input.setting.resting() && pair.axis.y.abs() > RESTING_FACE_Y {
+            if self.faces_the_table(&pair) {
                 continue;
             }
             let shape = PairShape {
