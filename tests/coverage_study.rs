@@ -187,10 +187,21 @@ fn held(ids: &[u32]) -> Vec<(u32, grasp::io::HandReport)> {
                 assert!(on, "hand_{id}: {m} is off the object: {:?}", r.contacts);
             }
             assert!(r.max_penetration_m <= 0.0005, "hand_{id}: {}", r.max_penetration_m);
+            assert!(
+                r.min_table_clearance_m >= -0.0005,
+                "hand_{id}: {} m below the table",
+                r.min_table_clearance_m
+            );
             assert_eq!(r.joint_limit_violations, 0, "hand_{id}");
             (id, r)
         })
         .collect()
+}
+
+/// Hand `id`'s closed pinch line lies within 5 degrees of its opposition vector.
+fn assert_aligned(id: u32, r: &grasp::io::HandReport) {
+    let off = r.pinch_alignment_deg.expect("a pinch reports its alignment");
+    assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
 }
 
 /// Pinches of glasses whose rules' VF2 (by palm-width quarters) leaves its
@@ -235,13 +246,7 @@ fn keys_lying_flat_are_pinched_at_their_edges() {
     for (id, r) in held(&ids) {
         assert_eq!(r.rule, "thin_flat_object_lying_tip_pinch", "hand_{id}");
         assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
-        let off = r.pinch_alignment_deg.unwrap();
-        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
-        assert!(
-            r.min_table_clearance_m >= -0.0005,
-            "hand_{id}: {}",
-            r.min_table_clearance_m
-        );
+        assert_aligned(id, &r);
         pairs.insert(format!("{:?}", r.opposition_pair));
     }
     assert_eq!(pairs.len(), 2, "across the length and the width: {pairs:?}");
@@ -268,11 +273,6 @@ fn bars_lying_flat_are_wrapped_with_the_fingertips_on_the_table() {
             .filter(|d| d.stopped_by.is_some_and(|c| c.to_string() == "table"))
             .count();
         assert!(on_table >= 1, "hand_{id}: {:?}", r.digits);
-        assert!(
-            r.min_table_clearance_m >= -0.0005,
-            "hand_{id}: {}",
-            r.min_table_clearance_m
-        );
     }
     assert_both_sides(&ids);
 }
@@ -313,8 +313,7 @@ fn round_objects_are_pinched_along_any_diameter() {
     let ids = [225, 440, 551, 835, 951, 108, 212];
     for (id, r) in held(&ids) {
         assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
-        let off = r.pinch_alignment_deg.unwrap();
-        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+        assert_aligned(id, &r);
     }
     assert_both_sides(&ids);
 }
@@ -345,8 +344,7 @@ fn thin_pencils_are_pinched_with_the_tips_fitted_to_the_hand() {
     let ids = [2, 91, 193, 325, 352, 18, 785];
     for (id, r) in held(&ids) {
         assert_eq!(r.posture, "tip_pinch", "hand_{id}");
-        let off = r.pinch_alignment_deg.unwrap();
-        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+        assert_aligned(id, &r);
     }
     assert_both_sides(&ids);
 }
@@ -360,8 +358,7 @@ fn thin_pencils_are_pinched_with_the_tips_fitted_to_the_hand() {
 fn a_round_pinch_is_aligned_with_its_nearest_diameter() {
     let ids = [49, 428, 553, 588, 755, 840];
     for (id, r) in held(&ids) {
-        let off = r.pinch_alignment_deg.unwrap();
-        assert!(off <= 5.0, "hand_{id}: pinch line {off} degrees off");
+        assert_aligned(id, &r);
     }
     assert_both_sides(&ids);
 }

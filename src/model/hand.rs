@@ -3,7 +3,7 @@
 //! (wrist joint): +x distal along metacarpal III, +y dorsal, palm normal -y,
 //! radial side -z for a right hand (+z for a left), origin at the distal wrist crease.
 
-use crate::geometry::contact::{ContactShape, signed_distance};
+use crate::geometry::contact::{ContactShape, SeparatingAxis, penetration_depth};
 use crate::geometry::pose::Pose;
 use crate::model::anthropometry::{self as anth, limits_deg as lim};
 use crate::model::skeleton::{Digit, DigitChain, Dof, JointDef, SegmentDef, SegmentKind, Side, SkeletonModel};
@@ -361,11 +361,30 @@ pub fn start_pose(model: &SkeletonModel, xz: (f32, f32), yaw: f32) -> Pose {
 pub fn hand_depth_in(model: &SkeletonModel, wrist: &Pose, q: &[f32], shape: &ContactShape, pose: &Pose) -> f32 {
     let mut poses = vec![Pose::IDENTITY; model.joints.len()];
     model.hand_poses_from_wrist(wrist, q, &mut poses);
-    let reach = shape.bounding_radius();
+    let mut axes = vec![SeparatingAxis::default(); model.segments.len()];
+    deepest_in(model, &poses, shape, pose, &mut axes)
+}
+
+/// The deepest penetration of any segment of the hand at joint `poses` into
+/// `shape` at `pose`, metres (0 when clear); `axes` caches each segment's
+/// last separating axis.
+pub(crate) fn deepest_in(
+    model: &SkeletonModel,
+    poses: &[Pose],
+    shape: &ContactShape,
+    pose: &Pose,
+    axes: &mut [SeparatingAxis],
+) -> f32 {
     (0..model.segments.len())
-        .map(|s| (&model.segments[s].shape, model.segment_pose(s, &poses)))
-        .filter(|(seg, at)| at.translation.distance(pose.translation) <= seg.bounding_radius() + reach)
-        .map(|(seg, at)| -signed_distance(seg, &at, shape, pose))
+        .map(|s| {
+            penetration_depth(
+                &model.segments[s].shape,
+                &model.segment_pose(s, poses),
+                shape,
+                pose,
+                &mut axes[s],
+            )
+        })
         .fold(0.0, f32::max)
 }
 

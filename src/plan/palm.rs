@@ -10,6 +10,7 @@ use crate::geometry::contact::{ContactShape, SeparatingAxis, distance_within, pe
 use crate::geometry::pose::{Pose, rotation_angle_between};
 use crate::geometry::shapes::{OpposablePair, PairId, ROUND_AZIMUTHS_DEG, half_extent};
 use crate::knowledge::postures::Posture;
+use crate::model::hand::deepest_in;
 use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::{
@@ -690,12 +691,7 @@ pub(crate) fn fit_preshape(
     let mut wrist = wrist;
     for _ in 0..BACK_OFF_PASSES {
         model.hand_poses_from_wrist(&wrist, &shaped, &mut poses);
-        let deepest = (0..model.segments.len())
-            .map(|s| {
-                let pose = model.segment_pose(s, &poses);
-                penetration_depth(&model.segments[s].shape, &pose, object, object_pose, &mut axes[s])
-            })
-            .fold(0.0, f32::max);
+        let deepest = deepest_in(model, &poses, object, object_pose, &mut axes);
         if deepest <= 0.0 {
             break;
         }
