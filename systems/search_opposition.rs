@@ -59,7 +59,8 @@ pub fn search_opposition(
         let [vf1, vf2, vf3] = [VfRole::Vf1, VfRole::Vf2, VfRole::Vf3].map(|r| digits_of(children, r, &vfs));
         let request = PlanRequest {
             model: &skel.model,
-            base: hand.base,
+            base: hand.upright_base,
+            trunk: hand.trunk,
             start: hand.start,
             state: &state_now,
             path: &hand.path,

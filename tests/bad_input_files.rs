@@ -49,6 +49,23 @@ fn non_positive_dimension_names_the_field() {
 }
 
 #[test]
+fn a_lean_past_the_trunk_s_range_names_the_field_and_the_rule() {
+    for bad in ["75", "-5", "NaN"] {
+        let (code, err, wrote, _) = run_variant(
+            "lean",
+            "forearm_m: 0.25,",
+            &format!("forearm_m: 0.25, max_lean_deg: {bad},"),
+        );
+        assert_ne!(code, 0);
+        assert!(
+            err.contains("hands[0].max_lean_deg: must be a number of degrees from 0 (a fixed trunk) to 60"),
+            "{err}"
+        );
+        assert!(!wrote);
+    }
+}
+
+#[test]
 fn nan_dimension_names_the_field() {
     let (code, err, wrote, _) = run_variant("nan", "radius_m: 0.02", "radius_m: NaN");
     assert_ne!(code, 0);

@@ -286,6 +286,16 @@ fn timing_errors_name_the_timing_field() {
 }
 
 #[test]
+fn a_lean_past_the_trunk_s_range_names_the_hands_field() {
+    let text = study_text().replace("start_m: (0.28, 0.22),", "start_m: (0.28, 0.22), max_lean_deg: 61,");
+    let err = BatchSpec::from_ron(&text, "b.ron").unwrap_err().to_string();
+    assert_eq!(
+        err,
+        "b.ron: hands.max_lean_deg: must be a number of degrees from 0 (a fixed trunk) to 60, got 61"
+    );
+}
+
+#[test]
 fn counts_ticks_and_keyframes_over_the_limits_are_refused_when_parsed() {
     let parse = |text: String| BatchSpec::from_ron(&text, "b.ron").map_err(|e| e.to_string());
     for count in [1_000_000_000u64, 4_294_967_295, u64::from(MAX_BATCH_HANDS) + 1] {

@@ -8,6 +8,7 @@ use crate::knowledge::KnowledgeBase;
 use crate::knowledge::postures::PostureLibrary;
 use crate::model::hand::hand_depth_in;
 use crate::model::skeleton::Side;
+use crate::model::trunk::max_lean_rule;
 use crate::plan::START_DEPTH_TOLERANCE_M;
 use serde::{Deserialize, Serialize};
 
@@ -108,6 +109,10 @@ pub struct HandPopulation {
     pub shoulder_m: (f32, f32, f32),
     /// Wrist start on the table (x, z) for a right hand, metres.
     pub start_m: (f32, f32),
+    /// The most each person's trunk leans toward the object, degrees (as a
+    /// scene hand's `max_lean_deg`).
+    #[serde(default = "crate::io::scene::default_max_lean_deg")]
+    pub max_lean_deg: f32,
 }
 
 /// How a drawn object rests on the table.
@@ -283,6 +288,9 @@ impl BatchSpec {
         ] {
             s.check(f, origin)?;
         }
+        if let Some(rule) = max_lean_rule(h.max_lean_deg) {
+            return bad("hands.max_lean_deg", &rule);
+        }
         spec.check_objects()?;
         spec.check_timing()?;
         Ok(spec)
@@ -426,6 +434,7 @@ impl BatchSpec {
             forearm_m: fore,
             shoulder_m: (sx, sy, mirror * sz),
             facing_deg: 0.0,
+            max_lean_deg: h.max_lean_deg,
             start_m: (h.start_m.0, mirror * h.start_m.1),
             start_yaw_deg: 0.0,
             path_m: Vec::new(),

@@ -12,6 +12,7 @@ use crate::knowledge::{
     VfMember,
 };
 use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::model::trunk::Trunk;
 use crate::motion::wrap::DigitWrap;
 // The plan a hand carries is the plan layer's output (`grasp::plan`); the
 // systems name it beside the components they read.
@@ -25,8 +26,13 @@ use std::sync::Arc;
 #[derive(Component, Clone, Debug)]
 pub struct Hand {
     pub name: String,
-    /// Shoulder base frame, world (the skeleton's root pose).
+    /// Shoulder base frame, world (the skeleton's root pose), where the
+    /// trunk's lean has carried it this tick (FollowTrajectory moves it).
     pub base: Pose,
+    /// The base with the trunk upright: the scene's.
+    pub upright_base: Pose,
+    /// How far the trunk may lean.
+    pub trunk: Trunk,
     /// The object this hand is to grasp.
     pub object: Entity,
     /// Start wrist pose, world: palm down on the table (thesis section 3.3).

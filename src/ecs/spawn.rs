@@ -47,6 +47,8 @@ fn spawn_hand(world: &mut World, h: &SceneHand, objects: &[Entity]) -> Entity {
             Hand {
                 name: h.name.clone(),
                 base: h.base,
+                upright_base: h.base,
+                trunk: h.trunk,
                 object: objects[h.object],
                 start,
                 path: h.path.clone(),

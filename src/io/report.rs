@@ -117,6 +117,13 @@ pub struct HandReport {
     /// `apex_height_m`, or higher where the path's ends needed it; an edited
     /// path's highest point (None without a plan).
     pub apex_height_m: Option<f32>,
+    /// How far the trunk leaned toward the object to reach it, degrees (0:
+    /// upright; None without a plan), and where the lean carried the
+    /// shoulder, world metres.
+    #[serde(default)]
+    pub trunk_lean_deg: Option<f32>,
+    #[serde(default)]
+    pub shoulder_shift_m: Option<[f32; 3]>,
     pub rule: String,
     /// Why the rules ranked before `rule` did not fire.
     pub rule_trace: Vec<String>,

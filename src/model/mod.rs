@@ -12,6 +12,7 @@ pub(crate) mod arm_ik;
 pub(crate) mod arm_solver;
 pub(crate) mod hand;
 pub(crate) mod skeleton;
+pub(crate) mod trunk;
 
 pub use arm_ik::{
     AVOID_STEP_RAD, ArmIk, ArmPostureDeg, IkError, IkResidual, LIMIT_MARGIN, POLISH, RESTARTS_DEG, STALL_RATIO,
@@ -28,3 +29,4 @@ pub use skeleton::{
     ArmDof, Digit, DigitChain, Dof, JointDef, MAX_ANGLE_RAD, MAX_COORDINATE_M, MAX_DIMENSION_M, MAX_JOINT_DOFS,
     MAX_JOINTS, SegmentDef, SegmentKind, Side, SkeletonModel, UNIT_TOLERANCE,
 };
+pub use trunk::{DEFAULT_MAX_LEAN_DEG, LEAN_STEP_DEG, MAX_LEAN_DEG, TRUNK_PER_UPPER_ARM, Trunk, lean_toward};

@@ -130,6 +130,9 @@ pub struct ReachSpec {
     /// leaves the start vertically and joins the plain parabola's pace at
     /// its end), for a hand that starts beside the object.
     pub lift_off: bool,
+    /// Where the trunk's lean has carried the shoulder when the hand
+    /// arrives, world, metres (zero: upright; [`Trajectory::shoulder_shift`]).
+    pub shoulder_shift: Vec3,
 }
 
 /// A timed wrist path: position spline plus orientation keyed on s.
@@ -158,6 +161,12 @@ pub struct Trajectory {
     /// steps of s, rising from 0 to 1 (empty: s itself).
     #[serde(default)]
     pub timing: Vec<f32>,
+    /// Where the trunk's lean carries the shoulder (the skeleton's base) by
+    /// the end of the reach, world, metres: the lean grows with the way
+    /// (smoothstep over s up to the final approach) and holds through the
+    /// approach and after ([`Trajectory::base_at`]). Zero: upright.
+    #[serde(default)]
+    pub shoulder_shift: Vec3,
 }
 
 /// Even steps of s at which a retimed path tables its measure of the way.
@@ -313,7 +322,31 @@ impl Trajectory {
             duration: spec.duration,
             apex_height,
             timing: Vec::new(),
+            shoulder_shift: spec.shoulder_shift,
         }
+    }
+
+    /// The shoulder's shift by the trunk's lean at path parameter `s`:
+    /// [`Trajectory::shoulder_shift`] times the smoothstep of the way to
+    /// the final approach.
+    pub fn shoulder_shift_at_s(&self, s: f32) -> Vec3 {
+        if self.shoulder_shift == Vec3::ZERO {
+            return Vec3::ZERO;
+        }
+        let r = (s / self.approach_s).clamp(0.0, 1.0);
+        self.shoulder_shift * (r * r * (3.0 - 2.0 * r))
+    }
+
+    /// The skeleton's base at time `t` seconds of the reach (after it, the
+    /// end's), from its `upright` pose: moved by the lean, turned not at all.
+    pub fn base_at(&self, upright: &Pose, t: f32) -> Pose {
+        let s = if t >= self.duration { 1.0 } else { self.s_at(t) };
+        self.base_at_s(upright, s)
+    }
+
+    /// The skeleton's base at path parameter `s` (as [`Trajectory::base_at`]).
+    pub fn base_at_s(&self, upright: &Pose, s: f32) -> Pose {
+        Pose::new(upright.translation + self.shoulder_shift_at_s(s), upright.rotation)
     }
 
     /// Path parameter at time t seconds after the start.
@@ -444,6 +477,7 @@ mod tests {
             approach_dir: -Vec3::Z,
             duration: 1.2,
             lift_off: false,
+            shoulder_shift: Vec3::ZERO,
         }
     }
 

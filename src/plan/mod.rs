@@ -27,6 +27,7 @@ use crate::model::arm_ik::IkResidual;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, NotSrs};
 use crate::model::hand::hand_depth_in;
 use crate::model::skeleton::{Digit, SkeletonModel};
+use crate::model::trunk::Trunk;
 use crate::motion::trajectory::Trajectory;
 use crate::motion::wrap::{DigitWrap, WrapMode};
 use glam::Vec3;
@@ -37,8 +38,10 @@ use setting::{GraspSetting, ReachCheck};
 #[derive(Clone, Copy)]
 pub struct PlanRequest<'a> {
     pub model: &'a SkeletonModel,
-    /// Shoulder base frame, world.
+    /// Shoulder base frame, world, with the trunk upright.
     pub base: Pose,
+    /// How far the trunk may lean toward the object, carrying the base.
+    pub trunk: Trunk,
     /// Start wrist pose, world.
     pub start: Pose,
     /// The hand's state vector now (its digits' angles are where the
@@ -144,6 +147,22 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     first.map(|(planned, _)| planned)
 }
 
+impl PlanRequest<'_> {
+    /// The hand, arm and object the search works on.
+    fn setting(&self) -> GraspSetting<'_> {
+        GraspSetting {
+            model: self.model,
+            base: self.base,
+            trunk: self.trunk,
+            start_wrist: self.start,
+            shape: self.object,
+            pose: self.object_pose,
+            prefer: self.prefer_faces,
+            close_step: self.timing.close_step_rad,
+        }
+    }
+}
+
 /// How far the resting hand may lie in its object at the start (rounding
 /// of a hand laid against it), metres.
 pub const START_DEPTH_TOLERANCE_M: f32 = 1e-4;
@@ -170,15 +189,7 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
     let solver = arm_solver(req.model).map_err(fail)?;
     let site = ContactSite::of(req.opposition, posture.contact);
     let reach = ReachCheck {
-        setting: GraspSetting {
-            model: req.model,
-            base: req.base,
-            start_wrist: req.start,
-            shape: req.object,
-            pose: req.object_pose,
-            prefer: req.prefer_faces,
-            close_step: req.timing.close_step_rad,
-        },
+        setting: req.setting(),
         solver,
         start_state: &start_state,
         path: req.path,

@@ -802,6 +802,7 @@ mod tests {
             setting: GraspSetting {
                 model: &model,
                 base,
+                trunk: crate::model::trunk::Trunk::FIXED,
                 start_wrist: start,
                 shape: &shape,
                 pose,

@@ -10,6 +10,7 @@ use crate::geometry::shapes::{OpposablePair, RESTING_HEIGHT_M, opposable_pairs};
 use crate::knowledge::FacePreference;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, Tracked};
 use crate::model::skeleton::SkeletonModel;
+use crate::model::trunk::{Trunk, lean_toward};
 use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
 use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory, via_rotations};
 use crate::plan::output::{PinchPlan, SwivelPlan};
@@ -138,8 +139,10 @@ impl Tally {
 #[derive(Clone, Copy)]
 pub(crate) struct GraspSetting<'a> {
     pub model: &'a SkeletonModel,
-    /// Shoulder base frame, world.
+    /// Shoulder base frame, world, with the trunk upright.
     pub base: Pose,
+    /// How far the trunk may lean toward the object, carrying the base.
+    pub trunk: Trunk,
     pub start_wrist: Pose,
     pub shape: &'a ContactShape,
     pub pose: Pose,
@@ -190,6 +193,14 @@ impl Refusal {
 /// inside the 0.5 mm a `grasped` hand may reach.
 pub(crate) const PLAN_TOLERANCE_M: f32 = 2e-4;
 
+/// What each degree of the trunk's lean costs a candidate's comfort (whose
+/// scale runs from 1, every DOF mid-range, to 0, one at a limit): the least
+/// lean, 10 degrees, ten times as much as a DOF moved from mid-range to its
+/// limit (1 m of cost), so every leaning candidate ranks after the upright
+/// ones, the least lean first: a seated person leans only where the arm
+/// alone does not reach.
+pub(crate) const LEAN_DISCOMFORT_PER_DEG: f32 = 1.0;
+
 impl GraspSetting<'_> {
     /// Whether the hand stays out of the object and above the table along
     /// the reach `path`: on every tick (`tick_s`) the wrist moves on and the
@@ -215,6 +226,9 @@ impl GraspSetting<'_> {
     /// than [`PLAN_TOLERANCE_M`] below the top (an opening hand that
     /// descends onto a low object would sweep its fingertips through it).
     /// Ticks where the wrist is higher than the hand reaches cost nothing.
+    ///
+    /// The hand's state when the reach ends, as Preshape leaves it (a step
+    /// it refused short of the shape stays refused), or why the path fails.
     pub(crate) fn reach_clearance(
         &self,
         path: &Trajectory,
@@ -222,7 +236,7 @@ impl GraspSetting<'_> {
         shaped_before_approach: bool,
         start: &[f32],
         preshape: &[PreshapeDof],
-    ) -> Result<(), Refusal> {
+    ) -> Result<Vec<f32>, Refusal> {
         let m = self.model;
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let mut q = start.to_vec();
@@ -284,13 +298,16 @@ impl GraspSetting<'_> {
                 q.copy_from_slice(&stepped);
             }
         }
-        Ok(())
+        Ok(q)
     }
 
-    /// Shoulder to wrist with the elbow straight, metres.
+    /// How far the wrist reaches from where the shoulder sits upright:
+    /// shoulder to wrist with the elbow straight, and as far as the trunk's
+    /// lean carries the shoulder, metres.
     pub(crate) fn arm_reach(&self) -> f32 {
         let m = self.model;
-        m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length()
+        let arm = m.joints[m.arm_joints[1]].offset.length() + m.joints[m.arm_joints[2]].offset.length();
+        arm + self.trunk.shift(self.trunk.max_lean_rad, Vec3::X).length()
     }
     /// The shoulder joint's centre, world.
     pub(crate) fn shoulder(&self) -> Vec3 {
@@ -342,12 +359,54 @@ impl ReachCheck<'_> {
     /// The arm's comfort at the wrist pose `wrist` (world): its natural
     /// posture's ([`ArmSolver::solve_natural_scored`]), or why no posture
     /// meets it. One solve: the cheap first test of a candidate.
+    ///
+    /// A pose the arm meets only with the trunk leaned ([`ReachCheck::lean_for`])
+    /// is met there, its comfort less [`LEAN_DISCOMFORT_PER_DEG`] for each
+    /// degree of lean.
     pub(crate) fn arm_comfort(&self, wrist: &Pose) -> Result<f32, Refusal> {
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
-        self.solver
-            .solve_natural_scored(&to_shoulder.mul(wrist))
-            .map(|(_, comfort)| comfort)
-            .map_err(Refusal::NoArmPosture)
+        let natural = |shift: Vec3| {
+            self.solver
+                .solve_natural_scored(&self.to_shoulder_at_grasp(shift).mul(wrist))
+                .map(|(_, comfort)| comfort)
+        };
+        natural(Vec3::ZERO).or_else(|miss| {
+            let shift = self.lean_for(wrist);
+            if shift == Vec3::ZERO {
+                return Err(Refusal::NoArmPosture(miss));
+            }
+            let lean_deg = self.setting.trunk.lean_of(shift).to_degrees();
+            natural(shift)
+                .map(|comfort| comfort - LEAN_DISCOMFORT_PER_DEG * lean_deg)
+                .map_err(Refusal::NoArmPosture)
+        })
+    }
+
+    /// Where the trunk's lean carries the shoulder for the arm to meet the
+    /// grasp pose `wrist` (world): nowhere where the arm meets it upright;
+    /// else the least of [`Trunk::leans`] toward it (in plan view, from in
+    /// front of the shoulder) at which the arm does; else nowhere (the arm
+    /// does not meet it, and says why upright). A function of the pose
+    /// alone, so the search, the reach path built for it and its checks
+    /// lean alike.
+    pub(crate) fn lean_for(&self, wrist: &Pose) -> Vec3 {
+        let meets = |shift: Vec3| {
+            self.solver
+                .reaches(&self.to_shoulder_at_grasp(shift).mul(wrist))
+                .is_ok()
+        };
+        let (base, trunk) = (&self.setting.base, &self.setting.trunk);
+        if meets(Vec3::ZERO) {
+            return Vec3::ZERO;
+        }
+        let forward = base.rotation * Vec3::X;
+        let Some(toward) = lean_toward(self.setting.shoulder(), wrist.translation, forward) else {
+            return Vec3::ZERO;
+        };
+        trunk
+            .leans()
+            .map(|lean| trunk.shift(lean, toward))
+            .find(|&shift| meets(shift))
+            .unwrap_or(Vec3::ZERO)
     }
 
     /// The default reach path's inputs for a grasp at `end`, approached
@@ -361,7 +420,16 @@ impl ReachCheck<'_> {
             approach_dir,
             duration: self.timing.reach_s,
             lift_off: false,
+            shoulder_shift: self.lean_for(end),
         }
+    }
+
+    /// World to the shoulder's frame with the trunk leaned to carry the
+    /// shoulder by `shift`.
+    fn to_shoulder_at_grasp(&self, shift: Vec3) -> Pose {
+        let base = &self.setting.base;
+        let leaned = Pose::new(base.translation + shift, base.rotation);
+        self.solver.shoulder_frame(&leaned).inverse()
     }
 
     /// Whether a candidate wrist pose `target`, approached along
@@ -375,10 +443,8 @@ impl ReachCheck<'_> {
         approach_dir: Vec3,
         approach_distance: f32,
     ) -> Result<Option<Trajectory>, Refusal> {
-        let s = &self.setting;
-        let to_shoulder = self.solver.shoulder_frame(&s.base).inverse();
         self.solver
-            .reaches(&to_shoulder.mul(target))
+            .reaches(&self.to_shoulder_at_grasp(self.lean_for(target)).mul(target))
             .map_err(Refusal::NoArmPosture)?;
         if !self.path.is_empty() {
             if !self.clear_edited_path {
@@ -389,7 +455,7 @@ impl ReachCheck<'_> {
             return self
                 .setting
                 .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape)
-                .map(|()| None);
+                .map(|_| None);
         }
         self.default_path(target, approach_dir, approach_distance, Some(preshape), true)
             .map(Some)
@@ -410,12 +476,13 @@ impl ReachCheck<'_> {
         preshape: Option<&[PreshapeDof]>,
         bend: bool,
     ) -> Result<Trajectory, Refusal> {
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
         let passes = |path: &Trajectory| {
-            self.arm_follows(path, target, &to_shoulder)?;
+            self.arm_follows(path, target)?;
             preshape.map_or(Ok(()), |p| {
                 let tick = self.timing.tick_s;
-                (self.setting).reach_clearance(path, tick, self.shaped_before_approach, self.start_state, p)
+                (self.setting)
+                    .reach_clearance(path, tick, self.shaped_before_approach, self.start_state, p)
+                    .map(|_| ())
             })
         };
         let spec = self.spec(target, approach_dir, approach_distance);
@@ -472,16 +539,16 @@ impl ReachCheck<'_> {
     /// clearance as it shapes) wins; the path as planned (its own turn and
     /// timing, already checked) is one of them.
     pub(crate) fn timed_for_the_arm(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Trajectory {
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
         let mut timings: Vec<(f32, Trajectory)> = Vec::with_capacity(TURN_ENDS.len());
         for turned_by in TURN_ENDS {
             let mut timed = path.clone();
             timed.rotation_done_s = timed.approach_s * turned_by;
-            let even = (1..=TIMING_SAMPLES).map(|i| match i {
-                TIMING_SAMPLES => *end,
-                _ => timed.pose_at_s(i as f32 / TIMING_SAMPLES as f32),
+            let even = (1..=TIMING_SAMPLES).map(|i| {
+                let s = i as f32 / TIMING_SAMPLES as f32;
+                let wrist = if i == TIMING_SAMPLES { *end } else { timed.pose_at_s(s) };
+                self.in_shoulder_frame(&timed.base_at_s(&self.setting.base, s), &wrist)
             });
-            let Ok((steps, _)) = self.track(even, &to_shoulder) else {
+            let Ok((steps, _)) = self.track(even) else {
                 continue;
             };
             if let Some(peak) = timed.retime_for(&steps) {
@@ -490,7 +557,7 @@ impl ReachCheck<'_> {
         }
         timings.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (_, timed) in timings {
-            if timed == *path || self.tick_checks(&timed, end, &to_shoulder, preshape).is_ok() {
+            if timed == *path || self.tick_checks(&timed, end, preshape).is_ok() {
                 return timed;
             }
         }
@@ -503,20 +570,23 @@ impl ReachCheck<'_> {
     /// FollowTrajectory sets it, [`ArmSolver::solve_near`] from the last
     /// tick's angles, or where that would miss, the look-ahead
     /// ([`ArmSolver::track_path`]); every tick within the limits without a swing.
-    fn arm_follows(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<(), Refusal> {
-        self.track_ticks(path, end, to_shoulder).map(|_| ())
+    fn arm_follows(&self, path: &Trajectory, end: &Pose) -> Result<(), Refusal> {
+        self.track_ticks(path, end).map(|_| ())
     }
 
     /// The arm tracked over every tick of `path` (ending at `end`), as
-    /// [`ReachCheck::arm_follows`] tracks it.
-    fn track_ticks(&self, path: &Trajectory, end: &Pose, to_shoulder: &Pose) -> Result<Tracked, Refusal> {
+    /// [`ReachCheck::arm_follows`] tracks it: each tick's wrist target in
+    /// the frame of the shoulder where the lean has carried it then, as
+    /// FollowTrajectory moves the base.
+    fn track_ticks(&self, path: &Trajectory, end: &Pose) -> Result<Tracked, Refusal> {
         let tick = self.timing.tick_s;
         let ticks = (path.duration / tick).ceil() as usize;
-        let wrists = (0..=ticks).map(|k| {
+        let targets = (0..=ticks).map(|k| {
             let t = k as f32 * tick;
-            if t >= path.duration { *end } else { path.pose_at(t) }
+            let wrist = if t >= path.duration { *end } else { path.pose_at(t) };
+            self.in_shoulder_frame(&path.base_at(&self.setting.base, t), &wrist)
         });
-        self.track(wrists, to_shoulder)
+        self.track(targets)
             .map(|(_, tracked)| tracked)
             .map_err(Refusal::ArmPath)
     }
@@ -525,8 +595,7 @@ impl ReachCheck<'_> {
     /// `end`) where the arm follows it only with look-ahead, for SolveIk to
     /// take (None where its tracking alone follows the path, or nothing does).
     pub(crate) fn swivel_plan(&self, path: &Trajectory, end: &Pose) -> Option<SwivelPlan> {
-        let to_shoulder = self.solver.shoulder_frame(&self.setting.base).inverse();
-        let tracked = self.track_ticks(path, end, &to_shoulder).ok()?;
+        let tracked = self.track_ticks(path, end).ok()?;
         tracked.planned.then(|| SwivelPlan {
             tick_s: self.timing.tick_s,
             swivels: tracked.postures.iter().map(|p| p.swivel).collect(),
@@ -534,13 +603,19 @@ impl ReachCheck<'_> {
         })
     }
 
+    /// The wrist pose `wrist` (world) in the frame of the shoulder of the
+    /// skeleton's `base`, as SolveIk takes it.
+    fn in_shoulder_frame(&self, base: &Pose, wrist: &Pose) -> Pose {
+        self.solver.shoulder_frame(base).inverse().mul(wrist)
+    }
+
     /// The arm tracked from the start posture through the wrist poses
-    /// `wrists` (world; `to_shoulder` takes them to the shoulder frame),
-    /// with look-ahead where the tick-by-tick tracking would miss
-    /// ([`ArmSolver::track_path`]): each step's largest DOF change
-    /// (radians) and the postures, or the first miss.
-    fn track(&self, wrists: impl Iterator<Item = Pose>, to_shoulder: &Pose) -> Result<(Vec<f32>, Tracked), ArmMiss> {
-        let targets: Vec<Pose> = wrists.map(|w| to_shoulder.mul(&w)).collect();
+    /// `targets` (each in its tick's shoulder frame), with look-ahead where
+    /// the tick-by-tick tracking would miss ([`ArmSolver::track_path`]):
+    /// each step's largest DOF change (radians) and the postures, or the
+    /// first miss.
+    fn track(&self, targets: impl Iterator<Item = Pose>) -> Result<(Vec<f32>, Tracked), ArmMiss> {
+        let targets: Vec<Pose> = targets.collect();
         let start = self.solver.read(self.start_state);
         let tracked = self.solver.track_path(&targets, &start).map_err(|(_, miss)| miss)?;
         let mut last = start;
@@ -564,14 +639,16 @@ impl ReachCheck<'_> {
     /// The tick-by-tick checks of a reach `path` ending at `end`: the arm
     /// follows it ([`ReachCheck::arm_follows`]) and the hand, shaping into
     /// `preshape`, stays clear ([`GraspSetting::reach_clearance`]).
-    fn tick_checks(
-        &self,
-        path: &Trajectory,
-        end: &Pose,
-        to_shoulder: &Pose,
-        preshape: &[PreshapeDof],
-    ) -> Result<(), Refusal> {
-        self.arm_follows(path, end, to_shoulder)?;
+    fn tick_checks(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Result<(), Refusal> {
+        self.arm_follows(path, end)?;
+        self.arrival_state(path, preshape).map(|_| ())
+    }
+
+    /// The hand's state when the reach `path` ends with the hand shaping
+    /// into `preshape` as Preshape shapes it (short of the shape where a
+    /// step would have entered the object or the table), or why the path
+    /// fails ([`GraspSetting::reach_clearance`]). The closing starts there.
+    pub(crate) fn arrival_state(&self, path: &Trajectory, preshape: &[PreshapeDof]) -> Result<Vec<f32>, Refusal> {
         self.setting.reach_clearance(
             path,
             self.timing.tick_s,
@@ -654,6 +731,7 @@ mod tests {
             approach_dir: -Vec3::Y,
             duration: 1.2,
             lift_off: false,
+            shoulder_shift: Vec3::ZERO,
         };
         let path = Trajectory::reach(&spec);
         let shape = ContactShape::Cuboid {
@@ -662,6 +740,7 @@ mod tests {
         let setting = |centre: Vec3| GraspSetting {
             model: &model,
             base: Pose::from_translation(Vec3::new(0.0, 0.4, 0.18)),
+            trunk: Trunk::FIXED,
             start_wrist: start,
             shape: &shape,
             pose: Pose::from_translation(centre),

@@ -13,6 +13,7 @@ use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::hand::{ArmDimensions, HandDimensions, build_skeleton, start_pose};
 use crate::model::skeleton::Side;
 use crate::model::skeleton::SkeletonModel;
+use crate::model::trunk::Trunk;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -117,6 +118,11 @@ pub struct HandSpec {
     /// Direction the person faces, degrees about +y from +x.
     #[serde(default)]
     pub facing_deg: f32,
+    /// The most the seated trunk leans toward the object where the arm
+    /// cannot reach it from where the shoulder sits, degrees (0: a fixed
+    /// trunk, the thesis's; see `grasp::model::Trunk`).
+    #[serde(default = "default_max_lean_deg")]
+    pub max_lean_deg: f32,
     /// Start of the wrist on the table (world x, z), metres: palm down, fingers
     /// extended (thesis section 3.3).
     pub start_m: (f32, f32),
@@ -162,6 +168,9 @@ pub struct SceneSpec {
     pub hands: Vec<HandSpec>,
 }
 
+pub(crate) fn default_max_lean_deg() -> f32 {
+    crate::model::trunk::DEFAULT_MAX_LEAN_DEG
+}
 fn default_reach_fraction() -> f32 {
     0.6
 }
@@ -190,6 +199,8 @@ pub struct SceneHand {
     pub arm: ArmDimensions,
     /// Shoulder base frame, world (the skeleton root).
     pub base: Pose,
+    /// How far the trunk may lean, carrying the base.
+    pub trunk: Trunk,
     /// Wrist start on the table plane (x, z), metres.
     pub start_xz: (f32, f32),
     /// Start heading, radians about +y.

@@ -14,6 +14,7 @@ use crate::knowledge::{KnowledgeBase, ObjectFacts, TaskQuery};
 use crate::model::MAX_DIMENSION_M;
 use crate::model::hand::{ArmDimensions, HandDimensions};
 use crate::model::skeleton::Checker;
+use crate::model::trunk::{Trunk, max_lean_rule};
 use glam::{Quat, Vec3};
 use std::collections::{HashMap, HashSet};
 
@@ -212,6 +213,9 @@ impl Check<'_> {
             ));
         }
         self.finite(&f("facing_deg"), &[h.facing_deg])?;
+        if let Some(rule) = max_lean_rule(h.max_lean_deg) {
+            return Err(self.broken(f("max_lean_deg"), rule));
+        }
         self.position(&f("start_m"), &[h.start_m.0, h.start_m.1])?;
         self.finite(&f("start_yaw_deg"), &[h.start_yaw_deg])?;
         self.path(&f, h, &arm)?;
@@ -225,6 +229,7 @@ impl Check<'_> {
             hand,
             arm,
             base: Pose::new(Vec3::new(sx, sy, sz), Quat::from_rotation_y(h.facing_deg.to_radians())),
+            trunk: Trunk::of(arm.upper_arm, h.max_lean_deg),
             start_xz: h.start_m,
             start_yaw: h.start_yaw_deg.to_radians(),
             path: h.path_m.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect(),

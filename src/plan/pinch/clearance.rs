@@ -8,18 +8,24 @@ use crate::geometry::contact::{height_above_table, signed_distance};
 use crate::geometry::pose::Pose;
 use crate::model::skeleton::Digit;
 use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
+use crate::motion::wrap::CONTACT_GAP_M;
 use glam::Vec3;
 
 /// Whether a hand in state `q` at `wrist` keeps the palm and the fingers
 /// outside the virtual fingers at least NON_CONTACT_CLEARANCE_M off the
 /// object, the virtual fingers' segments other than their contact segments
-/// out of it, and every segment TABLE_CLEARANCE_M above the table.
+/// out of it, and every segment TABLE_CLEARANCE_M above the table. An
+/// opening (`opening`) keeps every segment of the virtual fingers, the
+/// contact segments too, [`CONTACT_GAP_M`] off the object: Preshape will
+/// not bring a closing digit nearer (its berth), so a shape that does
+/// would not be the one the hand arrives in.
 pub(super) fn is_clear(
     input: &PinchInput,
     geom: &PinchGeometry,
     contact_digits: &[Digit],
     wrist: &Pose,
     q: &[f32],
+    opening: bool,
     poses: &mut [Pose],
 ) -> bool {
     let m = input.setting.model;
@@ -29,12 +35,15 @@ pub(super) fn is_clear(
         if height_above_table(&seg.shape, &sp) < TABLE_CLEARANCE_M {
             return false;
         }
-        if s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s) {
+        let contact = s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
+        if contact && !opening {
             return true;
         }
         let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
         match seg.kind {
-            crate::model::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => d >= 0.0,
+            crate::model::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => {
+                d >= if opening { CONTACT_GAP_M } else { 0.0 }
+            }
             _ => d >= NON_CONTACT_CLEARANCE_M,
         }
     })

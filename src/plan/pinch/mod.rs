@@ -21,7 +21,7 @@ use crate::plan::output::PinchPlan;
 use crate::plan::setting::{COMFORT_COST_M, Found, ReachCheck, Refusal, SearchFailure, Tally, preshape_from};
 use clearance::pinch_approach_distance;
 use glam::Vec3;
-use input::{ALIGNMENT_GOAL_DEG, PinchGrasp, PinchInput};
+use input::{PinchGrasp, PinchInput};
 use search::{Candidate, PinchSearch};
 
 pub(crate) use geometry::pinch_alignment_deg;
@@ -39,7 +39,7 @@ pub(crate) use input::closing_mode;
 pub(crate) fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<Option<Trajectory>, Refusal>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<Reached, Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
     let search = PinchSearch::new(input);
     let m = input.setting.model;
@@ -66,19 +66,25 @@ pub(crate) fn search_pinch_grasp(
         }
         tally.reaches = true;
         let (wrist, closed, all_touch) = search.align_closed(c, wrist, &contact_state, &open_state);
-        let aligned = pinch_alignment_deg(m, &search.geom, &wrist, &closed, &c.line) <= ALIGNMENT_GOAL_DEG;
-        let quality = u8::from(all_touch) + u8::from(all_touch && aligned);
+        let quality = search.quality(c, &wrist, &closed, all_touch);
         if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
-        let path = match arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
-            Ok(path) => path,
+        let (path, arrival) = match arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
+            Ok(reached) => reached,
             Err(why) => {
                 tally.refuse(&c.pair, why);
                 continue;
             }
         };
+        let (quality, all_touch) = match arrival {
+            Some(arrived) if arrived != open_state => search.closes_from(c, &wrist, &arrived),
+            _ => (quality, all_touch),
+        };
+        if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
+            continue;
+        }
         let grasp = PinchGrasp {
             pair: c.pair,
             axis: c.axis,
@@ -99,9 +105,15 @@ pub(crate) fn search_pinch_grasp(
         }
         fallback = Some((quality, grasp));
     }
-    if let Some((_, g)) = fallback {
-        return Ok(g);
+    match fallback {
+        Some((_, g)) => Ok(g),
+        None => Err(no_pinch(tally, found, candidates.len())),
     }
+}
+
+/// Why a search of `found` candidates, `comfortable` of them ranked (the
+/// arm takes their poses), accepted none, as `tally` noted it.
+fn no_pinch(mut tally: Tally, found: usize, comfortable: usize) -> SearchFailure {
     if tally.blocked > 0 {
         tally.note(format!(
             "{} hand orientations would touch the object with the palm or a finger outside the virtual fingers, or the table",
@@ -110,12 +122,17 @@ pub(crate) fn search_pinch_grasp(
     }
     // Counted among the candidates tried of those the arm can take, unless
     // it takes none.
-    Err(tally.failure(if candidates.is_empty() {
+    tally.failure(if comfortable == 0 {
         found
     } else {
-        candidates.len().min(MAX_TRIED)
-    }))
+        comfortable.min(MAX_TRIED)
+    })
 }
+
+/// What the reach check of a candidate gives: the default reach path to it
+/// (None for an edited path) and the hand's state when it arrives there
+/// ([`ReachCheck::arrival_state`]; None for an edited path).
+type Reached = (Option<Trajectory>, Option<Vec<f32>>);
 
 /// Candidates of a pinch that are placed and closed in a dry run at most,
 /// best first (on the coverage study, trying them all takes no more hands
@@ -210,7 +227,15 @@ fn pinch_with(
     let g = search_pinch_grasp(
         &input,
         |t| reach.arm_comfort(t),
-        |t, d, a, open| reach.check(&opening(open), t, d, a),
+        |t, d, a, open| {
+            let preshape = opening(open);
+            let path = reach.check(&preshape, t, d, a)?;
+            let arrival = match &path {
+                Some(p) => Some(reach.arrival_state(p, &preshape)?),
+                None => None,
+            };
+            Ok((path, arrival))
+        },
     )?;
     Ok(Found {
         pair: g.pair,

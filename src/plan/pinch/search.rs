@@ -5,10 +5,12 @@
 
 use super::clearance::{approach_is_clear, is_clear};
 use super::geometry::ContactSite;
-use super::geometry::{OppositionLine, Pinch, PinchFailure, PinchGeometry, PinchTable, hand_depth};
+use super::geometry::{
+    OppositionLine, Pinch, PinchFailure, PinchGeometry, PinchTable, hand_depth, pinch_alignment_deg,
+};
 use super::input::{
-    ALIGN_ITERATIONS, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS, PinchInput,
-    ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
+    ALIGN_ITERATIONS, ALIGNMENT_GOAL_DEG, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS,
+    PinchInput, ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
 };
 use super::table::{CLOSED_MARGIN_M, LEVEL_AXIS_Y, table_ups};
 use crate::geometry::contact::height_above_table;
@@ -245,7 +247,10 @@ impl<'a> PinchSearch<'a> {
         // Table-top rolls: each of the scan's "up"s turned to the world's.
         let low: Vec<Quat> = if setting.resting() && axis.y.abs() <= LEVEL_AXIS_Y {
             (shape.ups.iter())
-                .map(|&u| frame_rotation(pinch.dir, u, axis, Vec3::Y))
+                .map(|&(u, tilt)| {
+                    let level = Quat::from_axis_angle(pinch.dir.cross(u).normalize(), tilt);
+                    (frame_rotation(pinch.dir, u, axis, Vec3::Y) * level).normalize()
+                })
                 .collect()
         } else {
             Vec::new()
@@ -351,19 +356,49 @@ impl<'a> PinchSearch<'a> {
             if reach > near_face - overlap {
                 break;
             }
-            let mut clear = |q: &[f32]| is_clear(input, &self.geom, &self.contact_digits, &wrist, q, &mut poses);
-            if !clear(contact_state) {
+            let mut clear = |q: &[f32], opening: bool| {
+                is_clear(input, &self.geom, &self.contact_digits, &wrist, q, opening, &mut poses)
+            };
+            if !clear(contact_state, false) {
                 continue;
             }
-            let open_ok = |s: f32, clear: &mut dyn FnMut(&[f32]) -> bool| {
+            let open_ok = |s: f32, clear: &mut dyn FnMut(&[f32], bool) -> bool| {
                 let q = self.open_at(s, contact_state);
-                clear(&q) && (input.site != ContactSite::Side || approach_is_clear(input, &wrist, dorsal, &q))
+                clear(&q, self.berthed_opening())
+                    && (input.site != ContactSite::Side || approach_is_clear(input, &wrist, dorsal, &q))
             };
             if let Some(&s) = c.s_open.iter().find(|&&s| open_ok(s, &mut clear)) {
                 return Some((wrist, s));
             }
         }
         None
+    }
+
+    /// Candidate `c`'s quality ([`PinchSearch::quality`]) and whether every
+    /// digit stops on the object, closed at `wrist` from `arrived`: where
+    /// Preshape stops short of the opening (a step into the object or the
+    /// table refused), the digits close from where it left them.
+    pub(super) fn closes_from(&self, c: &Candidate, wrist: &Pose, arrived: &[f32]) -> (u8, bool) {
+        let (closed, all_touch) = self.dry_run(wrist, arrived);
+        (self.quality(c, wrist, &closed, all_touch), all_touch)
+    }
+
+    /// Whether the opening must keep Preshape's berth off the object
+    /// ([`is_clear`]): a pad pinch takes its opening as the hand arrives; a
+    /// lateral pinch is shaped before its straight approach, far from it,
+    /// and comes in with the index, its anvil, already in contact shape.
+    fn berthed_opening(&self) -> bool {
+        self.input.site != ContactSite::Side
+    }
+
+    /// How good candidate `c`'s pinch is, closed at `wrist` into `closed`:
+    /// 2 with every digit on the object (`all_touch`) and the closed pinch
+    /// line within [`ALIGNMENT_GOAL_DEG`] of the opposition vector, 1 with
+    /// every digit on it, else 0.
+    pub(super) fn quality(&self, c: &Candidate, wrist: &Pose, closed: &[f32], all_touch: bool) -> u8 {
+        let m = self.input.setting.model;
+        let aligned = pinch_alignment_deg(m, &self.geom, wrist, closed, &c.line) <= ALIGNMENT_GOAL_DEG;
+        u8::from(all_touch) + u8::from(all_touch && aligned)
     }
 
     /// Closes the virtual fingers from `open_state` at `wrist` as WrapContact
@@ -397,9 +432,11 @@ impl<'a> PinchSearch<'a> {
                     pivot + turn * (wrist.translation - pivot),
                     (turn * wrist.rotation).normalize(),
                 );
-                let clear = [contact_state, open_state]
+                let clear = [(contact_state, false), (open_state, self.berthed_opening())]
                     .iter()
-                    .all(|q| is_clear(input, &self.geom, &self.contact_digits, &turned, q, &mut poses));
+                    .all(|&(q, opening)| {
+                        is_clear(input, &self.geom, &self.contact_digits, &turned, q, opening, &mut poses)
+                    });
                 let swept = input.site != ContactSite::Side
                     || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, open_state);
                 if !clear || !swept {
@@ -468,6 +505,7 @@ struct PairShape {
     /// The pinch line at contact, hand frame.
     pinch: Pinch,
     depth: f32,
-    /// The table-top rolls' "up" directions, hand frame, best first.
-    ups: Vec<Vec3>,
+    /// The table-top rolls' "up" directions, hand frame, best first, each
+    /// with its levelling tilt about `pinch.dir x up`, radians.
+    ups: Vec<(Vec3, f32)>,
 }
