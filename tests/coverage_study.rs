@@ -20,16 +20,16 @@ fn coverage(count: u32) -> BatchSpec {
 /// against regressions on the way to the target of 98% for every
 /// goal, which is not yet met (README: The coverage study).
 const RATE_FLOORS: [(&str, f64); 10] = [
-    ("drink_from_glass", 0.83),
+    ("drink_from_glass", 0.86),
     ("hold_hammer", 0.83),
-    ("lift_heavy_box", 0.76),
-    ("lift_large_glass", 0.93),
-    ("lift_steel_cylinder", 0.75),
-    ("move_glass", 0.93),
-    ("pick_up_coin", 0.74),
-    ("pick_up_pencil", 0.74),
+    ("lift_heavy_box", 0.80),
+    ("lift_large_glass", 0.95),
+    ("lift_steel_cylinder", 0.77),
+    ("move_glass", 0.95),
+    ("pick_up_coin", 0.82),
+    ("pick_up_pencil", 0.77),
     ("pick_up_small_cube", 0.64),
-    ("turn_key", 0.76),
+    ("turn_key", 0.79),
 ];
 
 /// 650 hands: every goal of the knowledge base is drawn, each at least 50

@@ -16,12 +16,13 @@ fn coverage() -> BatchSpec {
 
 /// Coverage hands, both sides, pad and palm grasps, that lean 10 and 20
 /// degrees and with the trunk fixed are not grasped.
-const LEANING: [u32; 6] = [48, 65, 141, 359, 667, 954];
+const LEANING: [u32; 6] = [65, 141, 359, 667, 954, 970];
 
 /// Each of [`LEANING`] is grasped with the trunk leaned 10 or 20 degrees
-/// (within 0.01 degree): the report's shoulder shift is the trunk's (its
-/// length from the upper arm) at that lean toward the object's side of the
-/// shoulder; the first keyframe's root is the scene's shoulder, the last
+/// (within 0.01 degree): the report's shoulder shift keeps the shoulder on
+/// the trunk's arc about the hip (its length from the upper arm), its chord
+/// that lean's, toward the object's side of the shoulder; the first
+/// keyframe's root is the scene's shoulder, the last
 /// is moved by the shift (to 1e-5 m), the root never moves back toward
 /// the shoulder's seat by more than 0.1 mm on the way, and the arm met the
 /// grasp pose on every tick (no miss; arrival residual under 0.1 mm and
@@ -30,7 +31,11 @@ const LEANING: [u32; 6] = [48, 65, 141, 359, 667, 954];
 fn a_grasp_beyond_the_arm_is_reached_with_the_trunk_leaned() {
     let spec = coverage();
     let scene = spec.scene(&LEANING).unwrap();
+    let sides: std::collections::BTreeSet<_> = scene.hands.iter().map(|h| format!("{:?}", h.side)).collect();
+    assert_eq!(sides.len(), 2, "both sides: {sides:?}");
     let (sim, report) = run(&scene);
+    let kinds: std::collections::BTreeSet<_> = report.hands.iter().map(|r| format!("{:?}", r.opposition)).collect();
+    assert!(kinds.len() >= 2, "pad and palm: {kinds:?}");
     for (id, h) in LEANING.iter().zip(&scene.hands) {
         let name = format!("hand_{id}");
         let r = hand(&report, &name);
@@ -41,15 +46,17 @@ fn a_grasp_beyond_the_arm_is_reached_with_the_trunk_leaned() {
             "{name}: lean {lean} deg"
         );
         let shift = glam::Vec3::from_array(r.shoulder_shift_m.unwrap());
-        let trunk = Trunk::of(h.arm.upper_arm, 30.0);
-        assert!((trunk.length_m - TRUNK_PER_UPPER_ARM * h.arm.upper_arm).abs() < 1e-6);
-        let (sin, cos) = lean.to_radians().sin_cos();
-        let forward = glam::Vec3::new(shift.x, 0.0, shift.z).length();
-        assert!((forward - trunk.length_m * sin).abs() < 1e-4, "{name}: {shift}");
+        // The shoulder stays on the trunk's arc about the hip, its chord
+        // the lean's.
+        let length = TRUNK_PER_UPPER_ARM * h.arm.upper_arm;
+        let hip = h.base.translation - glam::Vec3::Y * length;
         assert!(
-            (-shift.y - trunk.length_m * (1.0 - cos)).abs() < 1e-4,
+            ((h.base.translation + shift).distance(hip) - length).abs() < 1e-4,
             "{name}: {shift}"
         );
+        let chord = 2.0 * length * (0.5 * lean.to_radians()).sin();
+        assert!((shift.length() - chord).abs() < 1e-4, "{name}: {shift}");
+        assert_eq!(h.trunk, Trunk::of(h.arm.upper_arm, 30.0));
         let object = scene.objects[h.object].pose.translation - h.base.translation;
         assert!(
             shift.x * object.x + shift.z * object.z > 0.0,

@@ -222,3 +222,62 @@ fn a_hand_that_starts_inside_its_object_says_so() {
     let r = hand(&report, "beside_it");
     assert_eq!(r.outcome, Outcome::Grasped, "{}", r.reason);
 }
+
+/// Planning judges each candidate's closing from the state the hand will
+/// arrive in (Preshape replayed over the reach, its refusals included):
+/// for every catalogue scene's hands and coverage hands of every kind
+/// (pad and palm, both sides, a lying pencil, a coin, a leaning reach, a
+/// glass's prismatic pinch), the hand's state on the last tick of its
+/// reach is the plan's `arrival`, every digit DOF within 1e-5 rad.
+#[test]
+fn each_hand_arrives_in_the_state_planning_closed_it_from() {
+    use grasp::ecs::components::{HandState, Phase, SimClock, Skeleton};
+    use grasp::plan::GraspPlan;
+    let coverage = batch_spec("coverage.batch.ron", 1000);
+    let mut scenes: Vec<grasp::io::Scene> = [
+        "lift_steel_cylinder.ron",
+        "pick_up_coin.ron",
+        "pick_up_pencil.ron",
+        "pick_up_small_cube.ron",
+        "turn_key.ron",
+        "hold_hammer.ron",
+        "lift_large_glass.ron",
+        "two_hands.ron",
+    ]
+    .iter()
+    .map(|n| common::load(n))
+    .collect();
+    scenes.push(coverage.scene(&[22, 48, 65, 136, 145, 325, 359, 667]).unwrap());
+    let mut checked = 0;
+    for scene in &scenes {
+        let mut sim = Simulation::new(scene);
+        let mut last_reaching: Vec<Option<Vec<f32>>> = vec![None; sim.hands.len()];
+        while sim.world.resource::<SimClock>().tick < sim.total_ticks {
+            sim.step();
+            for (last, &e) in last_reaching.iter_mut().zip(&sim.hands) {
+                if *sim.world.get::<Phase>(e).unwrap() == Phase::Reaching {
+                    *last = Some(sim.world.get::<HandState>(e).unwrap().0.clone());
+                }
+            }
+        }
+        for (last, &e) in last_reaching.iter().zip(&sim.hands) {
+            let Some(plan) = sim.world.get::<GraspPlan>(e) else {
+                continue;
+            };
+            let digits = sim.world.get::<Skeleton>(e).unwrap().model.digit_dof_range();
+            let planned = plan.arrival.as_ref().expect("a default path's arrival is replayed");
+            let arrived = last.as_ref().expect("the hand reached");
+            for i in digits {
+                assert!(
+                    (planned[i] - arrived[i]).abs() < 1e-5,
+                    "{}: DOF {i} planned {} arrived {}",
+                    scene.name,
+                    planned[i],
+                    arrived[i]
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 17, "{checked} hands checked");
+}

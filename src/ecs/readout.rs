@@ -40,7 +40,8 @@ impl Simulation {
     /// The recorded sequence of every hand that moved, by hand name; each
     /// carries its own object first, then every other object some part of the
     /// hand or arm could touch (its bounding sphere within the skeleton's
-    /// reach of the base), in scene order: a sequence's size does not grow
+    /// reach of the base anywhere the trunk's lean carried it), in scene
+    /// order: a sequence's size does not grow
     /// with the scene's.
     pub fn sequences(&self) -> Vec<(String, Sequence)> {
         let w = &self.world;
@@ -54,9 +55,17 @@ impl Simulation {
                     return None;
                 }
                 let skel = w.get::<Skeleton>(e)?;
-                let reach = skel.model.reach_from_base();
+                // From anywhere the shoulder went: upright to where the lean
+                // carried it, an arc within its sagitta of the chord.
+                let (from, to) = (hand.upright_base.translation, hand.base.translation);
+                let lean = hand.trunk.lean_of(to - from);
+                let sagitta = hand.trunk.length_m * (1.0 - (0.5 * lean).cos());
+                let reach = skel.model.reach_from_base() + sagitta;
                 let touchable = |o: &SequenceObject| {
-                    (o.pose.translation - hand.base.translation).length() - o.shape.bounding_radius() <= reach
+                    let p = o.pose.translation;
+                    let along = (to - from).dot(p - from) / (to - from).length_squared().max(f32::MIN_POSITIVE);
+                    let nearest = from + (to - from) * along.clamp(0.0, 1.0);
+                    (p - nearest).length() - o.shape.bounding_radius() <= reach
                 };
                 let others = (self.objects.iter().copied().filter(|&o| o != hand.object))
                     .filter_map(object)

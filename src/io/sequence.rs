@@ -62,7 +62,9 @@ pub struct Sequence {
     pub hand: String,
     /// Units of every number below.
     pub units: String,
-    /// Root (shoulder) base orientation and position, world.
+    /// Root (shoulder) base orientation and position with the trunk
+    /// upright, world: every keyframe's root has this orientation, at its
+    /// own `root_translation` (where the trunk's lean has carried it).
     pub base: Pose,
     pub skeleton: SkeletonModel,
     pub objects: Vec<SequenceObject>,

@@ -77,13 +77,12 @@ impl Trunk {
         (1..=n).map(move |k| (k as f32 * step).min(max))
     }
 
-    /// The lean, radians, that moved the shoulder by `shift`.
+    /// The lean, radians, that moved the shoulder by `shift` (one of
+    /// [`Trunk::shift`]'s): the angle at the hip between upright and the
+    /// leaned shoulder, `atan2(forward, length - down)`.
     pub fn lean_of(&self, shift: Vec3) -> f32 {
-        if self.length_m <= 0.0 {
-            return 0.0;
-        }
-        let down = -shift.y / self.length_m;
-        (1.0 - down).clamp(-1.0, 1.0).acos()
+        let forward = Vec3::new(shift.x, 0.0, shift.z).length();
+        forward.atan2(self.length_m + shift.y)
     }
 }
 
@@ -103,7 +102,7 @@ mod tests {
 
     /// A trunk of 0.5 m leaning 30 degrees carries the shoulder 0.25 m
     /// forward and 67 mm down; the lean read back from the shift is the
-    /// lean; the leans tried climb in 5-degree steps to the most, which a
+    /// lean; the leans tried climb in 10-degree steps to the most, which a
     /// fixed trunk never has.
     #[test]
     fn a_lean_carries_the_shoulder_forward_and_down() {
@@ -114,7 +113,9 @@ mod tests {
         let shift = trunk.shift(30f32.to_radians(), Vec3::X);
         assert!((shift - Vec3::new(0.25, -0.5 * (1.0 - 30f32.to_radians().cos()), 0.0)).length() < 1e-6);
         assert!((shift.y + 0.0670).abs() < 1e-4, "{shift}");
-        assert!((trunk.lean_of(shift) - 30f32.to_radians()).abs() < 1e-3);
+        assert!((trunk.lean_of(shift) - 30f32.to_radians()).abs() < 1e-6);
+        assert!((trunk.lean_of(trunk.shift(10f32.to_radians(), Vec3::Z)).to_degrees() - 10.0).abs() < 1e-4);
+        assert_eq!(trunk.lean_of(Vec3::ZERO), 0.0);
         let leans: Vec<f32> = trunk.leans().map(f32::to_degrees).collect();
         assert_eq!(leans.len(), 4);
         assert!(

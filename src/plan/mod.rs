@@ -148,8 +148,9 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
 }
 
 impl PlanRequest<'_> {
-    /// The hand, arm and object the search works on.
-    fn setting(&self) -> GraspSetting<'_> {
+    /// The hand, arm and object the search works on, `closing` the digits
+    /// that close.
+    fn setting<'a>(&'a self, closing: &'a [Digit]) -> GraspSetting<'a> {
         GraspSetting {
             model: self.model,
             base: self.base,
@@ -159,6 +160,7 @@ impl PlanRequest<'_> {
             pose: self.object_pose,
             prefer: self.prefer_faces,
             close_step: self.timing.close_step_rad,
+            closing,
         }
     }
 }
@@ -188,8 +190,9 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
         .ok_or_else(|| fail(PlanError::NoPosture(req.posture.to_string())))?;
     let solver = arm_solver(req.model).map_err(fail)?;
     let site = ContactSite::of(req.opposition, posture.contact);
+    let closing = closing_digits(req);
     let reach = ReachCheck {
-        setting: req.setting(),
+        setting: req.setting(&closing),
         solver,
         start_state: &start_state,
         path: req.path,
@@ -197,7 +200,6 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
         shaped_before_approach: output::shaped_before_approach((req.opposition != Opposition::Palm).then_some(site)),
         clear_edited_path: false,
     };
-    let closing = closing_digits(req);
     let wraps = closing_wraps(req, &closing, site);
     let thumb = match (req.opposition, req.vf1) {
         (Opposition::Palm, _) => None,
@@ -222,6 +224,7 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
     .map_err(|e| fail(PlanError::Search(e)))?;
     let trajectory = reach_path(req, &reach, &found);
     let swivels = reach.swivel_plan(&trajectory, &found.wrist);
+    let arrival = reach.arrival_state(&trajectory, &found.preshape).ok();
     let planned = Planned {
         plan: GraspPlan {
             pair: found.pair,
@@ -231,6 +234,7 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
             trajectory,
             preshape: found.preshape,
             closing,
+            arrival,
             pinch: found.pinch,
             swivels,
         },

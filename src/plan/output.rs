@@ -26,6 +26,10 @@ pub struct GraspPlan {
     pub preshape: Vec<PreshapeDof>,
     /// Digits that close on the object (thumb and VF2).
     pub closing: Vec<Digit>,
+    /// The hand's state when the reach ends, as planning replayed Preshape
+    /// over it (the state the closing was judged from); None where the
+    /// replay refuses the path (an edited path taken as given).
+    pub arrival: Option<Vec<f32>>,
     /// Pad and side grasps: the pinch (None for palm opposition).
     pub pinch: Option<PinchPlan>,
     /// The elbow's planned swivel at each tick of the reach, where the arm

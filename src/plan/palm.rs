@@ -562,7 +562,11 @@ impl PalmCheck<'_> {
             verdict = self
                 .reach
                 .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                .and_then(|path| closes_on_the_object(s, &fit.1, &shaped, self.wraps).map(|()| (fit, path)));
+                .and_then(|(path, arrival)| {
+                    // The digits close from where Preshape leaves them.
+                    let arrived = arrival.as_deref().unwrap_or(&shaped);
+                    closes_on_the_object(s, &fit.1, arrived, self.wraps).map(|()| (fit, path))
+                });
             match verdict {
                 Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
                 _ => break,
@@ -808,6 +812,7 @@ mod tests {
                 pose,
                 prefer,
                 close_step: 0.1,
+                closing: &[],
             },
             preshape: &q,
             start_state: &q,

@@ -9,10 +9,11 @@ use crate::geometry::pose::Pose;
 use crate::geometry::shapes::{OpposablePair, RESTING_HEIGHT_M, opposable_pairs};
 use crate::knowledge::FacePreference;
 use crate::model::arm_solver::{ArmMiss, ArmSolver, Tracked};
-use crate::model::skeleton::SkeletonModel;
+use crate::model::skeleton::{Digit, SkeletonModel};
 use crate::model::trunk::{Trunk, lean_toward};
-use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_step};
+use crate::motion::preshape::{PreshapeDof, preshape_progress, preshape_tick};
 use crate::motion::trajectory::{ReachSpec, TIMING_SAMPLES, TURN_ENDS, Trajectory, via_rotations};
+use crate::motion::wrap::WrapScene;
 use crate::plan::output::{PinchPlan, SwivelPlan};
 use glam::Vec3;
 
@@ -151,6 +152,10 @@ pub(crate) struct GraspSetting<'a> {
     /// A digit's closing step per tick, radians: the dry runs close as
     /// WrapContact will.
     pub close_step: f32,
+    /// The digits that close (Preshape keeps them [`crate::motion::wrap::CONTACT_GAP_M`]
+    /// off the object and the table while shaping, the others
+    /// [`crate::motion::preshape::NON_CONTACT_CLEARANCE_M`]).
+    pub closing: &'a [Digit],
 }
 
 /// Why a search skipped a candidate it found otherwise graspable.
@@ -193,32 +198,36 @@ impl Refusal {
 /// inside the 0.5 mm a `grasped` hand may reach.
 pub(crate) const PLAN_TOLERANCE_M: f32 = 2e-4;
 
+/// What the reach check of a candidate gives: the default reach path to it
+/// (None for an edited path) and the hand's state when it arrives there
+/// ([`ReachCheck::arrival_state`]; None for an edited path taken as given).
+pub(crate) type Reached = (Option<Trajectory>, Option<Vec<f32>>);
+
 /// What each degree of the trunk's lean costs a candidate's comfort (whose
 /// scale runs from 1, every DOF mid-range, to 0, one at a limit): the least
 /// lean, 10 degrees, ten times as much as a DOF moved from mid-range to its
-/// limit (1 m of cost), so every leaning candidate ranks after the upright
-/// ones, the least lean first: a seated person leans only where the arm
-/// alone does not reach.
+/// limit (1 m of ranking cost), so a candidate that needs a lean ranks
+/// after nearly every upright one of its face kind (the task's preferred
+/// faces still rank first), the least lean first: a seated person leans
+/// only where the arm alone does not reach.
 pub(crate) const LEAN_DISCOMFORT_PER_DEG: f32 = 1.0;
 
 impl GraspSetting<'_> {
     /// Whether the hand stays out of the object and above the table along
     /// the reach `path`: on every tick (`tick_s`) the wrist moves on and the
     /// digits move from `start` (the start state) toward the planned shape
-    /// as Preshape moves them ([`PreshapeDof::due`] and [`preshape_step`]:
-    /// 0.1 rad steps toward their share of the shape, due over the whole
-    /// reach or, `shaped_before_approach` (a palm grasp, a lateral pinch),
-    /// over the path before the approach, in
-    /// shape a tick early), and the hand must be clear as each tick shows it.
+    /// by Preshape's own tick ([`preshape_tick`]: 0.1 rad steps toward their
+    /// share of the shape, due over the whole reach or,
+    /// `shaped_before_approach` (a palm grasp, a lateral pinch), over the
+    /// path before the approach, in shape a tick early; a step that would
+    /// bring a digit within its berth of the object or the table refused,
+    /// digit by digit), and the hand must be clear as each tick shows it.
     ///
-    /// The object, over the whole path: Preshape refuses steps that would
-    /// take a digit in, and so does this check (it keeps the last shape for
-    /// the tick, where Preshape refuses digit by digit); the path fails
-    /// where the wrist's move takes the hand, in its last shape, into the
-    /// object (on the final straight approach, which ends at the object,
-    /// more than [`PLAN_TOLERANCE_M`] into it: a pad grasp's thumb, still
-    /// opening as the hand comes in, would otherwise sweep into a glass's
-    /// near side). Ticks where
+    /// The object, over the whole path: the path fails where the wrist's
+    /// move takes the hand into the object (on the final straight approach,
+    /// which ends at the object, more than [`PLAN_TOLERANCE_M`] into it: a
+    /// pad grasp's thumb, still opening as the hand comes in, would
+    /// otherwise sweep into a glass's near side). Ticks where
     /// the whole hand is out of the object's bounding sphere cost one
     /// distance; segments out of it, one each.
     ///
@@ -240,7 +249,6 @@ impl GraspSetting<'_> {
         let m = self.model;
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let mut q = start.to_vec();
-        let mut stepped = start.to_vec();
         let mut axes = vec![SeparatingAxis::default(); m.segments.len()];
         let object_radius = self.shape.bounding_radius();
         let reach = m.hand_reach();
@@ -250,15 +258,15 @@ impl GraspSetting<'_> {
         for k in 1..ticks {
             let t = k as f32 * tick_s;
             let progress = preshape_progress(path, t + tick_s, shaped_before_approach);
-            for p in preshape {
-                let i = p.index;
-                stepped[i] = if progress >= 1.0 {
-                    p.goal
-                } else {
-                    preshape_step(q[i], p.due(progress)).map_or(q[i], |a| m.dof(i).clamp(a))
-                };
-            }
             let wrist = path.pose_at(t);
+            let scene = WrapScene {
+                model: m,
+                wrist,
+                object: self.shape,
+                object_pose: self.pose,
+                posture: &[],
+            };
+            preshape_tick(&scene, &mut q, preshape, progress, self.closing);
             let near_object = wrist.translation.distance(self.pose.translation) <= clear_above;
             // The final approach ends at the object: there a touch is no step in.
             let gap = if path.s_at(t) < path.approach_s {
@@ -288,15 +296,8 @@ impl GraspSetting<'_> {
                 }
                 if below { Err(Refusal::PathThroughTable) } else { Ok(()) }
             };
-            // What the tick shows is the hand after Preshape's step: a step
-            // that keeps it clear is taken; one that would enter the object
-            // or the table is refused, and then the wrist's move alone must
-            // keep the hand clear.
-            if stepped == q || clear(&stepped).is_err() {
-                clear(&q)?;
-            } else {
-                q.copy_from_slice(&stepped);
-            }
+            // What the tick shows is the hand after Preshape's steps.
+            clear(&q)?;
         }
         Ok(q)
     }
@@ -386,8 +387,10 @@ impl ReachCheck<'_> {
     /// else the least of [`Trunk::leans`] toward it (in plan view, from in
     /// front of the shoulder) at which the arm does; else nowhere (the arm
     /// does not meet it, and says why upright). A function of the pose
-    /// alone, so the search, the reach path built for it and its checks
-    /// lean alike.
+    /// alone, so the reach path built for a pose and every check of it lean
+    /// alike (a candidate's comfort is scored before the search lifts it
+    /// clear of the object, so its placed pose may lean where its first did
+    /// not).
     pub(crate) fn lean_for(&self, wrist: &Pose) -> Vec3 {
         let meets = |shift: Vec3| {
             self.solver
@@ -435,30 +438,29 @@ impl ReachCheck<'_> {
     /// Whether a candidate wrist pose `target`, approached along
     /// `approach_dir` over `approach_distance`, with the hand shaping into
     /// `preshape`, is reached cleanly, with the default reach path that
-    /// does it (None for an edited path, the scene's own); else why not.
+    /// does it (None for an edited path, the scene's own) and the hand's
+    /// state on arrival there ([`ReachCheck::arrival_state`]; None for an
+    /// edited path taken as given); else why not.
     pub(crate) fn check(
         &self,
         preshape: &[PreshapeDof],
         target: &Pose,
         approach_dir: Vec3,
         approach_distance: f32,
-    ) -> Result<Option<Trajectory>, Refusal> {
+    ) -> Result<Reached, Refusal> {
         self.solver
             .reaches(&self.to_shoulder_at_grasp(self.lean_for(target)).mul(target))
             .map_err(Refusal::NoArmPosture)?;
         if !self.path.is_empty() {
             if !self.clear_edited_path {
-                return Ok(None);
+                return Ok((None, None));
             }
             let tick = self.timing.tick_s;
             let path = Trajectory::edited(&self.spec(target, approach_dir, approach_distance), self.path, tick);
-            return self
-                .setting
-                .reach_clearance(&path, tick, self.shaped_before_approach, self.start_state, preshape)
-                .map(|_| None);
+            return self.arrival_state(&path, preshape).map(|q| (None, Some(q)));
         }
         self.default_path(target, approach_dir, approach_distance, Some(preshape), true)
-            .map(Some)
+            .map(|(path, arrival)| (Some(path), arrival))
     }
 
     /// The default reach path to `target` that the arm follows and, given
@@ -467,7 +469,8 @@ impl ReachCheck<'_> {
     /// orientations that turn passes through (a limit or a swing on the
     /// way) and `bend`, the first turn bent toward one of
     /// [`via_rotations`] that passes; else why the first bent turn the arm
-    /// follows fails (its hand's path), or why the shortest does.
+    /// follows fails (its hand's path), or why the shortest does. With the
+    /// path, the hand's state on arrival (given a `preshape`).
     pub(crate) fn default_path(
         &self,
         target: &Pose,
@@ -475,15 +478,10 @@ impl ReachCheck<'_> {
         approach_distance: f32,
         preshape: Option<&[PreshapeDof]>,
         bend: bool,
-    ) -> Result<Trajectory, Refusal> {
+    ) -> Result<(Trajectory, Option<Vec<f32>>), Refusal> {
         let passes = |path: &Trajectory| {
             self.arm_follows(path, target)?;
-            preshape.map_or(Ok(()), |p| {
-                let tick = self.timing.tick_s;
-                (self.setting)
-                    .reach_clearance(path, tick, self.shaped_before_approach, self.start_state, p)
-                    .map(|_| ())
-            })
+            preshape.map(|p| self.arrival_state(path, p)).transpose()
         };
         let spec = self.spec(target, approach_dir, approach_distance);
         let mut path = Trajectory::reach(&spec);
@@ -492,7 +490,7 @@ impl ReachCheck<'_> {
             // lifts straight off first.
             Err(why @ (Refusal::PathThroughObject | Refusal::PathThroughTable)) => {
                 let lifted = Trajectory::reach(&ReachSpec { lift_off: true, ..spec });
-                passes(&lifted).map(|()| lifted).map_err(|_| why)
+                passes(&lifted).map(|arrival| (lifted, arrival)).map_err(|_| why)
             }
             Err(why) if bend && why.is_arm_turn() => {
                 // Why the first bent turn the arm follows fails, else the shortest's.
@@ -500,14 +498,14 @@ impl ReachCheck<'_> {
                 for via in via_rotations(path.start_rotation, path.end_rotation) {
                     path.via_rotation = Some(via);
                     match passes(&path) {
-                        Ok(()) => return Ok(path),
+                        Ok(arrival) => return Ok((path, arrival)),
                         Err(e) if !e.is_arm_turn() => refused = refused.or(Some(e)),
                         Err(_) => {}
                     }
                 }
                 Err(refused.unwrap_or(why))
             }
-            passed => passed.map(|()| path),
+            passed => passed.map(|arrival| (path, arrival)),
         }
     }
 
@@ -539,6 +537,7 @@ impl ReachCheck<'_> {
     /// clearance as it shapes) wins; the path as planned (its own turn and
     /// timing, already checked) is one of them.
     pub(crate) fn timed_for_the_arm(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Trajectory {
+        let planned = self.arrival_state(path, preshape).ok();
         let mut timings: Vec<(f32, Trajectory)> = Vec::with_capacity(TURN_ENDS.len());
         for turned_by in TURN_ENDS {
             let mut timed = path.clone();
@@ -557,7 +556,9 @@ impl ReachCheck<'_> {
         }
         timings.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (_, timed) in timings {
-            if timed == *path || self.tick_checks(&timed, end, preshape).is_ok() {
+            // Retimed, the hand must still pass and arrive in the state the
+            // candidate was judged in (its closing starts there).
+            if timed == *path || self.tick_checks(&timed, end, preshape).ok() == planned {
                 return timed;
             }
         }
@@ -638,10 +639,11 @@ impl ReachCheck<'_> {
 
     /// The tick-by-tick checks of a reach `path` ending at `end`: the arm
     /// follows it ([`ReachCheck::arm_follows`]) and the hand, shaping into
-    /// `preshape`, stays clear ([`GraspSetting::reach_clearance`]).
-    fn tick_checks(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Result<(), Refusal> {
+    /// `preshape`, stays clear ([`GraspSetting::reach_clearance`]); the
+    /// hand's state on arrival.
+    fn tick_checks(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Result<Vec<f32>, Refusal> {
         self.arm_follows(path, end)?;
-        self.arrival_state(path, preshape).map(|_| ())
+        self.arrival_state(path, preshape)
     }
 
     /// The hand's state when the reach `path` ends with the hand shaping
@@ -746,6 +748,7 @@ mod tests {
             pose: Pose::from_translation(centre),
             prefer: FacePreference::Any,
             close_step: 0.1,
+            closing: &[],
         };
         let q = model.neutral_state();
         let dt = 1.0 / 60.0;

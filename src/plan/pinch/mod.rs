@@ -16,9 +16,8 @@ mod table;
 use crate::geometry::pose::Pose;
 use crate::knowledge::postures::Posture;
 use crate::model::skeleton::Digit;
-use crate::motion::trajectory::Trajectory;
 use crate::plan::output::PinchPlan;
-use crate::plan::setting::{COMFORT_COST_M, Found, ReachCheck, Refusal, SearchFailure, Tally, preshape_from};
+use crate::plan::setting::{COMFORT_COST_M, Found, ReachCheck, Reached, Refusal, SearchFailure, Tally, preshape_from};
 use clearance::pinch_approach_distance;
 use glam::Vec3;
 use input::{PinchGrasp, PinchInput};
@@ -65,7 +64,7 @@ pub(crate) fn search_pinch_grasp(
             continue;
         }
         tally.reaches = true;
-        let (wrist, closed, all_touch) = search.align_closed(c, wrist, &contact_state, &open_state);
+        let (wrist, closed, all_touch) = search.align_closed(c, wrist, &open_state);
         let quality = search.quality(c, &wrist, &closed, all_touch);
         if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
             continue;
@@ -128,11 +127,6 @@ fn no_pinch(mut tally: Tally, found: usize, comfortable: usize) -> SearchFailure
         comfortable.min(MAX_TRIED)
     })
 }
-
-/// What the reach check of a candidate gives: the default reach path to it
-/// (None for an edited path) and the hand's state when it arrives there
-/// ([`ReachCheck::arrival_state`]; None for an edited path).
-type Reached = (Option<Trajectory>, Option<Vec<f32>>);
 
 /// Candidates of a pinch that are placed and closed in a dry run at most,
 /// best first (on the coverage study, trying them all takes no more hands
@@ -227,15 +221,7 @@ fn pinch_with(
     let g = search_pinch_grasp(
         &input,
         |t| reach.arm_comfort(t),
-        |t, d, a, open| {
-            let preshape = opening(open);
-            let path = reach.check(&preshape, t, d, a)?;
-            let arrival = match &path {
-                Some(p) => Some(reach.arrival_state(p, &preshape)?),
-                None => None,
-            };
-            Ok((path, arrival))
-        },
+        |t, d, a, open| reach.check(&opening(open), t, d, a),
     )?;
     Ok(Found {
         pair: g.pair,

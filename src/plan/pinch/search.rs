@@ -405,15 +405,14 @@ impl<'a> PinchSearch<'a> {
     /// will, to see that every one touches, and turns the hand about the
     /// object so the closed pinch line, not only the planned one, lies along
     /// the opposition vector: the whole turn or half of it, while that keeps
-    /// the hand clear and no contact is lost. Returns the wrist, the closed
-    /// state and whether every digit stopped on the object.
-    pub(super) fn align_closed(
-        &self,
-        c: &Candidate,
-        wrist: Pose,
-        contact_state: &[f32],
-        open_state: &[f32],
-    ) -> (Pose, Vec<f32>, bool) {
+    /// the hand clear and no contact is lost. The turned hand is judged in
+    /// the shapes it takes there, its opening and the closed state the dry
+    /// run reaches (the contact shape, where the posture path matches the
+    /// object's width, is a planning measure: a turned prismatic pinch of a
+    /// glass would press its index's proximal phalanx into the glass in it
+    /// while the closing stops that phalanx on the surface). Returns the
+    /// wrist, the closed state and whether every digit stopped on the object.
+    pub(super) fn align_closed(&self, c: &Candidate, wrist: Pose, open_state: &[f32]) -> (Pose, Vec<f32>, bool) {
         let (input, m) = (self.input, self.input.setting.model);
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let (closed, all_touch) = self.dry_run(&wrist, open_state);
@@ -432,11 +431,15 @@ impl<'a> PinchSearch<'a> {
                     pivot + turn * (wrist.translation - pivot),
                     (turn * wrist.rotation).normalize(),
                 );
-                let clear = [(contact_state, false), (open_state, self.berthed_opening())]
-                    .iter()
-                    .all(|&(q, opening)| {
-                        is_clear(input, &self.geom, &self.contact_digits, &turned, q, opening, &mut poses)
-                    });
+                let clear = is_clear(
+                    input,
+                    &self.geom,
+                    &self.contact_digits,
+                    &turned,
+                    open_state,
+                    self.berthed_opening(),
+                    &mut poses,
+                );
                 let swept = input.site != ContactSite::Side
                     || approach_is_clear(input, &turned, turned.rotation * Vec3::Y, open_state);
                 if !clear || !swept {
