@@ -87,6 +87,13 @@ pub(crate) fn preshape_tick(
             NON_CONTACT_CLEARANCE_M
         }
     };
+    // A hand farther from the object and the table than it reaches, with
+    // the widest berth to spare, has every digit clear whatever its angles.
+    let reach = model.hand_reach() + CONTACT_GAP_M.max(NON_CONTACT_CLEARANCE_M);
+    let far = scene.wrist.translation.y > reach
+        && scene.wrist.translation.distance(scene.object_pose.translation) > reach + scene.object.bounding_radius();
+    let clear =
+        |d: Digit, q: &[f32], axes: &mut [SeparatingAxis; 3]| far || digit_clear_of(scene, d, q, 0, berth(d), axes);
     if progress >= 1.0 {
         // The last step puts each digit in its planned shape at once (the
         // planner checked that shape), so the order of its joints' steps
@@ -106,7 +113,7 @@ pub(crate) fn preshape_tick(
             for (i, goal) in goals() {
                 q[i] = goal;
             }
-            if !digit_clear_of(scene, d, q, 0, berth(d), &mut axes[d.row()])
+            if !clear(d, q, &mut axes[d.row()])
                 && digit_clearance(scene, d, q, 0).0 < digit_clearance(scene, d, &before, 0).0
             {
                 *q = before;
@@ -127,7 +134,7 @@ pub(crate) fn preshape_tick(
         let Some(d) = model.digit_of_dof(i) else {
             continue;
         };
-        if !digit_clear_of(scene, d, q, 0, berth(d), &mut axes[d.row()]) {
+        if !clear(d, q, &mut axes[d.row()]) {
             // Too close: keep the step only if it backs away.
             let after = digit_clearance(scene, d, q, 0).0;
             let new = q[i];

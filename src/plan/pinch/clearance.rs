@@ -4,7 +4,7 @@
 
 use super::geometry::PinchGeometry;
 use super::input::{PinchInput, TABLE_CLEARANCE_M};
-use crate::geometry::contact::{height_above_table, signed_distance};
+use crate::geometry::contact::{SeparatingAxis, farther_than, height_above_table, signed_distance};
 use crate::geometry::pose::Pose;
 use crate::model::skeleton::Digit;
 use crate::motion::preshape::NON_CONTACT_CLEARANCE_M;
@@ -39,13 +39,21 @@ pub(super) fn is_clear(
         if contact && !opening {
             return true;
         }
-        let d = signed_distance(&seg.shape, &sp, input.setting.shape, &input.setting.pose);
-        match seg.kind {
+        let gap = match seg.kind {
             crate::model::skeleton::SegmentKind::Phalanx(dg, _) if contact_digits.contains(&dg) => {
-                d >= if opening { CONTACT_GAP_M } else { 0.0 }
+                if opening {
+                    CONTACT_GAP_M
+                } else {
+                    0.0
+                }
             }
-            _ => d >= NON_CONTACT_CLEARANCE_M,
-        }
+            _ => NON_CONTACT_CLEARANCE_M,
+        };
+        // A threshold query: most segments are proven clear by their
+        // bounding spheres or a separating axis, without a distance.
+        let (shape, pose) = (input.setting.shape, &input.setting.pose);
+        let spheres = sp.translation.distance(pose.translation) - seg.shape.bounding_radius() - shape.bounding_radius();
+        spheres > gap || farther_than(&seg.shape, &sp, shape, pose, gap, &mut SeparatingAxis::default())
     })
 }
 /// Clearance between the open hand and the object where the approach starts, metres.
