@@ -19,8 +19,8 @@ fn coverage() -> BatchSpec {
 const LEANING: [u32; 6] = [65, 141, 359, 667, 954, 970];
 
 /// Each of [`LEANING`] is grasped with the trunk leaned 10 or 20 degrees
-/// (within 0.01 degree): the report's shoulder shift keeps the shoulder on
-/// the trunk's arc about the hip (its length from the upper arm), its chord
+/// (within 0.01 degree): the report's shoulder shift puts the leaned
+/// shoulder on the trunk's arc about the hip (its length from the upper arm), its chord
 /// that lean's, toward the object's side of the shoulder; the first
 /// keyframe's root is the scene's shoulder, the last
 /// is moved by the shift (to 1e-5 m), the root never moves back toward
@@ -46,8 +46,8 @@ fn a_grasp_beyond_the_arm_is_reached_with_the_trunk_leaned() {
             "{name}: lean {lean} deg"
         );
         let shift = glam::Vec3::from_array(r.shoulder_shift_m.unwrap());
-        // The shoulder stays on the trunk's arc about the hip, its chord
-        // the lean's.
+        // Where the lean carried the shoulder lies on the trunk's arc about
+        // the hip, its chord the lean's.
         let length = TRUNK_PER_UPPER_ARM * h.arm.upper_arm;
         let hip = h.base.translation - glam::Vec3::Y * length;
         assert!(

@@ -55,12 +55,10 @@ impl Simulation {
                     return None;
                 }
                 let skel = w.get::<Skeleton>(e)?;
-                // From anywhere the shoulder went: upright to where the lean
-                // carried it, an arc within its sagitta of the chord.
+                // From anywhere the shoulder went: the straight way from
+                // upright to where the lean carried it (Trajectory::base_at).
                 let (from, to) = (hand.upright_base.translation, hand.base.translation);
-                let lean = hand.trunk.lean_of(to - from);
-                let sagitta = hand.trunk.length_m * (1.0 - (0.5 * lean).cos());
-                let reach = skel.model.reach_from_base() + sagitta;
+                let reach = skel.model.reach_from_base();
                 let touchable = |o: &SequenceObject| {
                     let p = o.pose.translation;
                     let along = (to - from).dot(p - from) / (to - from).length_squared().max(f32::MIN_POSITIVE);

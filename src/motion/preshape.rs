@@ -1,7 +1,8 @@
 //! Preshaping (thesis 4.2.4): while the hand travels, each digit DOF moves
 //! toward its share of the planned shape in fixed steps. The step rule
-//! (`preshape_step`, `PreshapeDof::due`) is written once here; the Preshape
-//! system and planning's reach-path check both call it, each from its own loop.
+//! (`preshape_step`, `PreshapeDof::due`) and the tick (`preshape_tick`) are
+//! written once here; the Preshape system and planning's reach-path check
+//! both run the tick.
 
 use crate::geometry::contact::SeparatingAxis;
 use crate::model::skeleton::Digit;

@@ -27,8 +27,9 @@ pub struct GraspPlan {
     /// Digits that close on the object (thumb and VF2).
     pub closing: Vec<Digit>,
     /// The hand's state when the reach ends, as planning replayed Preshape
-    /// over it (the state the closing was judged from); None where the
-    /// replay refuses the path (an edited path taken as given).
+    /// over it (for a default path, the state the closing was judged from;
+    /// an edited path taken as given was judged from its shape); None
+    /// where the replay refuses the path.
     pub arrival: Option<Vec<f32>>,
     /// Pad and side grasps: the pinch (None for palm opposition).
     pub pinch: Option<PinchPlan>,

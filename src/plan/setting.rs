@@ -537,7 +537,9 @@ impl ReachCheck<'_> {
     /// clearance as it shapes) wins; the path as planned (its own turn and
     /// timing, already checked) is one of them.
     pub(crate) fn timed_for_the_arm(&self, path: &Trajectory, end: &Pose, preshape: &[PreshapeDof]) -> Trajectory {
-        let planned = self.arrival_state(path, preshape).ok();
+        let Ok(planned) = self.arrival_state(path, preshape) else {
+            return path.clone();
+        };
         let mut timings: Vec<(f32, Trajectory)> = Vec::with_capacity(TURN_ENDS.len());
         for turned_by in TURN_ENDS {
             let mut timed = path.clone();
@@ -558,7 +560,7 @@ impl ReachCheck<'_> {
         for (_, timed) in timings {
             // Retimed, the hand must still pass and arrive in the state the
             // candidate was judged in (its closing starts there).
-            if timed == *path || self.tick_checks(&timed, end, preshape).ok() == planned {
+            if timed == *path || self.tick_checks(&timed, end, preshape).as_ref() == Ok(&planned) {
                 return timed;
             }
         }

@@ -12,7 +12,7 @@ use crate::motion::wrap::CONTACT_GAP_M;
 use glam::Vec3;
 
 /// Whether a hand in state `q` at `wrist` keeps the palm and the fingers
-/// outside the virtual fingers at least NON_CONTACT_CLEARANCE_M off the
+/// outside the virtual fingers more than NON_CONTACT_CLEARANCE_M off the
 /// object, the virtual fingers' segments other than their contact segments
 /// out of it, and every segment TABLE_CLEARANCE_M above the table. An
 /// opening (`opening`) keeps every segment of the virtual fingers, the
