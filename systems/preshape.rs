@@ -33,7 +33,7 @@ pub fn preshape(
             // shape by the pinch search, a power preshape by fit_preshape), and
             // the closing starts from it, so it is complete one tick ahead
             // (FollowTrajectory ends the reach on the tick the hand arrives).
-            let progress = preshape_progress(&plan.trajectory, clock.time() + clock.dt, plan.shaped_before_approach());
+            let progress = preshape_progress(&plan.trajectory, clock.time() + clock.dt, plan.shaped_before_approach);
             load_state(&state, q);
             let scene = WrapScene::new(&skel.model, &hand.base, q, &object.shape, opose.0);
             preshape_tick(&scene, q, &plan.preshape, progress, &plan.closing);
@@ -85,7 +85,7 @@ mod tests {
         let progress = preshape_progress(
             &plan.trajectory,
             clock.dt * (tick + 1) as f32,
-            plan.shaped_before_approach(),
+            plan.shaped_before_approach,
         );
         assert!(progress > 0.4 && progress < 0.7, "{progress}");
         let mut moved = 0;

@@ -21,14 +21,14 @@ fn coverage(count: u32) -> BatchSpec {
 /// goal, which is not yet met (README: The coverage study).
 const RATE_FLOORS: [(&str, f64); 10] = [
     ("drink_from_glass", 0.86),
-    ("hold_hammer", 0.83),
+    ("hold_hammer", 0.91),
     ("lift_heavy_box", 0.80),
     ("lift_large_glass", 0.95),
-    ("lift_steel_cylinder", 0.77),
+    ("lift_steel_cylinder", 0.90),
     ("move_glass", 0.95),
-    ("pick_up_coin", 0.82),
+    ("pick_up_coin", 0.83),
     ("pick_up_pencil", 0.77),
-    ("pick_up_small_cube", 0.64),
+    ("pick_up_small_cube", 0.95),
     ("turn_key", 0.79),
 ];
 
@@ -157,6 +157,45 @@ fn lying_objects_are_taken_from_the_continuum() {
     }
 }
 
+/// Lying bars (steel cylinders and hammers, r 12-24 mm) whose best-ranked
+/// palm poses, a palm against the bar's side with the fingers pointing down,
+/// put the hand into the table where it arrives (`blocked` before: those
+/// poses took the search's full checks): such a pose is refused without a
+/// reach path and not counted among the full checks, and each bar is
+/// wrapped with the palm on it; both sides.
+#[test]
+fn lying_bars_are_wrapped_past_palm_poses_in_the_table() {
+    let ids = [69, 103, 195, 321, 661, 885];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Palm), "hand_{id}");
+    }
+    assert_both_sides(&ids);
+}
+
+/// Small cubes on the table (13-31 mm) whose pad pinch, opening as it
+/// moved in, swept its index tip below the table top just before it
+/// arrived (`blocked` or `unreachable` before; the tips extend from the
+/// flat start hand): each plan has the hand in shape before the straight
+/// approach, and each cube is pinched, the thumb and every VF2 finger
+/// within 1 mm, at most 0.5 mm into the cube or the table at any
+/// keyframe; both sides.
+#[test]
+fn small_cubes_are_pinched_in_shape_before_the_approach() {
+    let ids = [38, 88, 118, 207, 300, 313];
+    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
+    sim.step();
+    for (k, id) in ids.iter().enumerate() {
+        let plan = sim.world.get::<grasp::plan::GraspPlan>(sim.hands[k]);
+        let plan = plan.unwrap_or_else(|| panic!("hand_{id} planned"));
+        assert!(plan.pinch.is_some(), "hand_{id} pinches");
+        assert!(plan.shaped_before_approach, "hand_{id} in shape before the approach");
+    }
+    for (id, r) in held(&ids) {
+        assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+    }
+    assert_both_sides(&ids);
+}
+
 /// Coverage hands `ids` are of both sides.
 fn assert_both_sides(ids: &[u32]) {
     let scene = coverage(1000).scene(ids).unwrap();
@@ -213,7 +252,7 @@ fn assert_aligned(id: u32, r: &grasp::io::HandReport) {
 /// Both sides, 2-to-1, 3-to-2 and 4-to-3 fingers.
 #[test]
 fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
-    let ids = [0, 68, 144, 730, 367];
+    let ids = [12, 68, 144, 730, 367];
     let mut narrowed = BTreeSet::new();
     for (id, r) in held(&ids) {
         narrowed.insert((r.vf2_of_rule.len(), r.vf2.len()));

@@ -283,10 +283,14 @@ fn turning_a_key_is_a_lateral_pinch_on_the_side_of_the_index() {
 #[test]
 fn lifting_a_large_glass_puts_three_fingers_in_vf2() {
     let scene = load("lift_large_glass.ron");
-    let (sim, report) = run(&scene);
+    let (mut sim, report) = run(&scene);
     let h = hand(&report, "right");
     assert_eq!(h.rule, "cylinder_precision_large_pad");
     assert_eq!(h.posture, "prismatic_4");
+    // A pad pinch from the side opens over the whole reach (only one whose
+    // opening tips would sweep into the table is in shape before the approach).
+    let plan = sim.world.query::<&GraspPlan>().single(&sim.world).unwrap();
+    assert!(!plan.shaped_before_approach);
     assert_pad_grasp(&sim, h, &[Digit::Index, Digit::Middle, Digit::Ring]);
 }
 

@@ -222,6 +222,11 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
         .or_else(|_| search(&reach))
     }
     .map_err(|e| fail(PlanError::Search(e)))?;
+    // Shaped as the accepted candidate's check shaped it.
+    let reach = ReachCheck {
+        shaped_before_approach: found.shaped_before_approach,
+        ..reach
+    };
     let trajectory = reach_path(req, &reach, &found);
     let swivels = reach.swivel_plan(&trajectory, &found.wrist);
     let arrival = reach.arrival_state(&trajectory, &found.preshape).ok();
@@ -237,6 +242,7 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
             arrival,
             pinch: found.pinch,
             swivels,
+            shaped_before_approach: found.shaped_before_approach,
         },
         start_state,
         start_residual,

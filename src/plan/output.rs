@@ -37,6 +37,9 @@ pub struct GraspPlan {
     /// would not follow the path tick by tick on its own (None: SolveIk's
     /// tracking alone follows it, or nothing does).
     pub swivels: Option<SwivelPlan>,
+    /// Whether the hand is in shape before the straight approach, else it
+    /// shapes over the whole reach ([`crate::motion::preshape::preshape_progress`]).
+    pub shaped_before_approach: bool,
 }
 
 /// The elbow's swivel at each tick of a reach, planned with look-ahead
@@ -65,17 +68,11 @@ impl SwivelPlan {
     }
 }
 
-impl GraspPlan {
-    /// Whether the hand is shaped before the straight approach: a palm
-    /// grasp (the shape in place as the palm moves in) or a lateral pinch
-    /// (its anvil, the index, in place); a pad pinch shapes all the way.
-    pub fn shaped_before_approach(&self) -> bool {
-        shaped_before_approach(self.pinch.as_ref().map(|p| p.geometry.site))
-    }
-}
-
 /// Whether a grasp whose pinch has `site` (None: a palm grasp) is shaped
-/// before the straight approach.
+/// before the straight approach as a rule: a palm grasp (the shape in place
+/// as the palm moves in) or a lateral pinch (its anvil, the index, in
+/// place); a pad pinch shapes all the way, unless its opening tips would
+/// sweep through the table as it moves in ([`GraspPlan::shaped_before_approach`]).
 pub(crate) fn shaped_before_approach(site: Option<ContactSite>) -> bool {
     site.is_none_or(|s| s == ContactSite::Side)
 }

@@ -18,8 +18,8 @@ use crate::motion::wrap::{
     dry_run_ticks, member_gap,
 };
 use crate::plan::setting::{
-    COMFORT_COST_M, Found, GraspSetting, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck, Refusal, SearchFailure,
-    Tally, preshape_from,
+    COMFORT_COST_M, Found, GraspSetting, PLAN_TOLERANCE_M, RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, ReachCheck,
+    Refusal, SearchFailure, Tally, preshape_from,
 };
 use glam::{Mat3, Quat, Vec3};
 
@@ -286,10 +286,7 @@ pub(crate) fn search_palm_grasp(
         };
         match arm_follows(&c.wrist, -c.face_normal, false) {
             Err(why) if why.is_arm_turn() => bent.push(c),
-            followed => match followed.and_then(|()| {
-                checked += 1;
-                arm_can_reach(&c)
-            }) {
+            followed => match followed.and_then(|()| fully_checked(&mut checked, arm_can_reach(&c))) {
                 Ok(()) => return Ok(c),
                 Err(why) => tally.refuse(&c.pair, why),
             },
@@ -299,10 +296,8 @@ pub(crate) fn search_palm_grasp(
         if checked == MAX_CHECKED {
             break;
         }
-        let verdict = arm_follows(&c.wrist, -c.face_normal, true).and_then(|()| {
-            checked += 1;
-            arm_can_reach(&c)
-        });
+        let verdict =
+            arm_follows(&c.wrist, -c.face_normal, true).and_then(|()| fully_checked(&mut checked, arm_can_reach(&c)));
         match verdict {
             Ok(()) => return Ok(c),
             Err(why) => tally.refuse(&c.pair, why),
@@ -311,9 +306,17 @@ pub(crate) fn search_palm_grasp(
     Err(tally.failure(fitting))
 }
 
+/// Counts `verdict` among a search's [`MAX_CHECKED`] full checks, unless it
+/// refused a candidate whose grasp pose is in the table, found without a
+/// reach path.
+fn fully_checked(checked: &mut usize, verdict: Result<(), Refusal>) -> Result<(), Refusal> {
+    *checked += usize::from(verdict != Err(Refusal::PoseInTable));
+    verdict
+}
+
 /// Candidates of a palm grasp that get the full test (the reach path, the
 /// dry-run closing), best first.
-pub(crate) const MAX_CHECKED: usize = 8;
+pub(crate) const MAX_CHECKED: usize = 16;
 /// Candidates whose reach turn must bend that are tried at most (each
 /// tracks up to six turns), best first.
 const MAX_BENT_TRIED: usize = 8;
@@ -512,6 +515,7 @@ pub(crate) fn plan_palm(
         all_touch: true,
         path,
         pinch: None,
+        shaped_before_approach: reach.shaped_before_approach,
     })
 }
 
@@ -555,20 +559,28 @@ impl PalmCheck<'_> {
             &[&self.preshape, &self.open][..]
         };
         let mut verdict = Err(Refusal::PathThroughObject);
+        let mut poses = vec![Pose::IDENTITY; s.model.joints.len()];
         for &shape in shapes {
             let fit = fit_preshape(s.model, q, shape.clone(), wrist, -dir, s.shape, &s.pose);
             let shaped = self.shaped_to(&fit.0);
-            let approach = approach_distance(s.model, &shaped);
-            verdict = self
-                .reach
-                .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                .and_then(|(path, arrival)| {
-                    // The digits close from where Preshape leaves them.
-                    let arrived = arrival.as_deref().unwrap_or(&shaped);
-                    closes_on_the_object(s, &fit.1, arrived, self.wraps).map(|()| (fit, path))
-                });
+            // A shape already in the table where the hand arrives: no path
+            // to it can be clean.
+            s.model.hand_poses_from_wrist(&fit.1, &shaped, &mut poses);
+            let lowest = -s.model.reach_along(&poses, 0..s.model.segments.len(), -Vec3::Y);
+            verdict = if lowest < -PLAN_TOLERANCE_M {
+                Err(Refusal::PoseInTable)
+            } else {
+                let approach = approach_distance(s.model, &shaped);
+                self.reach
+                    .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+                    .and_then(|(path, arrival)| {
+                        // The digits close from where Preshape leaves them.
+                        let arrived = arrival.as_deref().unwrap_or(&shaped);
+                        closes_on_the_object(s, &fit.1, arrived, self.wraps).map(|()| (fit, path))
+                    })
+            };
             match verdict {
-                Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
+                Err(Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::PoseInTable) => continue,
                 _ => break,
             }
         }
@@ -790,13 +802,25 @@ mod tests {
 
     /// As `search`, with every candidate refused for `refuse` when given.
     fn search_refusing(prefer: FacePreference, refuse: Option<Refusal>) -> Result<(PalmGrasp, Vec3), SearchFailure> {
-        let model = typical_adult(Side::Right);
-        let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
-        let start = crate::model::hand::start_pose(&model, (0.28, 0.22), 0.0);
         let shape = ContactShape::Cuboid {
             half_extents: Vec3::new(0.025, 0.08, 0.025),
         };
         let pose = Pose::new(Vec3::new(0.42, 0.08, 0.02), Quat::from_rotation_y(0.2));
+        search_refusing_first(&shape, pose, prefer, refuse, usize::MAX)
+    }
+
+    /// As `search` on `shape` at `pose`, with the first `first` candidates
+    /// fully checked refused for `refuse` when given.
+    fn search_refusing_first(
+        shape: &ContactShape,
+        pose: Pose,
+        prefer: FacePreference,
+        refuse: Option<Refusal>,
+        first: usize,
+    ) -> Result<(PalmGrasp, Vec3), SearchFailure> {
+        let model = typical_adult(Side::Right);
+        let base = Pose::from_translation(Vec3::new(0.0, 0.40, 0.18));
+        let start = crate::model::hand::start_pose(&model, (0.28, 0.22), 0.0);
         let solver = model.arm_solver().unwrap();
         let to_shoulder = solver.shoulder_frame(&base).inverse();
         let mut q = model.neutral_state();
@@ -808,7 +832,7 @@ mod tests {
                 base,
                 trunk: crate::model::trunk::Trunk::FIXED,
                 start_wrist: start,
-                shape: &shape,
+                shape,
                 pose,
                 prefer,
                 close_step: 0.1,
@@ -823,15 +847,19 @@ mod tests {
                 .map(|(_, c)| c)
                 .map_err(Refusal::NoArmPosture)
         };
+        let mut calls = 0;
         let g = search_palm_grasp(
             &input,
             comfort,
             |_, _, _| Ok(()),
-            |c| match &refuse {
-                Some(why) => Err(why.clone()),
-                None => solver
-                    .reaches(&to_shoulder.mul(&c.wrist))
-                    .map_err(Refusal::NoArmPosture),
+            |c| {
+                calls += 1;
+                match &refuse {
+                    Some(why) if calls <= first => Err(why.clone()),
+                    _ => solver
+                        .reaches(&to_shoulder.mul(&c.wrist))
+                        .map_err(Refusal::NoArmPosture),
+                }
             },
         )?;
         Ok((g, start.translation - pose.translation))
@@ -851,6 +879,27 @@ mod tests {
             Err(SearchFailure::NoArmPosture(why)) => assert!(why.contains(&arm.to_string()), "{why}"),
             other => panic!("{other:?}"),
         }
+    }
+
+    /// Candidates whose grasp pose is in the table take none of the
+    /// search's [`MAX_CHECKED`] full checks: on a bar 30 cm long lying
+    /// across the reach (candidates round it and along it), with the first
+    /// `MAX_CHECKED + 4` refused so, the next is taken; refused for their
+    /// reach path instead, the search gives up after `MAX_CHECKED`.
+    #[test]
+    fn a_grasp_pose_in_the_table_takes_no_full_check() {
+        let bar = ContactShape::Cylinder {
+            radius: 0.02,
+            half_height: 0.15,
+        };
+        let lying = Pose::new(
+            Vec3::new(0.36, 0.02, 0.1),
+            Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        );
+        let search = |why: Refusal| search_refusing_first(&bar, lying, FacePreference::Any, Some(why), MAX_CHECKED + 4);
+        assert!(search(Refusal::PoseInTable).is_ok());
+        let path = search(Refusal::PathThroughTable);
+        assert!(matches!(path, Err(SearchFailure::Blocked(_))), "{path:?}");
     }
 
     #[test]

@@ -86,7 +86,7 @@ impl Tally {
         self.refused += 1;
         self.hand_refused += usize::from(matches!(
             why,
-            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::NotHeld { .. }
+            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::PoseInTable | Refusal::NotHeld { .. }
         ));
         self.note(format!("{}: {why}", pair.id));
     }
@@ -174,6 +174,11 @@ pub(crate) enum Refusal {
     /// The reach path to it sweeps a segment through the table top.
     #[error("the reach path takes the hand through the table")]
     PathThroughTable,
+    /// At the grasp pose itself the shaped hand is in the table (a finger
+    /// pointing down into it): the candidate's own geometry, found without
+    /// a reach path.
+    #[error("the hand at the grasp pose is in the table")]
+    PoseInTable,
     /// Closed at the grasp pose, not every digit (or the palm) ends on the
     /// object.
     #[error("the grasp would not hold: {reason}")]
@@ -349,7 +354,8 @@ pub(crate) struct ReachCheck<'a> {
     pub path: &'a [Vec3],
     pub timing: PlanTiming,
     /// Whether the hand is shaped before the approach (a palm grasp, a
-    /// lateral pinch).
+    /// lateral pinch; a pad pinch whose tips, opening while it moves in,
+    /// would sweep through the table), else over the whole reach.
     pub shaped_before_approach: bool,
     /// Whether an edited path must carry the hand clear of the object and
     /// the table (else it is taken as given).
@@ -693,6 +699,9 @@ pub(crate) struct Found {
     /// The default reach path the check passed (None for an edited path).
     pub path: Option<Trajectory>,
     pub pinch: Option<PinchPlan>,
+    /// Whether the hand is shaped before the straight approach
+    /// ([`ReachCheck::shaped_before_approach`]; the check passed so).
+    pub shaped_before_approach: bool,
 }
 
 /// The preshape of `goals` (state index, angle), each DOF from its angle in `start`.

@@ -78,6 +78,9 @@ pub(crate) struct PinchGrasp {
     pub all_touch: bool,
     /// The default reach path the arm's check passed (None for an edited path).
     pub path: Option<crate::motion::trajectory::Trajectory>,
+    /// Whether the check passed it with the hand in shape before the
+    /// straight approach.
+    pub shaped_before_approach: bool,
 }
 /// How a digit of a pad or side grasp closes: all move toward the posture,
 /// except the index of a lateral pinch, which holds still as the anvil.

@@ -38,7 +38,7 @@ pub(crate) use input::closing_mode;
 pub(crate) fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
-    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<Reached, Refusal>,
+    mut arm_can_reach: impl FnMut(&Pose, Vec3, f32, &[f32]) -> Result<(Reached, bool), Refusal>,
 ) -> Result<PinchGrasp, SearchFailure> {
     let search = PinchSearch::new(input);
     let m = input.setting.model;
@@ -70,13 +70,14 @@ pub(crate) fn search_pinch_grasp(
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
-        let (path, arrival) = match arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
-            Ok(reached) => reached,
-            Err(why) => {
-                tally.refuse(&c.pair, why);
-                continue;
-            }
-        };
+        let ((path, arrival), shaped_before_approach) =
+            match arm_can_reach(&wrist, -(wrist.rotation * Vec3::Y), approach, &open_state) {
+                Ok(reached) => reached,
+                Err(why) => {
+                    tally.refuse(&c.pair, why);
+                    continue;
+                }
+            };
         let (quality, all_touch) = match arrival {
             Some(arrived) if arrived != open_state => search.closes_from(c, &wrist, &arrived),
             _ => (quality, all_touch),
@@ -98,6 +99,7 @@ pub(crate) fn search_pinch_grasp(
             approach_m: approach,
             all_touch,
             path,
+            shaped_before_approach,
         };
         if quality == 2 {
             return Ok(grasp);
@@ -218,11 +220,21 @@ fn pinch_with(
         site: geometry.site,
     };
     let opening = |open: &[f32]| preshape_from(q, m.digit_dof_range().map(|i| (i, open[i])));
-    let g = search_pinch_grasp(
-        &input,
-        |t| reach.arm_comfort(t),
-        |t, d, a, open| reach.check(&opening(open), t, d, a),
-    )?;
+    // A pad pinch opening as it moves in may sweep its tips lower than they
+    // arrive (its fingers extending from the flat start hand), into the
+    // table under a thing lying there: then the hand is tried in shape
+    // before the approach, moving in as it arrives.
+    let in_shape = ReachCheck {
+        shaped_before_approach: true,
+        ..*reach
+    };
+    let check = |t: &Pose, d: Vec3, a: f32, open: &[f32]| match reach.check(&opening(open), t, d, a) {
+        Err(Refusal::PathThroughTable) if !reach.shaped_before_approach => {
+            in_shape.check(&opening(open), t, d, a).map(|r| (r, true))
+        }
+        checked => checked.map(|r| (r, reach.shaped_before_approach)),
+    };
+    let g = search_pinch_grasp(&input, |t| reach.arm_comfort(t), check)?;
     Ok(Found {
         pair: g.pair,
         face_normal: g.dorsal,
@@ -232,6 +244,7 @@ fn pinch_with(
         approach_m: g.approach_m,
         all_touch: g.all_touch,
         path: g.path,
+        shaped_before_approach: g.shaped_before_approach,
         pinch: Some(PinchPlan {
             geometry: geometry.clone(),
             axis: g.axis,
