@@ -377,7 +377,7 @@ impl ReachCheck<'_> {
                 .map(|(_, comfort)| comfort)
         };
         natural(Vec3::ZERO).or_else(|miss| {
-            let shift = self.lean_for(wrist);
+            let shift = self.least_lean(wrist);
             if shift == Vec3::ZERO {
                 return Err(Refusal::NoArmPosture(miss));
             }
@@ -398,15 +398,23 @@ impl ReachCheck<'_> {
     /// clear of the object, so its placed pose may lean where its first did
     /// not).
     pub(crate) fn lean_for(&self, wrist: &Pose) -> Vec3 {
-        let meets = |shift: Vec3| {
-            self.solver
-                .reaches(&self.to_shoulder_at_grasp(shift).mul(wrist))
-                .is_ok()
-        };
-        let (base, trunk) = (&self.setting.base, &self.setting.trunk);
-        if meets(Vec3::ZERO) {
+        if self.meets(wrist, Vec3::ZERO) {
             return Vec3::ZERO;
         }
+        self.least_lean(wrist)
+    }
+
+    /// Whether some arm posture meets `wrist` with the shoulder carried by `shift`.
+    fn meets(&self, wrist: &Pose, shift: Vec3) -> bool {
+        self.solver
+            .reaches(&self.to_shoulder_at_grasp(shift).mul(wrist))
+            .is_ok()
+    }
+
+    /// [`ReachCheck::lean_for`] of a pose the arm does not meet upright: the
+    /// least lean at which it does, else nowhere.
+    fn least_lean(&self, wrist: &Pose) -> Vec3 {
+        let (base, trunk) = (&self.setting.base, &self.setting.trunk);
         let forward = base.rotation * Vec3::X;
         let Some(toward) = lean_toward(self.setting.shoulder(), wrist.translation, forward) else {
             return Vec3::ZERO;
@@ -414,7 +422,7 @@ impl ReachCheck<'_> {
         trunk
             .leans()
             .map(|lean| trunk.shift(lean, toward))
-            .find(|&shift| meets(shift))
+            .find(|&shift| self.meets(wrist, shift))
             .unwrap_or(Vec3::ZERO)
     }
 

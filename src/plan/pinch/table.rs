@@ -11,6 +11,10 @@ use glam::Vec3;
 
 /// Roll steps of the scan for table-top pinches.
 pub(crate) const TABLE_ROLL_STEPS: usize = 360;
+/// The scan's coarse pass takes every this many roll steps, the fine pass
+/// every step within one coarse step of the best few: a quarter of the
+/// work, the same rolls on the coverage study (and a test) as every step.
+const COARSE_STEP: usize = 5;
 /// How much narrower than the object the table-top roll scan looks, metres.
 pub(crate) const CLOSED_MARGIN_M: f32 = 0.003;
 /// An opposition axis with at most this vertical component is level enough
@@ -43,7 +47,7 @@ pub(crate) const TABLE_LIFT_WEIGHT: f32 = 0.3;
 /// the pinch line's shortest turn onto the axis leaves) as a roll about the
 /// axis turns the hand; it is the hand's own, so it serves every level axis
 /// (each diameter of a round pair). Each "up" comes with its levelling
-/// tilt ([`level_tilt`]).
+/// tilt ([`level_tilt`]). The scan is coarse to fine ([`COARSE_STEP`]).
 pub(super) fn table_ups(
     m: &SkeletonModel,
     geom: &PinchGeometry,
@@ -53,41 +57,65 @@ pub(super) fn table_ups(
     dir: Vec3,
     from: Vec3,
 ) -> Vec<(Vec3, f32)> {
+    scan_table_ups(m, geom, shapes, (centre, half), dir, from, COARSE_STEP)
+}
+
+/// [`table_ups`], its coarse pass every `coarse` roll steps (1: every step).
+fn scan_table_ups(
+    m: &SkeletonModel,
+    geom: &PinchGeometry,
+    shapes: &[Vec<Pose>],
+    (centre, half): (Vec3, f32),
+    dir: Vec3,
+    from: Vec3,
+    coarse: usize,
+) -> Vec<(Vec3, f32)> {
     let overlap = lift_overlap(half);
     let contact = |s: usize| s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);
     let e1 = (from - dir * from.dot(dir))
         .try_normalize()
         .unwrap_or(dir.any_orthonormal_vector());
     let e2 = e1.cross(dir);
-    let mut scored: Vec<(f32, Vec3)> = (0..TABLE_ROLL_STEPS)
-        .map(|k| {
-            let (sin, cos) = (k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32).sin_cos();
-            let up = e1 * cos + e2 * sin;
-            // Heights above the pinch centre, which sits at the object's centre.
-            let (mut reach, mut lowest, mut others) = (f32::NEG_INFINITY, f32::INFINITY, f32::INFINITY);
-            for (s, seg) in m.segments.iter().enumerate() {
-                for poses in shapes {
-                    let low = (seg.shape.support_point(&m.segment_pose(s, poses), -up) - centre).dot(up);
-                    lowest = lowest.min(low);
-                    if contact(s) {
-                        reach = reach.max(low);
-                    } else {
-                        others = others.min(low);
-                    }
+    let score = |k: usize| {
+        let (sin, cos) = (k as f32 * std::f32::consts::TAU / TABLE_ROLL_STEPS as f32).sin_cos();
+        let up = e1 * cos + e2 * sin;
+        // Heights above the pinch centre, which sits at the object's centre.
+        let (mut reach, mut lowest, mut others) = (f32::NEG_INFINITY, f32::INFINITY, f32::INFINITY);
+        for (s, seg) in m.segments.iter().enumerate() {
+            for poses in shapes {
+                let low = (seg.shape.support_point(&m.segment_pose(s, poses), -up) - centre).dot(up);
+                lowest = lowest.min(low);
+                if contact(s) {
+                    reach = reach.max(low);
+                } else {
+                    others = others.min(low);
                 }
             }
-            let lift = (TABLE_CLEARANCE_M - half - lowest).max(0.0);
-            let score = (reach + lift - (half - overlap)).max(0.0)
-                + (half + NON_CONTACT_CLEARANCE_M - others - lift).max(0.0)
-                + TABLE_LIFT_WEIGHT * lift;
-            (score, up)
-        })
+        }
+        let lift = (TABLE_CLEARANCE_M - half - lowest).max(0.0);
+        let score = (reach + lift - (half - overlap)).max(0.0)
+            + (half + NON_CONTACT_CLEARANCE_M - others - lift).max(0.0)
+            + TABLE_LIFT_WEIGHT * lift;
+        (score, k, up)
+    };
+    // Coarse to fine: every `coarse`-th roll, then every roll within a
+    // coarse step of the best few of those.
+    let mut scored: Vec<(f32, usize, Vec3)> = (0..TABLE_ROLL_STEPS).step_by(coarse).map(score).collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut fine: Vec<usize> = scored
+        .iter()
+        .take(TABLE_ROLLS_KEPT)
+        .flat_map(|&(_, k, _)| (1..coarse).flat_map(move |d| [k + d, k + TABLE_ROLL_STEPS - d]))
+        .map(|k| k % TABLE_ROLL_STEPS)
         .collect();
-    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    fine.sort_unstable();
+    fine.dedup();
+    scored.extend(fine.into_iter().map(score));
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     scored
         .into_iter()
         .take(TABLE_ROLLS_KEPT)
-        .flat_map(|(_, u)| {
+        .flat_map(|(_, _, u)| {
             let tilt = level_tilt(m, geom, &shapes[0], u, dir);
             std::iter::once((u, 0.0)).chain((tilt.abs() >= MIN_LEVEL_TILT_DEG.to_radians()).then_some((u, tilt)))
         })
@@ -131,6 +159,16 @@ mod tests {
     use crate::plan::pinch::geometry::PinchTable;
     use glam::Quat;
 
+    /// The tip pinch's geometry and table of a hand `length` by `breadth`.
+    fn tip_pinch(length: f32, breadth: f32, side: Side) -> (SkeletonModel, PinchGeometry, PinchTable) {
+        let tip = PostureLibrary::default_library().get("tip_pinch").unwrap().clone();
+        let m = build_skeleton(&HandDimensions { length, breadth }, &ArmDimensions::TYPICAL_ADULT, side);
+        let q0 = m.neutral_state();
+        let geom = PinchGeometry::new(&m, Digit::Thumb, &tip.vf2, ContactSite::Tip);
+        let table = PinchTable::build(&m, &geom, &tip.open_state(&m, &q0), &tip.state(&m, &q0));
+        (m, geom, table)
+    }
+
     /// A tip pinch of a coin 19 mm across and 2 mm thick, on the 5th and the
     /// 95th percentile hands, both sides: every table-top roll comes level
     /// and, where its tips lie at different heights (a tilt of half a
@@ -142,14 +180,10 @@ mod tests {
     /// between clearing the table and reaching its edge is about as narrow).
     #[test]
     fn a_table_top_pinch_is_tilted_to_bring_its_tips_level() {
-        let tip = PostureLibrary::default_library().get("tip_pinch").unwrap().clone();
         let mut uneven = 0;
         for (length, breadth) in [(0.165, 0.071), (0.205, 0.097)] {
             for side in [Side::Right, Side::Left] {
-                let m = build_skeleton(&HandDimensions { length, breadth }, &ArmDimensions::TYPICAL_ADULT, side);
-                let q0 = m.neutral_state();
-                let geom = PinchGeometry::new(&m, Digit::Thumb, &tip.vf2, ContactSite::Tip);
-                let table = PinchTable::build(&m, &geom, &tip.open_state(&m, &q0), &tip.state(&m, &q0));
+                let (m, geom, table) = tip_pinch(length, breadth, side);
                 // As the search scans: the contact shape, the least open and
                 // one a little narrower than the coin.
                 let shapes: Vec<Vec<Pose>> = [0.001, 0.001 + 0.004, 0.001 - CLOSED_MARGIN_M]
@@ -192,5 +226,44 @@ mod tests {
             }
         }
         assert!(uneven > 0, "some roll's tips lie 0.25 mm or more apart in height");
+    }
+
+    /// The coarse-to-fine scan keeps the rolls the scan of every step
+    /// keeps (and their tilts, exactly): tip pinches of coins 10, 19 and
+    /// 28 mm across, 1.25 and 3.75 mm thick, on the 5th and the 95th
+    /// percentile hands, both sides, the scan started from 8 rolls.
+    #[test]
+    fn the_coarse_to_fine_scan_keeps_the_rolls_of_every_step() {
+        for (length, breadth) in [(0.165, 0.071), (0.205, 0.097)] {
+            for side in [Side::Right, Side::Left] {
+                let (m, geom, table) = tip_pinch(length, breadth, side);
+                for width in [0.010, 0.019, 0.028] {
+                    let shapes: Vec<Vec<Pose>> = [0.001, 0.005, 0.001 - CLOSED_MARGIN_M]
+                        .map(|gap| {
+                            let s = table.find(&m, &geom, width + gap).unwrap();
+                            let mut poses = vec![Pose::IDENTITY; m.joints.len()];
+                            m.hand_poses_from_wrist(&Pose::IDENTITY, &table.state(&m, s), &mut poses);
+                            poses
+                        })
+                        .into();
+                    let pinch = geom.measure(
+                        &m,
+                        &Pose::IDENTITY,
+                        &table.state(&m, table.find(&m, &geom, width + 0.001).unwrap()),
+                        &mut vec![Pose::IDENTITY; m.joints.len()],
+                    );
+                    for half in [0.000625, 0.001875] {
+                        for k in 0..8 {
+                            let turn = Quat::from_axis_angle(pinch.dir, k as f32 * 0.785);
+                            let from = turn * pinch.dir.any_orthonormal_vector();
+                            let at = (pinch.centre, half);
+                            let every = scan_table_ups(&m, &geom, &shapes, at, pinch.dir, from, 1);
+                            let coarse = scan_table_ups(&m, &geom, &shapes, at, pinch.dir, from, COARSE_STEP);
+                            assert_eq!(every, coarse, "HL {length} {side:?} {width} m, {half} m, from {k}");
+                        }
+                    }
+                }
+            }
+        }
     }
 }
