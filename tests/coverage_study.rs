@@ -27,15 +27,17 @@ const RATE_FLOORS: [(&str, f64); 10] = [
     ("lift_steel_cylinder", 0.90),
     ("move_glass", 0.95),
     ("pick_up_coin", 0.83),
-    ("pick_up_pencil", 0.77),
+    ("pick_up_pencil", 0.65),
     ("pick_up_small_cube", 0.95),
-    ("turn_key", 0.79),
+    ("turn_key", 0.74),
 ];
 
 /// 650 hands: every goal of the knowledge base is drawn, each at least 50
 /// times; each goal's outcome counts add up to its hands, its valid rate is
 /// its grasped share (to 1e-12) and at least its floor ([`RATE_FLOORS`]),
-/// and the goals' hands add up to the batch's.
+/// and the goals' hands add up to the batch's; every grasped pinch (374)
+/// ends with its closed pinch line within 5 degrees of its opposition
+/// vector (issue 15, point 3: a pinch further off is refused at planning).
 #[test]
 fn the_summary_counts_every_goal() {
     let (hands, summary) = run(&coverage(650), Shard::ALL, 2).unwrap();
@@ -53,6 +55,17 @@ fn the_summary_counts_every_goal() {
             .filter(|h| h.report.outcome == grasp::io::Outcome::Grasped)
             .count();
         assert!((g.valid_rate - grasped as f64 / g.hands as f64).abs() < 1e-12, "{goal}");
+        for h in &mine {
+            let off = h
+                .report
+                .pinch_alignment_deg
+                .filter(|_| h.report.outcome == grasp::io::Outcome::Grasped);
+            assert!(
+                off.is_none_or(|d| d <= 5.0),
+                "hand_{}: pinch line {off:?} degrees off",
+                h.id
+            );
+        }
         assert!(g.hands >= 50, "{goal}: {} hands", g.hands);
         let floor = RATE_FLOORS
             .iter()
@@ -192,6 +205,35 @@ fn small_cubes_are_pinched_in_shape_before_the_approach() {
     }
     for (id, r) in held(&ids) {
         assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
+    }
+    assert_both_sides(&ids);
+}
+
+/// Thin pencils lying on the table (r 2.2-2.7 mm) whose tip pinches closed
+/// with every digit on the pencil but the pinch line 44 to 67 degrees off
+/// its opposition vector (one tip on the pencil's top), and a key (57):
+/// planning refuses such a pinch (issue 15, point 3), so each ends
+/// `blocked`, saying how far off its pinches closed, not `grasped`; both
+/// sides.
+#[test]
+fn a_pinch_whose_line_closes_off_the_opposition_vector_is_refused() {
+    let ids = [9, 15, 136, 240, 303, 623];
+    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
+    sim.run();
+    let report = sim.report();
+    for id in ids {
+        let r = common::hand(&report, &format!("hand_{id}"));
+        assert_eq!(
+            r.outcome,
+            common::Outcome::Failed(grasp::io::FailureKind::Blocked),
+            "hand_{id}: {}",
+            r.reason
+        );
+        assert!(
+            r.reason.contains("degrees off the opposition vector"),
+            "hand_{id}: {}",
+            r.reason
+        );
     }
     assert_both_sides(&ids);
 }

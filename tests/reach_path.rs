@@ -4,24 +4,21 @@
 //! the height used.
 
 mod common;
-use common::{Outcome, WIDE_POPULATION, hand, load};
+use common::{Outcome, hand, load};
 use grasp::Simulation;
-use grasp::batch::BatchSpec;
 use grasp::ecs::components::{GlobalPose, SimClock, Skeleton};
 
-/// Two hands of the wide population (tests/common) whose pinch of a glass
-/// puts the pre-grasp point above the scene's apex (left and right): with a
-/// fixed apex such a candidate failed the plan (hand 210 was `unreachable`:
-/// "apex height 0.250 m must be above both ends of the path (0.256 m)";
-/// since a round pinch turns to its nearest diameter, 210 is taken lower,
-/// and since a pinch's opening keeps Preshape's berth, so is 2). Each
-/// now grasps, its report gives an apex above the scene's, and the wrist's
-/// highest point over every tick is that apex (within 1 mm above, 3 mm
-/// below: the ticks straddle it).
+/// Two hands of the coverage study (left and right) whose pinch of a
+/// standing pencil puts the pre-grasp point above the scene's apex (with a
+/// fixed apex such a candidate failed the plan: "apex height 0.250 m must be
+/// above both ends of the path"; the wide population's glasses that needed
+/// it before are now all taken lower). Each grasps, its report gives an
+/// apex above the scene's, and the wrist's highest point over every tick is
+/// that apex (within 1 mm above, 3 mm below: the ticks straddle it).
 #[test]
 fn a_path_to_a_high_grasp_rises_over_its_ends() {
-    let spec = BatchSpec::from_ron(WIDE_POPULATION, "wide").unwrap();
-    let ids = [49, 275];
+    let spec = common::batch_spec("coverage.batch.ron", 1000);
+    let ids = [2, 187];
     let mut sim = Simulation::new(&spec.scene(&ids).unwrap());
     let mut highest = vec![f32::MIN; ids.len()];
     while sim.world.resource::<SimClock>().tick < sim.total_ticks {

@@ -83,13 +83,20 @@ fn grasped_means_every_member_on_the_object() {
     assert!(grasped >= 40, "{grasped} grasped, {short} short");
 }
 
-/// Glasses pinched with four fingers by a knowledge base that offers no
-/// narrower VF2 (the pad rule's VF2 all four fingers, one posture):
-/// coverage hands whose ring and little fingers miss the glass are
-/// `not_held`, the reason naming a member that is indeed more than 1 mm off
-/// the object, the thumb and index on it.
+/// A pinch whose closing leaves a finger off is never handed to the
+/// runtime: glasses pinched with four fingers by a knowledge base that
+/// offers no narrower VF2 (the pad rule's VF2 all four fingers, one
+/// posture), whose ring and little fingers cannot reach, are refused at
+/// planning, `blocked`, "not every digit of the pinch closes on the object"
+/// (at least 2 of the 3; none `not_held`). Where the runtime's closing does
+/// leave one off (the object moved 1 cm after planning: the catalogue's
+/// large glass and small cube), the hand is `not_held`, the reason naming
+/// that member, which is indeed more than 1 mm off the object, the thumb and
+/// index on it.
 #[test]
 fn a_finger_left_off_is_named() {
+    use grasp::ecs::components::GlobalPose;
+    use grasp::io::FailureKind;
     use grasp::knowledge::VfMapping;
     let ids = [68, 144, 322];
     let mut scene = batch_spec("coverage.batch.ron", 1000).scene(&ids).unwrap();
@@ -104,28 +111,48 @@ fn a_finger_left_off_is_named() {
     let mut sim = Simulation::new(&scene);
     sim.run();
     let report = sim.report();
-    let mut named = 0;
+    let mut refused = 0;
     for id in ids {
         let r = hand(&report, &format!("hand_{id}"));
         assert_eq!(r.vf2.len(), 4, "hand_{id}");
         assert!(r.vf2_of_rule.is_empty(), "hand_{id}: no narrower VF2 to take");
-        if r.outcome == Outcome::Failed(grasp::io::FailureKind::NotHeld) && r.reason.starts_with("the ") {
-            let m = r.reason["the ".len()..].split(' ').next().unwrap();
-            assert!(members(r).iter().any(|x| x == m), "hand_{id}: {}", r.reason);
-            assert!(!on_object(r, m), "hand_{id}: {} but {:?}", r.reason, r.contacts);
-            assert!(
-                on_object(r, "thumb") && on_object(r, "index"),
-                "hand_{id}: {:?}",
-                r.contacts
-            );
-            named += 1;
+        assert_ne!(
+            r.outcome,
+            Outcome::Failed(FailureKind::NotHeld),
+            "hand_{id}: {}",
+            r.reason
+        );
+        if r.outcome == Outcome::Failed(FailureKind::Blocked)
+            && r.reason.contains("not every digit of the pinch closes on the object")
+        {
+            refused += 1;
         }
     }
-    assert!(
-        named >= 2,
-        "{named} of {} hands name a member off the object",
-        ids.len()
-    );
+    assert!(refused >= 2, "{refused} of {} refused at planning", ids.len());
+    for (file, moved) in [
+        ("lift_large_glass.ron", -glam::Vec3::Z * 0.01),
+        ("pick_up_small_cube.ron", -glam::Vec3::X * 0.01),
+    ] {
+        let mut sim = Simulation::new(&common::load(file));
+        sim.step();
+        sim.world.get_mut::<GlobalPose>(sim.objects[0]).unwrap().0.translation += moved;
+        sim.run();
+        let report = sim.report();
+        let r = &report.hands[0];
+        assert_eq!(r.outcome, Outcome::Failed(FailureKind::NotHeld), "{file}: {}", r.reason);
+        let named = r
+            .reason
+            .strip_prefix("the ")
+            .and_then(|s| s.split(' ').next())
+            .unwrap_or("");
+        assert!(members(r).iter().any(|m| m == named), "{file}: {}", r.reason);
+        assert!(!on_object(r, named), "{file}: {} but {:?}", r.reason, r.contacts);
+        assert!(
+            on_object(r, "thumb") && on_object(r, "index"),
+            "{file}: {:?}",
+            r.contacts
+        );
+    }
 }
 
 /// Thick bars (r 23-25 mm) in small hands: the proximal phalanges lie lower
@@ -247,7 +274,7 @@ fn each_hand_arrives_in_the_state_planning_closed_it_from() {
     .iter()
     .map(|n| common::load(n))
     .collect();
-    scenes.push(coverage.scene(&[22, 48, 65, 136, 145, 325, 359, 667]).unwrap());
+    scenes.push(coverage.scene(&[18, 22, 48, 65, 145, 325, 359, 667]).unwrap());
     let mut checked = 0;
     for scene in &scenes {
         let mut sim = Simulation::new(scene);

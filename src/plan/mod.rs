@@ -119,18 +119,14 @@ pub struct PlanFailure {
 
 /// Plans one hand's grasp: the start posture, the search for the rules'
 /// opposition, the reach path and the closing digits. A pinch whose search
-/// finds no pose where every digit stops on the object (it fails, or its
-/// best leaves a finger off) is planned again with each narrower VF2 of
-/// [`PlanRequest::fewer_fingers`] in turn, the first whose every digit
-/// stops on the object taken (thesis 4.1: as many fingers as the object
-/// allows); else the rules' own result stands.
+/// finds no pose where every digit stops on the object, its pinch line
+/// aligned, is planned again with each narrower VF2 of
+/// [`PlanRequest::fewer_fingers`] in turn, the first that finds one taken
+/// (thesis 4.1: as many fingers as the object allows); else the rules' own
+/// result stands.
 pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     let first = plan_with(req);
-    let retry = match &first {
-        Ok((_, all_touch)) => !all_touch,
-        Err(f) => matches!(f.error, PlanError::Search(_)),
-    };
-    if retry {
+    if first.as_ref().is_err_and(|f| matches!(f.error, PlanError::Search(_))) {
         for fewer in req.fewer_fingers {
             let narrower = PlanRequest {
                 vf2: &fewer.vf2,
@@ -138,13 +134,13 @@ pub fn plan(req: &PlanRequest) -> Result<Planned, PlanFailure> {
                 fewer_fingers: &[],
                 ..*req
             };
-            if let Ok((mut planned, true)) = plan_with(&narrower) {
+            if let Ok(mut planned) = plan_with(&narrower) {
                 planned.narrowed = Some(fewer.clone());
                 return Ok(planned);
             }
         }
     }
-    first.map(|(planned, _)| planned)
+    first
 }
 
 impl PlanRequest<'_> {
@@ -169,9 +165,8 @@ impl PlanRequest<'_> {
 /// of a hand laid against it), metres.
 pub const START_DEPTH_TOLERANCE_M: f32 = 1e-4;
 
-/// [`plan`] with the rules' virtual fingers as given, and whether every
-/// closing digit stopped on the object in the search's dry run.
-fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
+/// [`plan`] with the rules' virtual fingers as given.
+fn plan_with(req: &PlanRequest) -> Result<Planned, PlanFailure> {
     let (start_state, start_residual) = start_posture(req).map_err(|error| PlanFailure {
         error,
         start_residual: None,
@@ -249,7 +244,7 @@ fn plan_with(req: &PlanRequest) -> Result<(Planned, bool), PlanFailure> {
         wraps,
         narrowed: None,
     };
-    Ok((planned, found.all_touch))
+    Ok(planned)
 }
 
 /// The reach path to the grasp `found`: the default path the search

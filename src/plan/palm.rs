@@ -512,7 +512,6 @@ pub(crate) fn plan_palm(
         wrist,
         approach_m: approach_distance(m, &check.shaped_to(&preshape)),
         preshape: preshape_from(q, preshape),
-        all_touch: true,
         path,
         pinch: None,
         shaped_before_approach: reach.shaped_before_approach,

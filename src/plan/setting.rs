@@ -86,7 +86,11 @@ impl Tally {
         self.refused += 1;
         self.hand_refused += usize::from(matches!(
             why,
-            Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::PoseInTable | Refusal::NotHeld { .. }
+            Refusal::PathThroughObject
+                | Refusal::PathThroughTable
+                | Refusal::PoseInTable
+                | Refusal::NotHeld { .. }
+                | Refusal::PinchLineOff { .. }
         ));
         self.note(format!("{}: {why}", pair.id));
     }
@@ -179,6 +183,11 @@ pub(crate) enum Refusal {
     /// a reach path.
     #[error("the hand at the grasp pose is in the table")]
     PoseInTable,
+    /// The pinch closes with every digit on the object, but its closed
+    /// pinch line is further than the 5 degrees a pinch may be from its
+    /// opposition vector, even turned onto it.
+    #[error("the closed pinch line lies {off_deg:.0} degrees off the opposition vector")]
+    PinchLineOff { off_deg: f32 },
     /// Closed at the grasp pose, not every digit (or the palm) ends on the
     /// object.
     #[error("the grasp would not hold: {reason}")]
@@ -701,9 +710,6 @@ pub(crate) struct Found {
     pub preshape: Vec<PreshapeDof>,
     /// Length of the straight final approach, metres.
     pub approach_m: f32,
-    /// Whether every closing digit stopped on the object in the search's
-    /// dry run (a palm grasp is accepted only so).
-    pub all_touch: bool,
     /// The default reach path the check passed (None for an edited path).
     pub path: Option<Trajectory>,
     pub pinch: Option<PinchPlan>,

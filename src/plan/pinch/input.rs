@@ -74,8 +74,6 @@ pub(crate) struct PinchGrasp {
     pub depth_m: f32,
     /// Length of the straight approach, metres.
     pub approach_m: f32,
-    /// Whether every digit stopped on the object in the dry run.
-    pub all_touch: bool,
     /// The default reach path the arm's check passed (None for an edited path).
     pub path: Option<crate::motion::trajectory::Trajectory>,
     /// Whether the check passed it with the hand in shape before the

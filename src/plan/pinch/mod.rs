@@ -33,8 +33,10 @@ pub(crate) use input::closing_mode;
 /// the object and the table, closed in a dry run and turned until the closed
 /// pinch line is aligned, and tested by `arm_can_reach` (the wrist pose, its
 /// approach direction and length, and the open shape). The first candidate
-/// whose every digit stops on the object, aligned, is taken; else the best
-/// tested.
+/// whose every digit stops on the object, aligned, is taken; one that closes
+/// short of that (a digit off the object, the pinch line further than
+/// [`input::ALIGNMENT_GOAL_DEG`] off even turned) is refused, and why noted: the
+/// search never hands the runtime a pinch its dry run knows fails.
 pub(crate) fn search_pinch_grasp(
     input: &PinchInput,
     mut arm_comfort: impl FnMut(&Pose) -> Result<f32, Refusal>,
@@ -47,7 +49,6 @@ pub(crate) fn search_pinch_grasp(
     let mut candidates = search.candidates(&mut tally);
     let found = candidates.len();
     rank_comfortable(input, &mut candidates, &mut tally, &mut arm_comfort);
-    let mut fallback: Option<(u8, PinchGrasp)> = None;
     for c in candidates.iter().take(MAX_TRIED) {
         let contact_state = search.table.state(m, c.s_contact);
         let Some((wrist, s_open)) = search.place(c, &contact_state) else {
@@ -65,8 +66,8 @@ pub(crate) fn search_pinch_grasp(
         }
         tally.reaches = true;
         let (wrist, closed, all_touch) = search.align_closed(c, wrist, &open_state);
-        let quality = search.quality(c, &wrist, &closed, all_touch);
-        if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
+        if let Err(why) = search.judge(c, &wrist, &closed, all_touch) {
+            tally.refuse(&c.pair, why);
             continue;
         }
         let approach = pinch_approach_distance(input, &wrist, &open_state);
@@ -78,14 +79,13 @@ pub(crate) fn search_pinch_grasp(
                     continue;
                 }
             };
-        let (quality, all_touch) = match arrival {
-            Some(arrived) if arrived != open_state => search.closes_from(c, &wrist, &arrived),
-            _ => (quality, all_touch),
-        };
-        if fallback.as_ref().is_some_and(|(q, _)| *q >= quality) {
+        if let Some(arrived) = arrival.as_ref().filter(|a| **a != open_state)
+            && let Err(why) = search.closes_from(c, &wrist, arrived)
+        {
+            tally.refuse(&c.pair, why);
             continue;
         }
-        let grasp = PinchGrasp {
+        return Ok(PinchGrasp {
             pair: c.pair,
             axis: c.axis,
             line: c.line,
@@ -97,19 +97,11 @@ pub(crate) fn search_pinch_grasp(
             open_state,
             depth_m: c.depth,
             approach_m: approach,
-            all_touch,
             path,
             shaped_before_approach,
-        };
-        if quality == 2 {
-            return Ok(grasp);
-        }
-        fallback = Some((quality, grasp));
+        });
     }
-    match fallback {
-        Some((_, g)) => Ok(g),
-        None => Err(no_pinch(tally, found, candidates.len())),
-    }
+    Err(no_pinch(tally, found, candidates.len()))
 }
 
 /// Why a search of `found` candidates, `comfortable` of them ranked (the
@@ -242,7 +234,6 @@ fn pinch_with(
         wrist: g.wrist,
         preshape: opening(&g.open_state),
         approach_m: g.approach_m,
-        all_touch: g.all_touch,
         path: g.path,
         shaped_before_approach: g.shaped_before_approach,
         pinch: Some(PinchPlan {

@@ -20,7 +20,7 @@ use crate::model::skeleton::Digit;
 use crate::motion::wrap::{
     CONTACT_REPORT_M, DigitWrap, TARGET_GAP_M, WrapScene, close_until_stopped, dry_run_ticks, member_gap, on_the_object,
 };
-use crate::plan::setting::{RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, Tally};
+use crate::plan::setting::{RESTING_FACE_Y, ROTATION_COST_M_PER_RAD, Refusal, Tally};
 use glam::{Quat, Vec3};
 
 /// Unit directions along which a face of `pair` extends (a box's other two
@@ -374,13 +374,12 @@ impl<'a> PinchSearch<'a> {
         None
     }
 
-    /// Candidate `c`'s quality ([`PinchSearch::quality`]) and whether every
-    /// digit stops on the object, closed at `wrist` from `arrived`: where
-    /// Preshape stops short of the opening (a step into the object or the
-    /// table refused), the digits close from where it left them.
-    pub(super) fn closes_from(&self, c: &Candidate, wrist: &Pose, arrived: &[f32]) -> (u8, bool) {
+    /// Candidate `c` judged ([`PinchSearch::judge`]) closed at `wrist` from
+    /// `arrived`: where Preshape stops short of the opening (a step into the
+    /// object or the table refused), the digits close from where it left them.
+    pub(super) fn closes_from(&self, c: &Candidate, wrist: &Pose, arrived: &[f32]) -> Result<(), Refusal> {
         let (closed, all_touch) = self.dry_run(wrist, arrived);
-        (self.quality(c, wrist, &closed, all_touch), all_touch)
+        self.judge(c, wrist, &closed, all_touch)
     }
 
     /// Whether the opening must keep Preshape's berth off the object
@@ -391,14 +390,23 @@ impl<'a> PinchSearch<'a> {
         self.input.site != ContactSite::Side
     }
 
-    /// How good candidate `c`'s pinch is, closed at `wrist` into `closed`:
-    /// 2 with every digit on the object (`all_touch`) and the closed pinch
-    /// line within [`ALIGNMENT_GOAL_DEG`] of the opposition vector, 1 with
-    /// every digit on it, else 0.
-    pub(super) fn quality(&self, c: &Candidate, wrist: &Pose, closed: &[f32], all_touch: bool) -> u8 {
+    /// Whether candidate `c`'s pinch, closed at `wrist` into `closed`, is
+    /// one to take: every digit on the object (`all_touch`) and the closed
+    /// pinch line within [`ALIGNMENT_GOAL_DEG`] of the opposition vector;
+    /// else why not.
+    pub(super) fn judge(&self, c: &Candidate, wrist: &Pose, closed: &[f32], all_touch: bool) -> Result<(), Refusal> {
+        if !all_touch {
+            return Err(Refusal::NotHeld {
+                reason: "not every digit of the pinch closes on the object".into(),
+                on_table: false,
+            });
+        }
         let m = self.input.setting.model;
-        let aligned = pinch_alignment_deg(m, &self.geom, wrist, closed, &c.line) <= ALIGNMENT_GOAL_DEG;
-        u8::from(all_touch) + u8::from(all_touch && aligned)
+        let off_deg = pinch_alignment_deg(m, &self.geom, wrist, closed, &c.line);
+        if off_deg > ALIGNMENT_GOAL_DEG {
+            return Err(Refusal::PinchLineOff { off_deg });
+        }
+        Ok(())
     }
 
     /// Closes the virtual fingers from `open_state` at `wrist` as WrapContact
