@@ -211,7 +211,8 @@ fn small_cubes_are_pinched_in_shape_before_the_approach() {
 
 /// Thin pencils lying on the table (r 2.2-2.7 mm) whose tip pinches closed
 /// with every digit on the pencil but the pinch line 44 to 67 degrees off
-/// its opposition vector (one tip on the pencil's top), and a key (57):
+/// its opposition vector (one tip on the pencil's top), and a key whose
+/// lateral pinch closed 57 degrees off (hand 240):
 /// planning refuses such a pinch (issue 15, point 3), so each ends
 /// `blocked`, saying how far off its pinches closed, not `grasped`; both
 /// sides.

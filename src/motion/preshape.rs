@@ -19,7 +19,8 @@ const STEP_TOLERANCE_RAD: f32 = 1e-6;
 /// How much of its planned shape a hand is due to have at time `t` of its
 /// reach `path`, 0 to 1: spread over the whole reach or, `before_approach`
 /// (a palm grasp, whose shape is in place as the palm moves in along its
-/// normal; a lateral pinch, whose anvil, the index, is), over the path
+/// normal; a lateral pinch, whose anvil, the index, is; a pad pinch whose
+/// tips, opening as it moved in, would sweep into the table), over the path
 /// before the straight approach.
 pub fn preshape_progress(path: &Trajectory, t: f32, before_approach: bool) -> f32 {
     if before_approach {

@@ -58,8 +58,9 @@ pub struct PlanRequest<'a> {
     pub grasp: GraspKind,
     pub prefer_faces: FacePreference,
     pub posture: &'a str,
-    /// Narrower VF2s to fall back on, widest first, when a pinch's outer
-    /// fingers do not reach the object (empty: none).
+    /// Narrower VF2s to fall back on, widest first, when the search finds
+    /// no pinch to take with the rules' VF2 (its outer fingers do not
+    /// reach the object, say; empty: none).
     pub fewer_fingers: &'a [FewerFingers],
     pub postures: &'a PostureLibrary,
     /// The real digits of the virtual fingers (VF1 is the palm's, and so

@@ -557,7 +557,9 @@ impl PalmCheck<'_> {
         } else {
             &[&self.preshape, &self.open][..]
         };
-        let mut verdict = Err(Refusal::PathThroughObject);
+        // In the table only when every shape tried is (else a full check
+        // ran, and its verdict stands).
+        let mut verdict = Err(Refusal::PoseInTable);
         let mut poses = vec![Pose::IDENTITY; s.model.joints.len()];
         for &shape in shapes {
             let fit = fit_preshape(s.model, q, shape.clone(), wrist, -dir, s.shape, &s.pose);
@@ -566,20 +568,20 @@ impl PalmCheck<'_> {
             // to it can be clean.
             s.model.hand_poses_from_wrist(&fit.1, &shaped, &mut poses);
             let lowest = -s.model.reach_along(&poses, 0..s.model.segments.len(), -Vec3::Y);
-            verdict = if lowest < -PLAN_TOLERANCE_M {
-                Err(Refusal::PoseInTable)
-            } else {
-                let approach = approach_distance(s.model, &shaped);
-                self.reach
-                    .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
-                    .and_then(|(path, arrival)| {
-                        // The digits close from where Preshape leaves them.
-                        let arrived = arrival.as_deref().unwrap_or(&shaped);
-                        closes_on_the_object(s, &fit.1, arrived, self.wraps).map(|()| (fit, path))
-                    })
-            };
+            if lowest < -PLAN_TOLERANCE_M {
+                continue;
+            }
+            let approach = approach_distance(s.model, &shaped);
+            verdict = self
+                .reach
+                .check(&preshape_from(q, fit.0.iter().copied()), &fit.1, dir, approach)
+                .and_then(|(path, arrival)| {
+                    // The digits close from where Preshape leaves them.
+                    let arrived = arrival.as_deref().unwrap_or(&shaped);
+                    closes_on_the_object(s, &fit.1, arrived, self.wraps).map(|()| (fit, path))
+                });
             match verdict {
-                Err(Refusal::PathThroughObject | Refusal::PathThroughTable | Refusal::PoseInTable) => continue,
+                Err(Refusal::PathThroughObject | Refusal::PathThroughTable) => continue,
                 _ => break,
             }
         }

@@ -73,9 +73,10 @@ pub(crate) struct Tally {
     pub reaches: bool,
     /// Candidates no pose of the hand placed clear of the object and the table.
     pub blocked: usize,
-    /// Candidates the reach check refused; and of those, for their path or
-    /// (a palm grasp's dry run) for not holding: what the hand could not do
-    /// there, not where the arm could not go.
+    /// Candidates refused by the reach check or by their dry run; and of
+    /// those, for their path, a grasp pose in the table, or the dry run's
+    /// closing (a digit or the palm off the object, a pinch line off): what
+    /// the hand could not do there, not where the arm could not go.
     pub refused: usize,
     pub hand_refused: usize,
 }
@@ -386,7 +387,7 @@ impl ReachCheck<'_> {
                 .map(|(_, comfort)| comfort)
         };
         natural(Vec3::ZERO).or_else(|miss| {
-            let shift = self.least_lean(wrist);
+            let shift = self.lean_for(wrist);
             if shift == Vec3::ZERO {
                 return Err(Refusal::NoArmPosture(miss));
             }

@@ -79,7 +79,9 @@ pub(crate) const APPROACH_SAMPLE_M: f32 = 0.005;
 /// Whether the hand, opened to `open`, slides in along `-dorsal` to `wrist`
 /// over the approach distance without entering the object. Checked for
 /// lateral pinches, whose hand is fully shaped before the approach; a pad
-/// grasp goes on opening while it approaches.
+/// grasp goes on opening while it approaches (unless its opening tips would
+/// sweep into the table: then it too is in shape before the approach, and
+/// its reach path's replay checks the approach).
 pub(super) fn approach_is_clear(input: &PinchInput, wrist: &Pose, dorsal: Vec3, open: &[f32]) -> bool {
     let m = input.setting.model;
     let dist = pinch_approach_distance(input, wrist, open);

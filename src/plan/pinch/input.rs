@@ -15,7 +15,8 @@ use glam::Vec3;
 pub(crate) const APERTURE_MARGINS_M: [f32; 4] = [0.02, 0.014, 0.008, 0.004];
 /// Roll steps about the opposition vector tried besides the face-aligned rolls.
 pub(crate) const ROLL_STEPS: usize = 24;
-/// Pinch lines further than this from the opposition vector after closing rank below the rest, degrees.
+/// A pinch whose closed line lies further than this from its opposition
+/// vector, even turned onto it, is refused (issue 15, point 3), degrees.
 pub(crate) const ALIGNMENT_GOAL_DEG: f32 = 5.0;
 /// Turns of the hand that bring the closed pinch line onto the opposition vector.
 pub(crate) const ALIGN_ITERATIONS: usize = 6;

@@ -123,8 +123,8 @@ fn no_pinch(mut tally: Tally, found: usize, comfortable: usize) -> SearchFailure
 }
 
 /// Candidates of a pinch that are placed and closed in a dry run at most,
-/// best first (on the coverage study, trying them all takes no more hands
-/// and costs about a seventh more time).
+/// best first (on the coverage study as it was in 2026-11, trying them all
+/// took no more hands and cost about a seventh more time).
 const MAX_TRIED: usize = 32;
 
 /// The candidates the arm can take where the pinch lies on the object

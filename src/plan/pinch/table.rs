@@ -13,7 +13,9 @@ use glam::Vec3;
 pub(crate) const TABLE_ROLL_STEPS: usize = 360;
 /// The scan's coarse pass takes every this many roll steps, the fine pass
 /// every step within one coarse step of the best few: a quarter of the
-/// work, the same rolls on the coverage study (and a test) as every step.
+/// work. A best region narrower than a coarse step whose coarse neighbours
+/// all score worse than three others could be missed; on the coverage
+/// study none is (its reports are byte-identical) nor on the test's coins.
 const COARSE_STEP: usize = 5;
 /// How much narrower than the object the table-top roll scan looks, metres.
 pub(crate) const CLOSED_MARGIN_M: f32 = 0.003;
