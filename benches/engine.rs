@@ -3,7 +3,8 @@
 //! phase (a window of 40 ticks of the scene each; in tiles of 64 hands, and
 //! in one tile for comparison), the planning tick per hand, and the latency of one complete grasp (plan, 2 s at 60 Hz, write
 //! the sequence). Hands come from `scenes/grasp_study.batch.ron` (power grasps
-//! of bars and boxes).
+//! of bars and boxes); the batch runs the coverage study
+//! (`scenes/coverage.batch.ron`), planning included.
 
 use grasp::Simulation;
 use grasp::batch::BatchSpec;
@@ -105,4 +106,23 @@ fn complete_grasp() -> usize {
     let mut sim = Simulation::new(&scene);
     sim.run();
     sim.sequences()[0].1.to_ron().len()
+}
+
+/// The coverage study (`scenes/coverage.batch.ron`, issue 15: every goal of
+/// the knowledge base at its sizes, poses and placements, hands from the 5th
+/// to the 95th percentile, both sides) as `grasp batch` runs it on
+/// `threads` threads, planning included: its first 400 hands (counter:
+/// hand-ticks, 121 a hand).
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn coverage_batch(bencher: divan::Bencher, threads: usize) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/coverage.batch.ron");
+    let mut spec = BatchSpec::from_ron(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    spec.count = 400;
+    let ticks = grasp::batch::hand_ticks(&spec, grasp::batch::Shard::ALL);
+    bencher.counter(divan::counter::ItemsCount::new(ticks)).bench(|| {
+        grasp::batch::run(&spec, grasp::batch::Shard::ALL, threads)
+            .unwrap()
+            .1
+            .hands
+    });
 }
