@@ -195,15 +195,14 @@ fn lying_bars_are_wrapped_past_palm_poses_in_the_table() {
 #[test]
 fn small_cubes_are_pinched_in_shape_before_the_approach() {
     let ids = [38, 88, 118, 207, 300, 313];
-    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
-    sim.step();
-    for (k, id) in ids.iter().enumerate() {
-        let plan = sim.world.get::<grasp::plan::GraspPlan>(sim.hands[k]);
-        let plan = plan.unwrap_or_else(|| panic!("hand_{id} planned"));
+    let mut plans = 0;
+    let held = held_planned(&ids, |id, plan| {
         assert!(plan.pinch.is_some(), "hand_{id} pinches");
         assert!(plan.shaped_before_approach, "hand_{id} in shape before the approach");
-    }
-    for (id, r) in held(&ids) {
+        plans += 1;
+    });
+    assert_eq!(plans, ids.len(), "every hand planned");
+    for (id, r) in held {
         assert_eq!(r.opposition, Some(grasp::knowledge::Opposition::Pad), "hand_{id}");
     }
     assert_both_sides(&ids);
@@ -219,9 +218,7 @@ fn small_cubes_are_pinched_in_shape_before_the_approach() {
 #[test]
 fn a_pinch_whose_line_closes_off_the_opposition_vector_is_refused() {
     let ids = [9, 15, 136, 240, 303, 623];
-    let mut sim = grasp::Simulation::new(&coverage(1000).scene(&ids).unwrap());
-    sim.run();
-    let report = sim.report();
+    let report = run_planned(&ids, |_, _| {});
     for id in ids {
         let r = common::hand(&report, &format!("hand_{id}"));
         assert_eq!(
@@ -251,10 +248,27 @@ fn assert_both_sides(ids: &[u32]) {
 /// the object, at most 0.5 mm into it or the table, no joint past its
 /// limits; their reports.
 fn held(ids: &[u32]) -> Vec<(u32, grasp::io::HandReport)> {
-    use common::{Outcome, hand};
+    held_planned(ids, |_, _| {})
+}
+
+/// Coverage hands `ids` run together, `planned` shown each hand's plan
+/// (by id) once planning is done; their report.
+fn run_planned(ids: &[u32], mut planned: impl FnMut(u32, &grasp::plan::GraspPlan)) -> grasp::io::Report {
     let mut sim = grasp::Simulation::new(&coverage(1000).scene(ids).unwrap());
+    sim.step();
+    for (k, &id) in ids.iter().enumerate() {
+        if let Some(plan) = sim.world.get::<grasp::plan::GraspPlan>(sim.hands[k]) {
+            planned(id, plan);
+        }
+    }
     sim.run();
-    let report = sim.report();
+    sim.report()
+}
+
+/// As [`held`], `planned` shown each hand's plan first ([`run_planned`]).
+fn held_planned(ids: &[u32], planned: impl FnMut(u32, &grasp::plan::GraspPlan)) -> Vec<(u32, grasp::io::HandReport)> {
+    use common::{Outcome, hand};
+    let report = run_planned(ids, planned);
     ids.iter()
         .map(|&id| {
             let r = hand(&report, &format!("hand_{id}")).clone();
