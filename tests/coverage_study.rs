@@ -27,7 +27,7 @@ const RATE_FLOORS: [(&str, f64); 10] = [
     ("lift_steel_cylinder", 0.90),
     ("move_glass", 0.95),
     ("pick_up_coin", 0.83),
-    ("pick_up_pencil", 0.65),
+    ("pick_up_pencil", 0.95),
     ("pick_up_small_cube", 0.95),
     ("turn_key", 0.74),
 ];
@@ -35,7 +35,7 @@ const RATE_FLOORS: [(&str, f64); 10] = [
 /// 650 hands: every goal of the knowledge base is drawn, each at least 50
 /// times; each goal's outcome counts add up to its hands, its valid rate is
 /// its grasped share (to 1e-12) and at least its floor ([`RATE_FLOORS`]),
-/// and the goals' hands add up to the batch's; every grasped pinch (374)
+/// and the goals' hands add up to the batch's; every grasped pinch (397)
 /// ends with its closed pinch line within 5 degrees of its opposition
 /// vector (issue 15, point 3: a pinch further off is refused at planning).
 #[test]
@@ -208,16 +208,16 @@ fn small_cubes_are_pinched_in_shape_before_the_approach() {
     assert_both_sides(&ids);
 }
 
-/// Thin pencils lying on the table (r 2.2-2.7 mm) whose tip pinches closed
-/// with every digit on the pencil but the pinch line 44 to 67 degrees off
-/// its opposition vector (one tip on the pencil's top), and a key whose
-/// lateral pinch closed 57 degrees off (hand 240):
+/// Keys standing on their edge whose lateral pinches closed with both
+/// digits on the key but the pinch line 6 to 57 degrees off its opposition
+/// vector, and a glass whose pad pinch closed 12 degrees off (hand 743):
 /// planning refuses such a pinch (issue 15, point 3), so each ends
 /// `blocked`, saying how far off its pinches closed, not `grasped`; both
-/// sides.
+/// sides. (The thin lying pencils this test first held, 44 to 67 degrees
+/// off, are pinched level since the pinch is fitted to the hand.)
 #[test]
 fn a_pinch_whose_line_closes_off_the_opposition_vector_is_refused() {
-    let ids = [9, 15, 136, 240, 303, 623];
+    let ids = [60, 240, 260, 743, 874];
     let report = run_planned(&ids, |_, _| {});
     for id in ids {
         let r = common::hand(&report, &format!("hand_{id}"));
@@ -443,6 +443,26 @@ fn thin_pencils_are_pinched_with_the_tips_fitted_to_the_hand() {
         assert_aligned(id, &r);
     }
     assert_both_sides(&ids);
+}
+
+/// Pencils lying on the table (before: `blocked`), thin ones (3.6-4.6 mm)
+/// whose only pair the library's tips could not close on and thick ones
+/// (9.3-10.5 mm) whose index, closing toward the library posture, passed
+/// over the pencil: with the pinch fitted to the hand after the library's
+/// failed, each is grasped, thumb and VF2 within 1 mm, at most 0.5 mm into
+/// the pencil or the table, the pinch line within 5 degrees; both sides.
+#[test]
+fn lying_pencils_are_pinched_with_the_posture_fitted_after_the_library_fails() {
+    let thin = [36, 131, 703];
+    let thick = [26, 127, 443];
+    let ids: Vec<u32> = thin.iter().chain(&thick).copied().collect();
+    for (id, r) in held(&ids) {
+        let want = if thin.contains(&id) { "tip_pinch" } else { "prismatic_2" };
+        assert_eq!(r.posture, want, "hand_{id}");
+        assert_aligned(id, &r);
+    }
+    assert_both_sides(&thin);
+    assert_both_sides(&thick);
 }
 
 /// Round objects whose closed pinch line lay level across them but off the

@@ -16,7 +16,7 @@ fn coverage() -> BatchSpec {
 
 /// Coverage hands, both sides, pad and palm grasps, that lean 10 and 20
 /// degrees and with the trunk fixed are not grasped.
-const LEANING: [u32; 6] = [69, 141, 359, 513, 667, 970];
+const LEANING: [u32; 6] = [69, 141, 359, 568, 667, 970];
 
 /// Each of [`LEANING`] is grasped with the trunk leaned 10 or 20 degrees
 /// (within 0.01 degree): the report's shoulder shift puts the leaned

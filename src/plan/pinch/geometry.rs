@@ -179,20 +179,28 @@ const TIP_FIT_STEP_RAD: f32 = 1e-3;
 const TIP_FIT_DAMPING_M: f32 = 2e-3;
 
 impl PinchGeometry {
-    /// The library posture fitted to this hand: for a tip pinch, the thumb's
-    /// joints moved, within their limits, until its tip point meets VF2's
-    /// (the library's angles bring them to the same place only on the hand
-    /// they were drawn for: on the coverage study's hands the tips pass 4.6
-    /// to 9.4 mm apart, and a pencil thinner than that cannot be pinched),
-    /// the joints held at a limit the step would push past left out of it;
-    /// the state with the least gap is kept, the library's unless the fit
-    /// narrows it. Any other site as given.
+    /// The library posture fitted to this hand: for a tip or pad pinch, the
+    /// joints of the thumb and of VF2's fingers moved, within their limits,
+    /// until the thumb's contact point meets VF2's (the library's angles
+    /// bring them to the same place only on the hand they were drawn for: on
+    /// the coverage study's hands the tips pass 4.6 to 9.4 mm apart, and a
+    /// pencil thinner than that cannot be pinched; and the library posture
+    /// is where a pinch closes, not how far it can), the joints held at a
+    /// limit the step would push past left out of it; the state with the
+    /// least gap is kept, the library's unless the fit narrows it. Pads
+    /// whose points meet are pressed through each other: the fitted posture
+    /// is a direction to close in, and the array of pinch lengths toward it
+    /// ends where the pinch closes to nothing ([`PinchTable::build`]). A
+    /// lateral pinch as given.
     pub(crate) fn fitted_posture(&self, model: &SkeletonModel, posture: &[f32]) -> Vec<f32> {
         let mut q = posture.to_vec();
-        if self.site != ContactSite::Tip {
+        if self.site == ContactSite::Side {
             return q;
         }
-        let dofs: Vec<usize> = model.digit_dofs(self.vf1.digit).collect();
+        let dofs: Vec<usize> = std::iter::once(self.vf1.digit)
+            .chain(self.vf2.iter().map(|c| c.digit))
+            .flat_map(|d| model.digit_dofs(d))
+            .collect();
         let mut poses = vec![Pose::IDENTITY; model.joints.len()];
         let mut gap = |q: &[f32]| {
             let p = self.measure(model, &Pose::IDENTITY, q, &mut poses);
@@ -263,7 +271,8 @@ pub(crate) enum PinchFailure {
 }
 
 /// The array of pinch-line lengths from the initial posture (s = 0) to the
-/// library posture (s = 1).
+/// library posture (s = 1), or as far toward it as the pinch has a length
+/// (a fitted posture, [`PinchGeometry::fitted_posture`], closes past nothing).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct PinchTable {
     pub s: Vec<f32>,
@@ -279,13 +288,20 @@ impl PinchTable {
         let s: Vec<f32> = (0..PINCH_SAMPLES)
             .map(|i| i as f32 / (PINCH_SAMPLES - 1) as f32)
             .collect();
-        let lengths = s
+        let mut lengths: Vec<f32> = s
             .iter()
             .map(|&si| {
                 state_between(model, from, to, si, &mut q);
                 geom.measure(model, &Pose::IDENTITY, &q, &mut poses).length
             })
             .collect();
+        // Past where the pinch closes to nothing (a fitted posture may press
+        // the pads through each other) the line has no direction: the array
+        // ends there, the closing still heading for `to`.
+        let closed = lengths.iter().position(|&l| l <= 0.0).map_or(lengths.len(), |i| i + 1);
+        lengths.truncate(closed);
+        let mut s = s;
+        s.truncate(closed);
         PinchTable {
             s,
             lengths,
@@ -470,13 +486,17 @@ mod tests {
 
     /// The tip pinch fitted to hands from the 5th percentile female to the
     /// 95th percentile male, both sides: the library posture leaves the tip
-    /// points 3-10 mm apart; fitted, they meet within 0.5 mm, every thumb
-    /// angle within its limits and only the thumb moved; the path to the
-    /// fitted posture pinches 2 mm (the thinnest pencil is 3.5 mm). Other
-    /// postures are as the library has them. On a child's hand (HL 0.13) and
-    /// a very large one (HL 0.23) the fit brings the tips within 2 mm.
+    /// points 3-10 mm apart; fitted, they meet within 0.5 mm, every angle
+    /// within its limits and only the thumb and the index moved; the path to
+    /// the fitted posture pinches 2 mm (the thinnest pencil is 3.5 mm). Every
+    /// pad pinch is fitted too, its thumb and VF2 fingers only, within their
+    /// limits: its path closes to 0.5 mm, and its array of lengths ends where
+    /// the pinch closes to nothing (the pads would pass through each other
+    /// past it), every length shorter than the one before. The lateral pinch
+    /// is as the library has it. On a child's hand (HL 0.13) and a very large
+    /// one (HL 0.23) the fit brings the tips within 2 mm.
     #[test]
-    fn a_tip_pinch_is_fitted_so_the_tips_meet() {
+    fn a_pinch_is_fitted_so_its_digits_meet() {
         let lib = PostureLibrary::default_library();
         let tip = lib.get("tip_pinch").unwrap();
         for (length, breadth) in [(0.165, 0.071), (0.185, 0.084), (0.205, 0.097)] {
@@ -491,18 +511,34 @@ mod tests {
                 let after = geom.measure(&m, &Pose::IDENTITY, &fitted, &mut poses).length;
                 assert!((0.003..=0.010).contains(&before), "HL {length} {side:?}: {before}");
                 assert!(after <= 0.0005, "HL {length} {side:?}: {after}");
-                for i in m.digit_dof_range() {
-                    let d = m.dof(i);
-                    assert!(fitted[i] >= d.min && fitted[i] <= d.max, "{}", d.name);
-                    if !m.digit_dofs(Digit::Thumb).contains(&i) {
-                        assert_eq!(fitted[i], library[i], "{} moved", d.name);
-                    }
-                }
+                assert_moved_only(&m, &library, &fitted, &[Digit::Thumb, Digit::Index]);
                 let table = PinchTable::build(&m, &geom, &tip.open_state(&m, &q0), &fitted);
                 assert!(table.find(&m, &geom, 0.002).is_ok(), "HL {length} {side:?}");
                 for p in lib.postures.values().filter(|p| p.contact != PadContact::Tip) {
-                    let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, ContactSite::of(p.opposition, p.contact));
-                    assert_eq!(geom.fitted_posture(&m, &p.state(&m, &q0)), p.state(&m, &q0));
+                    let site = ContactSite::of(p.opposition, p.contact);
+                    let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, site);
+                    let library = p.state(&m, &q0);
+                    let fitted = geom.fitted_posture(&m, &library);
+                    if site == ContactSite::Side {
+                        assert_eq!(fitted, library, "{}", p.name);
+                        continue;
+                    }
+                    let digits: Vec<Digit> = std::iter::once(Digit::Thumb).chain(p.vf2.iter().copied()).collect();
+                    assert_moved_only(&m, &library, &fitted, &digits);
+                    let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &fitted);
+                    let n = table.lengths.len();
+                    assert!(
+                        table.lengths[n - 1] <= 0.0005,
+                        "{} HL {length} {side:?}: {:?}",
+                        p.name,
+                        table.lengths
+                    );
+                    assert!(
+                        table.lengths.windows(2).all(|w| w[1] < w[0]),
+                        "{}: {:?}",
+                        p.name,
+                        table.lengths
+                    );
                 }
             }
         }
@@ -517,6 +553,18 @@ mod tests {
             let fitted = geom.fitted_posture(&m, &library);
             let after = geom.measure(&m, &Pose::IDENTITY, &fitted, &mut poses).length;
             assert!(after <= before && after <= 0.002, "HL {length}: {before} -> {after}");
+        }
+    }
+
+    /// Every digit angle of `fitted` within its limits, and those of the
+    /// digits outside `moved` as in `library`.
+    fn assert_moved_only(m: &SkeletonModel, library: &[f32], fitted: &[f32], moved: &[Digit]) {
+        for i in m.digit_dof_range() {
+            let d = m.dof(i);
+            assert!(fitted[i] >= d.min && fitted[i] <= d.max, "{}", d.name);
+            if !moved.iter().any(|&g| m.digit_dofs(g).any(|k| k == i)) {
+                assert_eq!(fitted[i], library[i], "{} moved", d.name);
+            }
         }
     }
 

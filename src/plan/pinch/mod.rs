@@ -165,10 +165,13 @@ fn rank_comfortable(
 /// The pad- or side-opposition plan: the pinch path from the posture's
 /// open form to the library posture, the search with each candidate tested
 /// as it will run (the arm's IK, the reach path with the hand opening from
-/// the start state), and the accepted pinch. An object narrower than the
-/// library posture pinches is tried again with the posture fitted to the
-/// hand ([`PinchGeometry::fitted_posture`]: a tip pinch's thumb brought
-/// onto the index tip), whose pinch closes to nothing.
+/// the start state), and the accepted pinch. A search the library posture
+/// fails is tried again with the posture fitted to the hand
+/// ([`PinchGeometry::fitted_posture`]: the thumb and VF2 closing until they
+/// meet), whose pinch closes to nothing and whose path takes other shapes
+/// on the way (a lying pencil too thin for the library's tips, or too
+/// thick for its fingers to close on from above). Its failure is the
+/// library's, unless that was too narrow.
 pub(crate) fn plan_pinch(
     reach: &ReachCheck,
     posture: &Posture,
@@ -182,12 +185,15 @@ pub(crate) fn plan_pinch(
     let open_state = posture.open_state(m, q);
     let pinch_to = |posture_state: Vec<f32>| pinch_with(reach, &geometry, posture_state, &open_state);
     match pinch_to(library.clone()) {
-        Err(SearchFailure::TooNarrow(why)) => {
+        Err(first) => {
             let fitted = geometry.fitted_posture(m, &library);
             if fitted == library {
-                Err(SearchFailure::TooNarrow(why))
-            } else {
-                pinch_to(fitted)
+                return Err(first);
+            }
+            match (pinch_to(fitted), first) {
+                (Err(fitted_why), SearchFailure::TooNarrow(_)) => Err(fitted_why),
+                (Err(_), first) => Err(first),
+                (planned, _) => planned,
             }
         }
         planned => planned,
