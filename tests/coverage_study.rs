@@ -26,7 +26,7 @@ const RATE_FLOORS: [(&str, f64); 10] = [
     ("lift_large_glass", 0.95),
     ("lift_steel_cylinder", 0.90),
     ("move_glass", 0.95),
-    ("pick_up_coin", 0.83),
+    ("pick_up_coin", 0.91),
     ("pick_up_pencil", 0.95),
     ("pick_up_small_cube", 0.95),
     ("turn_key", 0.74),
@@ -35,7 +35,7 @@ const RATE_FLOORS: [(&str, f64); 10] = [
 /// 650 hands: every goal of the knowledge base is drawn, each at least 50
 /// times; each goal's outcome counts add up to its hands, its valid rate is
 /// its grasped share (to 1e-12) and at least its floor ([`RATE_FLOORS`]),
-/// and the goals' hands add up to the batch's; every grasped pinch (397)
+/// and the goals' hands add up to the batch's; every grasped pinch (403)
 /// ends with its closed pinch line within 5 degrees of its opposition
 /// vector (issue 15, point 3: a pinch further off is refused at planning).
 #[test]
@@ -463,6 +463,37 @@ fn lying_pencils_are_pinched_with_the_posture_fitted_after_the_library_fails() {
     }
     assert_both_sides(&thin);
     assert_both_sides(&thick);
+}
+
+/// Coins 1.3-1.5 mm thick lying on the table (before: `blocked`, every
+/// pose either a tip in the table or both tips above the coin's edge, the
+/// window between clearing the table by 0.8 mm and reaching 30% past the
+/// coin's top a few tenths of a millimetre): the table is a contact only
+/// within 0.25 mm, so the tips close along it, placed 0.3 mm above it
+/// where no pose clears it by 0.8 mm;
+/// each is grasped with a tip pinch, both tips within 1 mm, at most 0.5 mm
+/// into the coin or the table, the pinch line within 5 degrees, and some
+/// segment nearer the table than the old 0.8 mm; both sides.
+#[test]
+fn thin_coins_are_pinched_with_the_tips_along_the_table() {
+    let ids = [210, 259, 378, 839, 994];
+    for (id, r) in held(&ids) {
+        assert_eq!(r.posture, "tip_pinch", "hand_{id}");
+        assert_aligned(id, &r);
+        assert!(
+            r.min_table_clearance_m < 0.0008,
+            "hand_{id}: {}",
+            r.min_table_clearance_m
+        );
+    }
+    let scene = coverage(1000).scene(&ids).unwrap();
+    for o in &scene.objects {
+        let grasp::geometry::ContactShape::Cylinder { half_height, .. } = o.shape else {
+            panic!("a coin is a cylinder")
+        };
+        assert!(2.0 * half_height < 0.0015, "{}: {half_height}", o.name);
+    }
+    assert_both_sides(&ids);
 }
 
 /// Round objects whose closed pinch line lay level across them but off the

@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 
 /// A contact is declared when a moving segment comes this close, metres.
 pub const CONTACT_GAP_M: f32 = 0.0005;
+/// The table top is a contact this close, metres: nearer than an object's
+/// [`CONTACT_GAP_M`], so fingertips closing on a thin thing lying there may
+/// move along just above the table.
+pub(crate) const TABLE_GAP_M: f32 = 0.00025;
 /// Bisection aims the final gap of a touching segment at this, metres.
 pub(crate) const TARGET_GAP_M: f32 = 0.00025;
 /// A bisection stops early at the first probe whose gap lies between
@@ -282,7 +286,7 @@ pub(crate) fn digit_clear_of(
     axes: &mut [SeparatingAxis; 3],
 ) -> bool {
     digit_segments(scene, digit, q, from).all(|(k, seg, sp, spheres_gap)| {
-        height_above_table(&seg.shape, &sp) > gap
+        height_above_table(&seg.shape, &sp) > gap.min(TABLE_GAP_M)
             && (spheres_gap > gap || farther_than(&seg.shape, &sp, scene.object, &scene.object_pose, gap, &mut axes[k]))
     })
 }

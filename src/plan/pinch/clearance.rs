@@ -3,7 +3,7 @@
 //! and, for a lateral pinch, the straight approach clear of the object.
 
 use super::geometry::PinchGeometry;
-use super::input::{PinchInput, TABLE_CLEARANCE_M};
+use super::input::PinchInput;
 use crate::geometry::contact::{SeparatingAxis, farther_than, height_above_table, signed_distance};
 use crate::geometry::pose::Pose;
 use crate::model::skeleton::Digit;
@@ -14,7 +14,7 @@ use glam::Vec3;
 /// Whether a hand in state `q` at `wrist` keeps the palm and the fingers
 /// outside the virtual fingers more than NON_CONTACT_CLEARANCE_M off the
 /// object, the virtual fingers' segments other than their contact segments
-/// out of it, and every segment TABLE_CLEARANCE_M above the table. An
+/// out of it, and every segment `table_clearance` above the table. An
 /// opening (`opening`) keeps every segment of the virtual fingers, the
 /// contact segments too, [`CONTACT_GAP_M`] off the object: Preshape will
 /// not bring a closing digit nearer (its berth), so a shape that does
@@ -25,14 +25,14 @@ pub(super) fn is_clear(
     contact_digits: &[Digit],
     wrist: &Pose,
     q: &[f32],
-    opening: bool,
+    (opening, table_clearance): (bool, f32),
     poses: &mut [Pose],
 ) -> bool {
     let m = input.setting.model;
     m.hand_poses_from_wrist(wrist, q, poses);
     m.segments.iter().enumerate().all(|(s, seg)| {
         let sp = m.segment_pose(s, poses);
-        if height_above_table(&seg.shape, &sp) < TABLE_CLEARANCE_M {
+        if height_above_table(&seg.shape, &sp) < table_clearance {
             return false;
         }
         let contact = s == geom.vf1.segment || geom.vf2.iter().any(|c| c.segment == s);

@@ -22,6 +22,12 @@ pub(crate) const ALIGNMENT_GOAL_DEG: f32 = 5.0;
 pub(crate) const ALIGN_ITERATIONS: usize = 6;
 /// Least height of any segment above the table at the grasp pose, metres.
 pub(crate) const TABLE_CLEARANCE_M: f32 = 0.0008;
+/// The least height where no pose clears the table by [`TABLE_CLEARANCE_M`]
+/// with the tips still past a thin object's near face, metres: just over
+/// the table's contact gap ([`crate::motion::wrap::TABLE_GAP_M`]), so the
+/// tips close along the table (a coin 1.3 mm thick leaves a window of a
+/// few tenths of a millimetre above 0.8 mm).
+pub(crate) const NEAR_TABLE_CLEARANCE_M: f32 = 0.0003;
 /// When the hand is moved out along its back to clear the object or the table,
 /// how far every contact segment must still reach past the object's near face,
 /// metres, or this fraction of the object's thickness there when it is thinner.

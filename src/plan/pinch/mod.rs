@@ -51,7 +51,7 @@ pub(crate) fn search_pinch_grasp(
     rank_comfortable(input, &mut candidates, &mut tally, &mut arm_comfort);
     for c in candidates.iter().take(MAX_TRIED) {
         let contact_state = search.table.state(m, c.s_contact);
-        let Some((wrist, s_open)) = search.place(c, &contact_state) else {
+        let Some((wrist, s_open, table_clearance)) = search.place(c, &contact_state) else {
             tally.blocked += 1;
             continue;
         };
@@ -65,7 +65,7 @@ pub(crate) fn search_pinch_grasp(
             continue;
         }
         tally.reaches = true;
-        let (wrist, closed, all_touch) = search.align_closed(c, wrist, &open_state);
+        let (wrist, closed, all_touch) = search.align_closed(c, (wrist, table_clearance), &open_state);
         if let Err(why) = search.judge(c, &wrist, &closed, all_touch) {
             tally.refuse(&c.pair, why);
             continue;

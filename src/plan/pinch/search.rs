@@ -10,7 +10,7 @@ use super::geometry::{
 };
 use super::input::{
     ALIGN_ITERATIONS, ALIGNMENT_GOAL_DEG, APERTURE_MARGINS_M, FINE_LIFT_STEP_M, FINE_LIFTS, LIFT_STEP_M, LIFT_STEPS,
-    PinchInput, ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
+    NEAR_TABLE_CLEARANCE_M, PinchInput, ROLL_STEPS, TABLE_CLEARANCE_M, closing_mode, lift_overlap,
 };
 use super::table::{CLOSED_MARGIN_M, LEVEL_AXIS_Y, table_ups};
 use crate::geometry::contact::height_above_table;
@@ -300,11 +300,11 @@ impl<'a> PinchSearch<'a> {
 
     /// How far out along `up` the wrist of candidate `c`, centred at
     /// `centred`, is tried: a ladder of steps and, lifting off the table,
-    /// the lifts that just clear it (for a thin object the window between
-    /// clearing the table and still reaching past the near face is narrower
-    /// than a step; both the contact shape and the least open shape must
-    /// clear it), nearest first.
-    fn lifts(&self, c: &Candidate, centred: &Pose, contact_state: &[f32]) -> Vec<f32> {
+    /// the lifts that just clear it by `table_clearance` (for a thin object
+    /// the window between clearing the table and still reaching past the
+    /// near face is narrower than a step; both the contact shape and the
+    /// least open shape must clear it), nearest first.
+    fn lifts(&self, c: &Candidate, centred: &Pose, contact_state: &[f32], table_clearance: f32) -> Vec<f32> {
         let m = self.input.setting.model;
         let up = c.lift;
         let mut lifts: Vec<f32> = (0..=LIFT_STEPS).map(|k| k as f32 * LIFT_STEP_M).collect();
@@ -316,8 +316,8 @@ impl<'a> PinchSearch<'a> {
                 let lowest = (0..m.segments.len())
                     .map(|s| height_above_table(&m.segments[s].shape, &m.segment_pose(s, &poses)))
                     .fold(f32::INFINITY, f32::min);
-                if lowest < TABLE_CLEARANCE_M {
-                    let clear = (TABLE_CLEARANCE_M - lowest) / up.y;
+                if lowest < table_clearance {
+                    let clear = (table_clearance - lowest) / up.y;
                     lifts.extend((0..FINE_LIFTS).map(|j| clear + j as f32 * FINE_LIFT_STEP_M));
                 }
             }
@@ -326,13 +326,29 @@ impl<'a> PinchSearch<'a> {
         lifts
     }
 
-    /// Where candidate `c`'s wrist goes, and the opening it reaches with:
-    /// the pinch line through the object's centre, or moved out along the
-    /// lift (toward the object's near face) until the palm, the fingers
-    /// outside the virtual fingers and the table are clear in the contact
-    /// shape and an opening, as long as the contact segments still reach
-    /// past that face. None when no lift places it.
-    pub(super) fn place(&self, c: &Candidate, contact_state: &[f32]) -> Option<(Pose, f32)> {
+    /// Where candidate `c`'s wrist goes, the opening it reaches with and
+    /// how far above the table it keeps the hand: the pinch line through the
+    /// object's centre, or moved out along the lift (toward the object's
+    /// near face) until the palm, the fingers outside the virtual fingers
+    /// and the table are clear in the contact shape and an opening, as long
+    /// as the contact segments still reach past that face. The table is
+    /// kept [`TABLE_CLEARANCE_M`] off; lifting off it from an object resting
+    /// there, [`NEAR_TABLE_CLEARANCE_M`] where no lift clears that. None
+    /// when no lift places it.
+    pub(super) fn place(&self, c: &Candidate, contact_state: &[f32]) -> Option<(Pose, f32, f32)> {
+        let near = c.lift.y > LIFT_UP_Y && self.input.setting.resting();
+        let clearances: &[f32] = if near {
+            &[TABLE_CLEARANCE_M, NEAR_TABLE_CLEARANCE_M]
+        } else {
+            &[TABLE_CLEARANCE_M]
+        };
+        clearances
+            .iter()
+            .find_map(|&t| self.place_clear_of(c, contact_state, t).map(|(wrist, s)| (wrist, s, t)))
+    }
+
+    /// [`PinchSearch::place`] keeping every segment `table_clearance` above the table.
+    fn place_clear_of(&self, c: &Candidate, contact_state: &[f32], table_clearance: f32) -> Option<(Pose, f32)> {
         let (input, m) = (self.input, self.input.setting.model);
         let centred = Pose::new(input.setting.pose.translation - c.rotation * c.centre, c.rotation);
         let dorsal = c.rotation * Vec3::Y;
@@ -341,7 +357,7 @@ impl<'a> PinchSearch<'a> {
         let near_face = input.setting.pose.translation.dot(up) + half;
         let overlap = lift_overlap(half);
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
-        for lift in self.lifts(c, &centred, contact_state) {
+        for lift in self.lifts(c, &centred, contact_state, table_clearance) {
             let wrist = Pose::new(centred.translation + up * lift, c.rotation);
             m.hand_poses_from_wrist(&wrist, contact_state, &mut poses);
             let reach = std::iter::once(&self.geom.vf1)
@@ -357,7 +373,15 @@ impl<'a> PinchSearch<'a> {
                 break;
             }
             let mut clear = |q: &[f32], opening: bool| {
-                is_clear(input, &self.geom, &self.contact_digits, &wrist, q, opening, &mut poses)
+                is_clear(
+                    input,
+                    &self.geom,
+                    &self.contact_digits,
+                    &wrist,
+                    q,
+                    (opening, table_clearance),
+                    &mut poses,
+                )
             };
             if !clear(contact_state, false) {
                 continue;
@@ -420,7 +444,12 @@ impl<'a> PinchSearch<'a> {
     /// glass would press its index's proximal phalanx into the glass in it
     /// while the closing stops that phalanx on the surface). Returns the
     /// wrist, the closed state and whether every digit stopped on the object.
-    pub(super) fn align_closed(&self, c: &Candidate, wrist: Pose, open_state: &[f32]) -> (Pose, Vec<f32>, bool) {
+    pub(super) fn align_closed(
+        &self,
+        c: &Candidate,
+        (wrist, table_clearance): (Pose, f32),
+        open_state: &[f32],
+    ) -> (Pose, Vec<f32>, bool) {
         let (input, m) = (self.input, self.input.setting.model);
         let mut poses = vec![Pose::IDENTITY; m.joints.len()];
         let (closed, all_touch) = self.dry_run(&wrist, open_state);
@@ -445,7 +474,7 @@ impl<'a> PinchSearch<'a> {
                     &self.contact_digits,
                     &turned,
                     open_state,
-                    self.berthed_opening(),
+                    (self.berthed_opening(), table_clearance),
                     &mut poses,
                 );
                 let swept = input.site != ContactSite::Side
