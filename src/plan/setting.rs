@@ -108,9 +108,11 @@ impl Tally {
     /// The search's failure after `candidates` candidates were ranked and
     /// none accepted: too wide or too narrow when no pair fits (blocked when
     /// none got as far as a width), blocked when no candidate could be placed
-    /// or every candidate the arm can take there enters the object or the
-    /// table on its way or would not hold, unreachable when no
-    /// wrist pose is within reach, else no arm posture.
+    /// or some candidate the arm can take there enters the object or the
+    /// table on its way or would not hold (the hand failed where the arm
+    /// can bring it, whatever the arm refused elsewhere), unreachable when
+    /// no wrist pose is within reach, else no arm posture (the arm refused
+    /// every candidate it was asked).
     pub(crate) fn failure(self, candidates: usize) -> SearchFailure {
         let why = self
             .notes
@@ -133,7 +135,7 @@ impl Tally {
             SearchFailure::Blocked(why)
         } else if !self.reaches {
             SearchFailure::Unreachable(why)
-        } else if self.refused > 0 && self.hand_refused == self.refused {
+        } else if self.hand_refused > 0 {
             SearchFailure::Blocked(why)
         } else {
             SearchFailure::NoArmPosture(why)
@@ -737,6 +739,67 @@ mod tests {
     use crate::model::hand::typical_adult;
     use crate::model::skeleton::Side;
     use glam::Quat;
+
+    /// What a search's failure is called: candidates the arm refused and
+    /// one refused for the hand's own reason (a path through the table, a
+    /// grasp that would not hold) is `Blocked`, in either order; every one
+    /// refused by the arm is `NoArmPosture`; none within reach,
+    /// `Unreachable`; none placed clear, `Blocked`. The notes name every
+    /// reason, counted.
+    #[test]
+    fn a_failure_is_the_hands_where_the_arm_reached_one_candidate() {
+        use crate::geometry::shapes::PairId;
+        let pair = OpposablePair {
+            id: PairId::X,
+            axis: Vec3::X,
+            width: 0.03,
+            along: [Vec3::Y, Vec3::Z],
+            curved: false,
+        };
+        let arm = || {
+            Refusal::NoArmPosture(ArmMiss::Limits {
+                joint: "wrist_deviation",
+            })
+        };
+        let hand = || Refusal::NotHeld {
+            reason: "the thumb 3.0 mm from the object".into(),
+            on_table: false,
+        };
+        let tally = |refusals: Vec<Refusal>| {
+            let mut t = Tally {
+                fits: true,
+                reaches: true,
+                ..Tally::default()
+            };
+            let n = refusals.len();
+            for r in refusals {
+                t.refuse(&pair, r);
+            }
+            (t, n)
+        };
+        for refusals in [
+            vec![arm(), arm(), hand()],
+            vec![hand(), arm()],
+            vec![Refusal::PathThroughTable, arm()],
+        ] {
+            let (t, n) = tally(refusals);
+            let failure = t.failure(n);
+            assert!(matches!(failure, SearchFailure::Blocked(_)), "{failure:?}");
+            assert!(failure.to_string().contains("no arm posture"), "{failure}");
+        }
+        let (t, n) = tally(vec![arm(), arm()]);
+        let failure = t.failure(n);
+        assert!(
+            matches!(failure, SearchFailure::NoArmPosture(ref w) if w.contains("(2 times)")),
+            "{failure:?}"
+        );
+        let (mut t, n) = tally(vec![]);
+        t.reaches = false;
+        assert!(matches!(t.failure(n + 3), SearchFailure::Unreachable(_)));
+        let (mut t, _) = tally(vec![]);
+        (t.blocked, t.reaches) = (3, false);
+        assert!(matches!(t.failure(3), SearchFailure::Blocked(_)));
+    }
 
     /// The reach-path check: a 4 cm cube on the path, where the hand passes
     /// mid-reach, makes it fail; the same cube 40 cm aside does not; on the
