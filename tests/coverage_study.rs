@@ -309,7 +309,7 @@ fn assert_aligned(id: u32, r: &grasp::io::HandReport) {
 /// Both sides, 2-to-1, 3-to-2 and 4-to-3 fingers.
 #[test]
 fn a_pinch_takes_as_many_fingers_as_reach_the_object() {
-    let ids = [12, 68, 144, 730, 367];
+    let ids = [12, 31, 144, 730, 367];
     let mut narrowed = BTreeSet::new();
     for (id, r) in held(&ids) {
         narrowed.insert((r.vf2_of_rule.len(), r.vf2.len()));
@@ -432,7 +432,7 @@ fn a_pad_grasp_comes_in_clear_of_the_object() {
 /// Pencils 3.5-7.6 mm across, standing and lying (before: `too_narrow`,
 /// the tip pinch's library angles leaving the thumb and index tips 4.6-9.4
 /// mm apart on these hands): the tip pinch is fitted to the hand, the thumb
-/// brought onto the index tip, and each is grasped, both tips within 1 mm,
+/// and the index brought together, and each is grasped, both tips within 1 mm,
 /// at most 0.5 mm into the pencil or the table, the pinch line within 5
 /// degrees of its opposition vector; both sides.
 #[test]
@@ -473,7 +473,8 @@ fn lying_pencils_are_pinched_with_the_posture_fitted_after_the_library_fails() {
 /// where no pose clears it by 0.8 mm;
 /// each is grasped with a tip pinch, both tips within 1 mm, at most 0.5 mm
 /// into the coin or the table, the pinch line within 5 degrees, and some
-/// segment nearer the table than the old 0.8 mm; both sides.
+/// segment nearer the table than 0.5 mm, where closing stopped before;
+/// both sides.
 #[test]
 fn thin_coins_are_pinched_with_the_tips_along_the_table() {
     let ids = [210, 259, 378, 839, 994];
@@ -481,7 +482,7 @@ fn thin_coins_are_pinched_with_the_tips_along_the_table() {
         assert_eq!(r.posture, "tip_pinch", "hand_{id}");
         assert_aligned(id, &r);
         assert!(
-            r.min_table_clearance_m < 0.0008,
+            r.min_table_clearance_m < 0.0005,
             "hand_{id}: {}",
             r.min_table_clearance_m
         );

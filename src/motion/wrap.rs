@@ -13,7 +13,9 @@ use serde::{Deserialize, Serialize};
 pub const CONTACT_GAP_M: f32 = 0.0005;
 /// The table top is a contact this close, metres: nearer than an object's
 /// [`CONTACT_GAP_M`], so fingertips closing on a thin thing lying there may
-/// move along just above the table.
+/// move along just above the table. It caps every gap `digit_clear_of`
+/// tests against the table, Preshape's berths too (2 mm from the object
+/// for digits that must not touch it, this from the table).
 pub(crate) const TABLE_GAP_M: f32 = 0.00025;
 /// Bisection aims the final gap of a touching segment at this, metres.
 pub(crate) const TARGET_GAP_M: f32 = 0.00025;
@@ -446,20 +448,24 @@ pub(crate) fn dry_run_ticks(step: f32) -> usize {
 }
 
 /// Whether stopped digit `d` is on the object: the object stopped it, or
-/// the table did while it touches the object too (`touches`).
+/// the table or a joint limit did while it touches the object too
+/// (`touches`: within the report's contact distance; a finger wrapped
+/// round a thin box whose tip curls past the far edge to its limit, its
+/// proximal segments on the box, holds).
 pub(crate) fn on_the_object(d: &DigitWrap, touches: impl Fn(Digit) -> bool) -> bool {
     match d.stopped_by {
         Some(StopCause::Object) => true,
-        Some(StopCause::Table) => touches(d.digit),
+        Some(StopCause::Table | StopCause::Limit) => touches(d.digit),
         _ => false,
     }
 }
 
 /// Whether the stopped digits `wraps` hold the object in opposition: a VF2
 /// finger on it and, when `thumb_opposes` (pad and side grasps), the thumb
-/// too. A digit is on it when the object stopped it, or the table did with
-/// the digit touching the object too (`touches`: the fingertips of a palm
-/// grasp from above meet the table behind a bar lying there). Else, in
+/// too. A digit is on it when the object stopped it, or the table or a
+/// joint limit did with the digit touching the object too (`touches`: the
+/// fingertips of a palm grasp from above meet the table behind a bar lying
+/// there; [`on_the_object`]). Else, in
 /// words, what each digit stopped on.
 pub(crate) fn opposition_held(
     wraps: &[DigitWrap],
@@ -492,11 +498,12 @@ mod tests {
     use crate::model::skeleton::Side;
     use glam::Vec3;
 
-    /// Opposition: a finger the object stopped holds; one the table
-    /// stopped holds only while it touches the object too; one a limit
-    /// stopped never does; pad and side grasps need the thumb on it as well.
+    /// Opposition: a finger the object stopped holds; one the table or a
+    /// joint limit stopped (its tip curled past a thin box's far edge, its
+    /// proximal segments on the box) holds only while it touches the object
+    /// too; pad and side grasps need the thumb on it as well.
     #[test]
-    fn a_finger_on_the_table_holds_only_touching_the_object() {
+    fn a_finger_on_the_table_or_at_a_limit_holds_only_touching_the_object() {
         let stopped = |digit, cause| DigitWrap {
             stopped_by: Some(cause),
             ..DigitWrap::new(digit, WrapMode::Finger)
@@ -512,7 +519,9 @@ mod tests {
             stopped(Digit::Index, StopCause::Limit),
             stopped(Digit::Thumb, StopCause::Object),
         ];
-        assert!(opposition_held(&limit, false, |_| true).is_err());
+        assert!(opposition_held(&limit, false, |_| true).is_ok());
+        let off = opposition_held(&limit, false, |d| d == Digit::Thumb).unwrap_err();
+        assert!(off.contains("index by limit, thumb by object"), "{off}");
         let pinch = [
             stopped(Digit::Thumb, StopCause::Table),
             stopped(Digit::Index, StopCause::Object),

@@ -92,8 +92,8 @@ pub struct PinchPlan {
     pub s_open: f32,
     /// Pinch line midpoint's depth below the palm at contact, metres.
     pub depth_m: f32,
-    /// Full state of the library posture (a tip pinch's fitted to the hand
-    /// where the object is narrower than the library's pinch): the closing
-    /// digits move toward it.
+    /// Full state of the library posture, or of the posture fitted to the
+    /// hand where the library's search failed
+    /// (`PinchGeometry::fitted_posture`): the closing digits move toward it.
     pub posture_state: Vec<f32>,
 }

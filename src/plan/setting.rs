@@ -48,7 +48,8 @@ pub enum SearchFailure {
     #[error("{0}")]
     TooNarrow(String),
     /// Every pose would touch the object with a part that must not, or the
-    /// table, or every reach path the arm can take enters the object.
+    /// table; or at some pose the arm can take the hand failed (its reach
+    /// path enters the object or the table, its grasp would not hold).
     #[error("{0}")]
     Blocked(String),
     /// Within reach, but the arm's IK meets none of the candidates.

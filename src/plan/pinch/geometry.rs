@@ -169,9 +169,9 @@ impl PinchGeometry {
     }
 }
 
-/// Damped Gauss-Newton steps of a tip pinch's fit to the hand ([`PinchGeometry::fitted_posture`]).
+/// Damped Gauss-Newton steps of a pinch's fit to the hand ([`PinchGeometry::fitted_posture`]).
 const TIP_FIT_ITERATIONS: usize = 10;
-/// The fit stops once the tips' points are this close, metres.
+/// The fit stops once the thumb's and VF2's contact points are this close, metres.
 const TIP_FIT_TOL_M: f32 = 1e-4;
 /// Finite-difference step of the fit's Jacobian, radians.
 const TIP_FIT_STEP_RAD: f32 = 1e-3;
@@ -215,7 +215,7 @@ impl PinchGeometry {
             if r.length() < TIP_FIT_TOL_M {
                 break;
             }
-            // Columns: how each thumb DOF moves the gap.
+            // Columns: how each DOF of the thumb and VF2 moves the gap.
             let mut columns: Vec<(usize, Vec3)> = dofs
                 .iter()
                 .map(|&i| {
@@ -447,7 +447,7 @@ mod tests {
             for p in lib.postures.values().filter(|p| p.opposition != Opposition::Palm) {
                 let geom = PinchGeometry::new(&m, Digit::Thumb, &p.vf2, ContactSite::of(p.opposition, p.contact));
                 let table = PinchTable::build(&m, &geom, &p.open_state(&m, &q0), &p.state(&m, &q0));
-                let (first, last) = (table.lengths[0], table.lengths[PINCH_SAMPLES - 1]);
+                let (first, last) = (table.lengths[0], *table.lengths.last().unwrap());
                 assert!(
                     first > last + 0.03,
                     "{}: the path closes the pinch ({first} -> {last})",

@@ -20,10 +20,12 @@ pub(crate) const ROLL_STEPS: usize = 24;
 pub(crate) const ALIGNMENT_GOAL_DEG: f32 = 5.0;
 /// Turns of the hand that bring the closed pinch line onto the opposition vector.
 pub(crate) const ALIGN_ITERATIONS: usize = 6;
-/// Least height of any segment above the table at the grasp pose, metres.
+/// Least height of any segment above the table at the grasp pose, metres
+/// (but see [`NEAR_TABLE_CLEARANCE_M`]).
 pub(crate) const TABLE_CLEARANCE_M: f32 = 0.0008;
-/// The least height where no pose clears the table by [`TABLE_CLEARANCE_M`]
-/// with the tips still past a thin object's near face, metres: just over
+/// The least height for a candidate lifting straight off an object resting
+/// on the table that no lift places [`TABLE_CLEARANCE_M`] off it with the
+/// tips still past the object's near face, metres: just over
 /// the table's contact gap ([`crate::motion::wrap::TABLE_GAP_M`]), so the
 /// tips close along the table (a coin 1.3 mm thick leaves a window of a
 /// few tenths of a millimetre above 0.8 mm).

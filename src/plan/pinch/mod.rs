@@ -185,6 +185,8 @@ pub(crate) fn plan_pinch(
     let open_state = posture.open_state(m, q);
     let pinch_to = |posture_state: Vec<f32>| pinch_with(reach, &geometry, posture_state, &open_state);
     match pinch_to(library.clone()) {
+        // Too wide for the open hand: so is the fitted posture's path.
+        Err(first @ SearchFailure::TooWide(_)) => Err(first),
         Err(first) => {
             let fitted = geometry.fitted_posture(m, &library);
             if fitted == library {

@@ -520,7 +520,7 @@ impl<'a> PinchSearch<'a> {
             input.setting.close_step,
             dry_run_ticks(input.setting.close_step),
         );
-        // The hand's poses only for a digit the table stopped (rare).
+        // The hand's poses only for a digit the table or a limit stopped.
         let m = input.setting.model;
         let (shape, pose) = (input.setting.shape, &input.setting.pose);
         let poses = std::cell::OnceCell::new();
